@@ -1,0 +1,73 @@
+//! Input errors shared by every constructor in dpcs-core.
+//!
+//! Each variant names the offending field with its full path (e.g. `pantographs[1].stages[0].mass`)
+//! and the bound it broke, so the message says what to change.
+
+/// A parameter that fails validation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A number outside its admissible range.
+    #[error("{field} = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// Full path of the field, e.g. `catenary.contact_wire.tension`.
+        field: String,
+        /// The value given (SI units).
+        value: f64,
+        /// The bound, in words, e.g. `> 0` or `in (0, 1]`.
+        expected: String,
+    },
+    /// A structurally inconsistent input (wrong length, unsorted positions, unknown name, …).
+    #[error("{field} is invalid: {reason}")]
+    Invalid {
+        /// Full path of the field.
+        field: String,
+        /// What is wrong and what to change.
+        reason: String,
+    },
+}
+
+impl ConfigError {
+    /// Shorthand for [`ConfigError::OutOfRange`].
+    pub fn out_of_range(field: impl Into<String>, value: f64, expected: impl Into<String>) -> Self {
+        Self::OutOfRange {
+            field: field.into(),
+            value,
+            expected: expected.into(),
+        }
+    }
+
+    /// Shorthand for [`ConfigError::Invalid`].
+    pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// `Ok(())` if `value` is finite and strictly positive, else an [`ConfigError::OutOfRange`] for `field`.
+pub fn require_positive(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(field, value, "finite and > 0"))
+    }
+}
+
+/// `Ok(())` if `value` is finite and non-negative, else an [`ConfigError::OutOfRange`] for `field`.
+pub fn require_non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(field, value, "finite and >= 0"))
+    }
+}
+
+/// `Ok(())` if `value` is finite, else an [`ConfigError::OutOfRange`] for `field`.
+pub fn require_finite(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::out_of_range(field, value, "finite"))
+    }
+}

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Every check CI runs: formatting, lints, the Rust tests (release: the validation runs are heavy)
+# and the Python tests against a freshly built wheel.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export OPENBLAS_NUM_THREADS=1
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets --release -- -D warnings
+cargo test --workspace --release
+if [ -d python/tests ]; then
+  python3 -m pip install -q --disable-pip-version-check --force-reinstall --no-deps .
+  python3 -m pytest -q python/tests
+fi

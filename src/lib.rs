@@ -1,0 +1,8 @@
+//! dpcs: double-pantograph–catenary simulation and active pantograph control.
+//!
+//! This facade re-exports the simulator (`dpcs-core`) and the LMI synthesis layer (`dpcs-lmi`)
+//! and glues them: control-oriented model → controller design → closed loop.
+#![warn(missing_docs)]
+
+pub use dpcs_core as core;
+pub use dpcs_lmi as lmi;

@@ -220,7 +220,9 @@ mod tests {
         let mut p = PantographParams::sss400plus();
         p.stages[0].mass = -1.0;
         let e = p.validate("pantographs[0]").unwrap_err();
-        assert!(matches!(e, ConfigError::OutOfRange { ref field, .. } if field == "pantographs[0].stages[0].mass"));
+        assert!(
+            matches!(e, ConfigError::OutOfRange { ref field, .. } if field == "pantographs[0].stages[0].mass")
+        );
     }
 
     #[test]

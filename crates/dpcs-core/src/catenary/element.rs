@@ -95,13 +95,27 @@ mod tests {
     #[test]
     fn rigid_modes_are_stress_free() {
         let l = 0.5;
+        // Translation carries no force under bending or tension.
         let k = beam_stiffness(195.0, 30_000.0, l);
-        // Translation w = 1 and rigid rotation w = s - l/2, θ = 1 carry no elastic force.
-        for v in [[1.0, 0.0, 1.0, 0.0], [-l / 2.0, 1.0, l / 2.0, 1.0]] {
-            for f in apply(&k, v) {
-                assert!(f.abs() < 1e-9 * 30_000.0, "rigid mode force {f}");
-            }
+        for f in apply(&k, [1.0, 0.0, 1.0, 0.0]) {
+            assert!(f.abs() < 1e-9 * 30_000.0, "translation force {f}");
         }
+        // A rigid rotation (w = s − l/2, θ = 1) is stress-free in bending; under tension it is not
+        // (the string's second-order energy T·θ²·l/2), which the next test checks.
+        let kb = beam_stiffness(195.0, 0.0, l);
+        for f in apply(&kb, [-l / 2.0, 1.0, l / 2.0, 1.0]) {
+            assert!(f.abs() < 1e-9 * 195.0 / l, "rotation force {f}");
+        }
+    }
+
+    #[test]
+    fn geometric_energy_of_rotation_is_t_theta2_l_over_2() {
+        let (t, l) = (30_000.0, 0.5);
+        let kg = beam_stiffness(0.0, t, l);
+        let v = [-l / 2.0, 1.0, l / 2.0, 1.0];
+        let kv = apply(&kg, v);
+        let energy: f64 = 0.5 * (0..4).map(|i| v[i] * kv[i]).sum::<f64>();
+        assert!((energy - t * l / 2.0).abs() < 1e-9 * t);
     }
 
     #[test]

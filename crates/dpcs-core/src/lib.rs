@@ -11,5 +11,6 @@
 pub mod catenary;
 pub mod error;
 pub mod pantograph;
+pub mod static_stiffness;
 
 pub use error::ConfigError;

@@ -8,6 +8,7 @@
 //! The shape follows MuJoCo: an immutable `Model` built once, a mutable `State`, one `step`.
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod catenary;
 pub mod error;
 pub mod pantograph;

@@ -9,6 +9,7 @@
 #![warn(missing_docs)]
 
 pub mod catenary;
+pub mod control_model;
 pub mod error;
 pub mod pantograph;
 

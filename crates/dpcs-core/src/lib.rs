@@ -11,6 +11,7 @@
 pub mod catenary;
 pub mod control_model;
 pub mod error;
+pub mod estimation;
 pub mod pantograph;
 
 pub use error::ConfigError;

@@ -1,0 +1,184 @@
+//! State estimation for the pantograph under randomly missing measurements.
+//!
+//! * [`discretize`]: ZOH discretisation by Van Loan, its derivatives with respect to uncertain
+//!   parameters (block exponential), and process-noise covariance (`control-estimation.md` §A.7).
+//! * [`IntermittentKalman`]: Kalman filter with intermittent observations, arrival known (§F.1).
+//! * [`RobustEstimator`]: sensitivity-penalised recursive estimator with inputs (§F.2/§F.3);
+//!   penalty λ = 0 gives the Kalman filter.
+//! * [`UnknownArrivalFilter`]: linear minimum-variance filter when the arrival is not known (§F.4).
+//! * [`Sensor`]: which pantograph signals are measured, Gaussian noise, Bernoulli arrival.
+//! * [`pantograph_model`]: the estimator model and sensitivities built from a [`PantographParams`](crate::pantograph::PantographParams).
+//!
+//! All estimators implement [`Estimator`]. After construction a step does not allocate (the
+//! workspaces are sized once); `tests/estimator_alloc.rs` checks that with a counting allocator.
+//!
+//! ```
+//! use dpcs_core::estimation::{Arrival, DiscreteModel, Estimator, IntermittentKalman};
+//! use nalgebra::DMatrix;
+//!
+//! // A scalar random walk measured directly.
+//! let model = DiscreteModel {
+//!     a: DMatrix::from_element(1, 1, 1.0),
+//!     b_u: DMatrix::from_element(1, 1, 1.0),
+//!     b_w: DMatrix::from_element(1, 1, 1.0),
+//!     c: DMatrix::from_element(1, 1, 1.0),
+//!     q: DMatrix::from_element(1, 1, 0.01),
+//!     r: DMatrix::from_element(1, 1, 1.0),
+//! };
+//! let mut kf = IntermittentKalman::new(model, &[0.0], &DMatrix::from_element(1, 1, 1.0)).unwrap();
+//! kf.step(&[0.0], &[2.0], Arrival::All).unwrap();   // P⁻ = 1.01, gain 1.01/2.01
+//! assert!((kf.estimate()[0] - 2.0 * 1.01 / 2.01).abs() < 1e-12);
+//! kf.step(&[0.5], &[0.0], Arrival::None).unwrap(); // lost: pure prediction
+//! assert!((kf.estimate()[0] - (2.0 * 1.01 / 2.01 + 0.5)).abs() < 1e-12);
+//! ```
+
+pub(crate) mod dense;
+pub mod discretize;
+pub mod kalman;
+pub mod model;
+pub mod pantograph_model;
+pub mod robust;
+pub mod sensor;
+pub mod unknown_arrival;
+
+pub use discretize::{
+    discretize, discretize_with_derivative, white_noise_covariance, ContinuousModel,
+    DiscreteMatrices,
+};
+pub use kalman::IntermittentKalman;
+pub use model::{require_spd, DiscreteModel, ModelSensitivity};
+pub use pantograph_model::{pantograph_model, PantographEstimationModel, PantographModelConfig};
+pub use robust::{closed_form_prediction, direct_form_prediction, RobustEstimator};
+pub use sensor::{ArrivalMode, Sensor, SensorConfig, Signal};
+pub use unknown_arrival::UnknownArrivalFilter;
+
+use nalgebra::DMatrix;
+
+use crate::error::ConfigError;
+
+/// Which channels of the measurement at this step arrived.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Arrival<'a> {
+    /// The whole vector arrived (η = 1).
+    All,
+    /// Nothing arrived (η = 0): the step is a pure prediction and `y` is not read.
+    None,
+    /// Per-channel flags, one per measured channel (`true` = arrived).
+    Channels(&'a [bool]),
+}
+
+impl Arrival<'_> {
+    /// The flag for channel `i`.
+    pub fn arrived(&self, i: usize) -> bool {
+        match self {
+            Arrival::All => true,
+            Arrival::None => false,
+            Arrival::Channels(f) => f.get(i).copied().unwrap_or(false),
+        }
+    }
+
+    /// True if at least one channel arrived.
+    pub fn any(&self) -> bool {
+        match self {
+            Arrival::All => true,
+            Arrival::None => false,
+            Arrival::Channels(f) => f.iter().any(|&b| b),
+        }
+    }
+}
+
+/// A failure while running an estimator.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EstimationError {
+    /// Bad input (wrong length, non-finite values, …).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A matrix that must be positive definite was not, at the given step.
+    #[error("estimator step {step}: {what} is not positive definite (covariances lost definiteness; check Q, R and the model scaling)")]
+    NotPositiveDefinite {
+        /// Index of the step (0 = first call to `step`).
+        step: u64,
+        /// Which matrix, e.g. "innovation covariance".
+        what: &'static str,
+    },
+}
+
+/// A recursive state estimator driven by the applied control and intermittently arriving measurements.
+///
+/// One [`step`](Estimator::step) is the prediction with the applied (delayed) input `u_k` followed
+/// by the update with `y_{k+1}` if (part of) it arrived. The two are one call because the robust
+/// estimator's prediction depends on whether the next measurement arrives (its sensitivity term
+/// exists only when there is a residual).
+pub trait Estimator {
+    /// State dimension n.
+    fn n_states(&self) -> usize;
+    /// Measurement dimension p.
+    fn n_outputs(&self) -> usize;
+    /// Input dimension nu.
+    fn n_inputs(&self) -> usize;
+    /// Predict with input `u` (length nu), then update with `y` (length p) for the channels in `arrival`.
+    fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError>;
+    /// A step without any measurement.
+    fn predict(&mut self, u: &[f64]) -> Result<(), EstimationError> {
+        self.step(u, &[], Arrival::None)
+    }
+    /// Current estimate x̂_{k|k} (length n).
+    fn estimate(&self) -> &[f64];
+    /// Current (pseudo-)covariance P_{k|k} (n×n).
+    fn covariance(&self) -> &DMatrix<f64>;
+    /// Restarts from estimate `x0` with covariance `p0` (symmetric positive definite).
+    fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError>;
+}
+
+/// Checks a runtime vector's length and finiteness.
+pub(crate) fn check_vector(field: &str, v: &[f64], len: usize) -> Result<(), ConfigError> {
+    if v.len() != len {
+        return Err(ConfigError::invalid(
+            field,
+            format!("must have length {len}, got {}", v.len()),
+        ));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(ConfigError::invalid(field, "all entries must be finite"));
+    }
+    Ok(())
+}
+
+/// Checks the arrival flags and, if anything arrived, the measurement vector.
+pub(crate) fn check_measurement(
+    y: &[f64],
+    arrival: &Arrival<'_>,
+    p: usize,
+) -> Result<(), ConfigError> {
+    if let Arrival::Channels(f) = arrival {
+        if f.len() != p {
+            return Err(ConfigError::invalid(
+                "arrival",
+                format!("needs one flag per measured channel ({p}), got {}", f.len()),
+            ));
+        }
+    }
+    if arrival.any() {
+        if y.len() != p {
+            return Err(ConfigError::invalid(
+                "y",
+                format!("must have length {p}, got {}", y.len()),
+            ));
+        }
+        for (i, v) in y.iter().enumerate() {
+            if arrival.arrived(i) && !v.is_finite() {
+                return Err(ConfigError::invalid(
+                    "y",
+                    format!("channel {i} is not finite"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks an initial estimate and covariance.
+pub(crate) fn check_initial(x0: &[f64], p0: &DMatrix<f64>, n: usize) -> Result<(), ConfigError> {
+    check_vector("x0", x0, n)?;
+    require_spd("p0", p0, n)
+}

@@ -10,7 +10,9 @@
 
 pub mod actuator;
 pub mod catenary;
+pub mod control_model;
 pub mod error;
+pub mod estimation;
 pub mod pantograph;
 pub mod static_stiffness;
 

@@ -346,6 +346,20 @@ impl Add<&Expr> for &Expr {
     }
 }
 
+impl Add<&Expr> for Expr {
+    type Output = Expr;
+    fn add(self, rhs: &Expr) -> Expr {
+        self.plus(rhs)
+    }
+}
+
+impl Sub<&Expr> for Expr {
+    type Output = Expr;
+    fn sub(self, rhs: &Expr) -> Expr {
+        self.plus(&rhs.scale(-1.0))
+    }
+}
+
 impl Sub for Expr {
     type Output = Expr;
     fn sub(self, rhs: Expr) -> Expr {

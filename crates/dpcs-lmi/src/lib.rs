@@ -28,3 +28,4 @@ pub use problem::{LmiConstraint, Problem, ScalarConstraint, Sense, Strictness, V
 pub use solve::{
     max_eigenvalue, LmiCheck, Point, Solution, SolveSettings, SolveStats, SolveStatus,
 };
+pub mod synth;

@@ -36,9 +36,9 @@ impl Default for SolveSettings {
     fn default() -> Self {
         Self {
             max_iter: 200,
-            tol_gap_abs: 1e-10,
-            tol_gap_rel: 1e-10,
-            tol_feas: 1e-10,
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_feas: 1e-8,
             time_limit: f64::INFINITY,
             verbose: false,
             chordal_decomposition: true,

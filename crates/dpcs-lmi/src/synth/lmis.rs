@@ -1,0 +1,317 @@
+//! The synthesis LMIs of Controllers I (§B.2), II (§C.2) and III (§D.3, §D.4), built at a fixed
+//! tuning scalar ε and either a fixed γ or γ² as a decision variable.
+//!
+//! Every vertex LMI is strict (margin), the positivity constraints are `⪰ δ I`, and the
+//! control-force constraint and the reciprocally-convex coupling `[R̄ S̄12; * R̄] ⪰ 0` are
+//! non-strict (they are active at the optimum, errata 4).
+
+use super::plant::PolytopicPlant;
+use crate::error::LmiError;
+use crate::expr::{Expr, SymBlocks};
+use crate::problem::{Problem, Variable};
+use nalgebra::DMatrix;
+
+/// Which delay structure the LMI certifies (delays in the LMI's time unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Structure {
+    /// Controller I: no delay.
+    NoDelay,
+    /// Controller II: constant delay h.
+    Constant { h: f64 },
+    /// Controller III: τ(t) ∈ [h1, h2], non-differentiable; h1 = 0 uses the [0, h] form.
+    Interval { h1: f64, h2: f64 },
+}
+
+/// How γ enters the LMI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum GammaSpec {
+    /// A fixed value (feasibility or margin maximisation).
+    Fixed(f64),
+    /// γ² is a decision variable (direct minimisation).
+    Variable,
+}
+
+/// The |u_i| ≤ u_max,i constraint with its ρ (LMI units).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ForceBound {
+    pub u_max: Vec<f64>,
+    pub rho: f64,
+}
+
+/// A built problem and the handles needed to read the gain.
+pub(crate) struct Built {
+    pub problem: Problem,
+    /// X (symmetric for Controller I, full otherwise); K = Y X⁻¹.
+    pub x: Variable,
+    pub y: Variable,
+    /// γ² when it is a variable.
+    pub g: Option<Variable>,
+}
+
+fn c(m: &DMatrix<f64>) -> Expr {
+    Expr::constant(m.clone())
+}
+
+/// `−γ² I` as an expression (constant or in the variable g).
+fn minus_gamma_sq(gamma: &GammaSpec, g: &Option<Variable>, nw: usize) -> Expr {
+    match (gamma, g) {
+        (GammaSpec::Fixed(v), _) => Expr::identity(nw).scale(-v * v),
+        (GammaSpec::Variable, Some(g)) => {
+            Expr::scalar_times(&g.expr(), &DMatrix::identity(nw, nw)).scale(-1.0)
+        }
+        (GammaSpec::Variable, None) => Expr::zeros(nw, nw),
+    }
+}
+
+fn force_constraints(
+    p: &mut Problem,
+    bound: &Option<ForceBound>,
+    y: &Expr,
+    lyap: &Expr,
+    n: usize,
+) -> Result<(), LmiError> {
+    if let Some(b) = bound {
+        for (i, umax) in b.u_max.iter().enumerate() {
+            // [ −1  √ρ Y_i ; *  −u_max² P ] ⪯ 0   (energy-to-peak bound of input i)
+            let yi = y.left_mul(&DMatrix::from_fn(1, y.nrows(), |_, k| {
+                if k == i {
+                    1.0
+                } else {
+                    0.0
+                }
+            }));
+            let mut blk = SymBlocks::new(&[1, n]);
+            blk.set(0, 0, Expr::scalar(-1.0));
+            blk.set(0, 1, yi.scale(b.rho.sqrt()));
+            blk.set(1, 1, lyap.scale(-umax * umax));
+            p.negative_semidefinite(&format!("force bound u[{i}]"), &blk.build())?;
+        }
+    }
+    Ok(())
+}
+
+fn positive(p: &mut Problem, name: &str, v: &Variable, delta: f64) -> Result<(), LmiError> {
+    let n = v.kind.shape().0;
+    p.positive_semidefinite(name, &(v.expr() - Expr::identity(n).scale(delta)))
+}
+
+/// Builds the LMI problem of the requested structure.
+pub(crate) fn build(
+    plant: &PolytopicPlant,
+    structure: Structure,
+    gamma: GammaSpec,
+    eps: f64,
+    bound: &Option<ForceBound>,
+    delta_pos: f64,
+) -> Result<Built, LmiError> {
+    let n = plant.n_states();
+    let nu = plant.n_inputs();
+    let nw = plant.n_disturbances();
+    let nz = plant.n_outputs();
+    let b2 = plant.b2();
+    let d11 = plant.d11();
+    let d12 = plant.d12();
+    let mut p = Problem::new();
+    let g = match gamma {
+        GammaSpec::Variable => Some(p.scalar("gamma^2")),
+        GammaSpec::Fixed(_) => None,
+    };
+    let mgam = minus_gamma_sq(&gamma, &g, nw);
+
+    match structure {
+        Structure::NoDelay => {
+            let xv = p.symmetric("X", n);
+            let yv = p.full("Y", nu, n);
+            let x = xv.expr();
+            let y = yv.expr();
+            for j in 0..plant.n_vertices() {
+                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
+                let mut s = SymBlocks::new(&[n, nw, nz]);
+                s.set(0, 0, (x.left_mul(a) + y.left_mul(b2)).he());
+                s.set(0, 1, c(b1));
+                s.set(
+                    0,
+                    2,
+                    x.right_mul(&c1.transpose()) + y.t().right_mul(&d12.transpose()),
+                );
+                s.set(1, 1, mgam.clone());
+                s.set(1, 2, c(&d11.transpose()));
+                s.set(2, 2, -Expr::identity(nz));
+                p.negative_definite(&format!("H-inf vertex {j}"), &s.build())?;
+            }
+            positive(&mut p, "X > 0", &xv, delta_pos)?;
+            force_constraints(&mut p, bound, &y, &x, n)?;
+            Ok(Built {
+                problem: p,
+                x: xv,
+                y: yv,
+                g,
+            })
+        }
+        Structure::Constant { h } => {
+            let xv = p.full("X", n, n);
+            let pv = p.symmetric("P", n);
+            let qv = p.symmetric("Q", n);
+            let rv = p.symmetric("R", n);
+            let yv = p.full("Y", nu, n);
+            let (x, pb, qb, rb, y) = (xv.expr(), pv.expr(), qv.expr(), rv.expr(), yv.expr());
+            let b2y = y.left_mul(b2);
+            for j in 0..plant.n_vertices() {
+                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
+                // blocks (x, ẋ, x(t−h), w, z)
+                let mut s = SymBlocks::new(&[n, n, n, nw, nz]);
+                s.set(0, 0, x.left_mul(a).he() + &qb - &rb);
+                s.set(0, 1, &pb - &x + x.t().right_mul(&a.transpose()).scale(eps));
+                s.set(0, 2, &b2y + &rb);
+                s.set(0, 3, c(b1));
+                s.set(0, 4, x.t().right_mul(&c1.transpose()));
+                s.set(1, 1, x.he().scale(-eps) + rb.scale(h * h));
+                s.set(1, 2, b2y.scale(eps));
+                s.set(1, 3, c(b1).scale(eps));
+                s.set(2, 2, -(&qb + &rb));
+                s.set(2, 4, y.t().right_mul(&d12.transpose()));
+                s.set(3, 3, mgam.clone());
+                s.set(3, 4, c(&d11.transpose()));
+                s.set(4, 4, -Expr::identity(nz));
+                p.negative_definite(&format!("delay vertex {j}"), &s.build())?;
+            }
+            positive(&mut p, "P > 0", &pv, delta_pos)?;
+            positive(&mut p, "Q > 0", &qv, delta_pos)?;
+            positive(&mut p, "R > 0", &rv, delta_pos)?;
+            force_constraints(&mut p, bound, &y, &pb, n)?;
+            Ok(Built {
+                problem: p,
+                x: xv,
+                y: yv,
+                g,
+            })
+        }
+        Structure::Interval { h1: 0.0, h2 } => {
+            // Fridman's [0, h] form (§D.4), blocks (x, ẋ, x(t−h), x(t−τ), w, z).
+            let h = h2;
+            let xv = p.full("X", n, n);
+            let pv = p.symmetric("P", n);
+            let sv = p.symmetric("S", n);
+            let rv = p.symmetric("R", n);
+            let s12v = p.full("S12", n, n);
+            let yv = p.full("Y", nu, n);
+            let (x, pb, sb, rb, s12, y) = (
+                xv.expr(),
+                pv.expr(),
+                sv.expr(),
+                rv.expr(),
+                s12v.expr(),
+                yv.expr(),
+            );
+            let b2y = y.left_mul(b2);
+            for j in 0..plant.n_vertices() {
+                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
+                let mut s = SymBlocks::new(&[n, n, n, n, nw, nz]);
+                s.set(0, 0, x.left_mul(a).he() + &sb - &rb);
+                s.set(0, 1, &pb - &x + x.t().right_mul(&a.transpose()).scale(eps));
+                s.set(0, 2, s12.clone());
+                s.set(0, 3, &b2y + &rb - &s12);
+                s.set(0, 4, c(b1));
+                s.set(0, 5, x.t().right_mul(&c1.transpose()));
+                s.set(1, 1, x.he().scale(-eps) + rb.scale(h * h));
+                s.set(1, 3, b2y.scale(eps));
+                s.set(1, 4, c(b1).scale(eps));
+                s.set(2, 2, -(&sb + &rb));
+                s.set(2, 3, &rb - &s12.t());
+                s.set(3, 3, rb.scale(-2.0) + s12.he());
+                s.set(3, 5, y.t().right_mul(&d12.transpose()));
+                s.set(4, 4, mgam.clone());
+                s.set(4, 5, c(&d11.transpose()));
+                s.set(5, 5, -Expr::identity(nz));
+                p.negative_definite(&format!("interval-delay vertex {j}"), &s.build())?;
+            }
+            let mut rc = SymBlocks::new(&[n, n]);
+            rc.set(0, 0, rb.clone());
+            rc.set(0, 1, s12.clone());
+            rc.set(1, 1, rb.clone());
+            p.positive_semidefinite("[R S12; * R] >= 0", &rc.build())?;
+            positive(&mut p, "P > 0", &pv, delta_pos)?;
+            positive(&mut p, "S > 0", &sv, delta_pos)?;
+            positive(&mut p, "R > 0", &rv, delta_pos)?;
+            force_constraints(&mut p, bound, &y, &pb, n)?;
+            Ok(Built {
+                problem: p,
+                x: xv,
+                y: yv,
+                g,
+            })
+        }
+        Structure::Interval { h1, h2 } => {
+            // §D.3, blocks (x, ẋ, x(t−h1), x(t−τ), x(t−h2), w, z).
+            let h12 = h2 - h1;
+            let xv = p.full("X", n, n);
+            let pv = p.symmetric("P", n);
+            let s0v = p.symmetric("S0", n);
+            let s1v = p.symmetric("S1", n);
+            let r0v = p.symmetric("R0", n);
+            let r1v = p.symmetric("R1", n);
+            let s12v = p.full("S12", n, n);
+            let yv = p.full("Y", nu, n);
+            let (x, pb, s0, s1, r0, r1, s12, y) = (
+                xv.expr(),
+                pv.expr(),
+                s0v.expr(),
+                s1v.expr(),
+                r0v.expr(),
+                r1v.expr(),
+                s12v.expr(),
+                yv.expr(),
+            );
+            let b2y = y.left_mul(b2);
+            for j in 0..plant.n_vertices() {
+                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
+                let mut s = SymBlocks::new(&[n, n, n, n, n, nw, nz]);
+                s.set(0, 0, x.left_mul(a).he() + &s0 - &r0);
+                s.set(0, 1, &pb - &x + x.t().right_mul(&a.transpose()).scale(eps));
+                s.set(0, 2, r0.clone());
+                s.set(0, 3, b2y.clone());
+                s.set(0, 5, c(b1));
+                s.set(0, 6, x.t().right_mul(&c1.transpose()));
+                s.set(
+                    1,
+                    1,
+                    x.he().scale(-eps) + r0.scale(h1 * h1) + r1.scale(h12 * h12),
+                );
+                s.set(1, 3, b2y.scale(eps));
+                s.set(1, 5, c(b1).scale(eps));
+                s.set(2, 2, &s1 - &s0 - &r0 - &r1);
+                s.set(2, 3, &r1 - &s12);
+                s.set(2, 4, s12.clone());
+                s.set(3, 3, r1.scale(-2.0) + s12.he());
+                s.set(3, 4, &r1 - &s12);
+                s.set(3, 6, y.t().right_mul(&d12.transpose()));
+                s.set(4, 4, -(&s1 + &r1));
+                s.set(5, 5, mgam.clone());
+                s.set(5, 6, c(&d11.transpose()));
+                s.set(6, 6, -Expr::identity(nz));
+                p.negative_definite(&format!("interval-delay vertex {j}"), &s.build())?;
+            }
+            let mut rc = SymBlocks::new(&[n, n]);
+            rc.set(0, 0, r1.clone());
+            rc.set(0, 1, s12.clone());
+            rc.set(1, 1, r1.clone());
+            p.positive_semidefinite("[R1 S12; * R1] >= 0", &rc.build())?;
+            for (name, v) in [
+                ("P > 0", &pv),
+                ("S0 > 0", &s0v),
+                ("S1 > 0", &s1v),
+                ("R0 > 0", &r0v),
+                ("R1 > 0", &r1v),
+            ] {
+                positive(&mut p, name, v, delta_pos)?;
+            }
+            force_constraints(&mut p, bound, &y, &pb, n)?;
+            Ok(Built {
+                problem: p,
+                x: xv,
+                y: yv,
+                g,
+            })
+        }
+    }
+}

@@ -10,6 +10,7 @@
 
 pub mod catenary;
 pub mod error;
+pub mod metrics;
 pub mod pantograph;
 
 pub use error::ConfigError;

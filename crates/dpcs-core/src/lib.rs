@@ -13,6 +13,7 @@ pub mod catenary;
 pub mod control_model;
 pub mod error;
 pub mod estimation;
+pub mod metrics;
 pub mod pantograph;
 pub mod static_stiffness;
 

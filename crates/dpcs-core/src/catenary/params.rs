@@ -1,0 +1,285 @@
+//! Catenary parameters: layout, wires, droppers, supports, damping and mesh settings, with their
+//! validation. The presets live in [`super::presets`].
+//!
+//! Every length is in metres measured along the track (`x`) or vertically (`z`, up positive);
+//! forces in newtons, masses in kilograms, linear densities in kg/m (per unstretched length).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{require_finite, require_non_negative, require_positive, ConfigError};
+
+/// Gravitational acceleration used by the statics [m/s²].
+pub const GRAVITY: f64 = 9.81;
+
+/// A wire's section and installation tension.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WireParams {
+    /// Linear density per unstretched length [kg/m]; > 0.
+    pub density: f64,
+    /// Tension set by the balance weights (the horizontal tension at equilibrium) [N]; > 0.
+    pub tension: f64,
+    /// Axial stiffness EA [N]; > 0.
+    pub ea: f64,
+    /// Bending stiffness EI [N·m²]; ≥ 0.
+    pub ei: f64,
+}
+
+/// A stitch wire hanging from the messenger symmetrically about each interior support.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StitchParams {
+    /// Section and tension; the tension must stay below the messenger's (the messenger between
+    /// the stitch clamps carries the difference).
+    pub wire: WireParams,
+    /// Total length along the track, centred on the support [m]; in (0, span length).
+    pub length: f64,
+}
+
+/// How stiff a taut dropper is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum DropperStiffness {
+    /// The same spring for every dropper [N/m] (the EN 50318 convention).
+    Spring(f64),
+    /// Axial stiffness EA [N]: each dropper's spring is EA / (its unstretched length).
+    Axial(f64),
+}
+
+impl DropperStiffness {
+    /// Spring constant [N/m] of a taut dropper of unstretched length `length`.
+    pub fn spring(&self, length: f64) -> f64 {
+        match *self {
+            Self::Spring(k) => k,
+            Self::Axial(ea) => ea / length,
+        }
+    }
+}
+
+/// The droppers of one span (every span has the same layout).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DropperParams {
+    /// Positions from the span's left support [m], strictly increasing, inside (0, span length).
+    /// Droppers within half a stitch length of an interior support hang from its stitch wire.
+    pub positions: Vec<f64>,
+    /// Linear density [kg/m]; ≥ 0. Half of each dropper's mass is lumped at each clamp.
+    pub density: f64,
+    /// Stiffness when taut; a dropper carries no compression.
+    pub stiffness: DropperStiffness,
+    /// Clamp mass on the messenger (or stitch) wire [kg]; ≥ 0.
+    pub clamp_mass_upper: f64,
+    /// Clamp mass on the contact wire [kg]; ≥ 0.
+    pub clamp_mass_lower: f64,
+}
+
+/// The steady (registration) arm at each support: a lumped mass on the contact wire.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SteadyArmParams {
+    /// Mass lumped at the contact wire [kg]; ≥ 0.
+    pub mass: f64,
+    /// Optional vertical spring to ground [N/m]; > 0 when present. It is installed at the
+    /// equilibrium height, so it carries no static load and acts only in the dynamics.
+    pub stiffness: Option<f64>,
+}
+
+/// Rayleigh damping `C = α M + β K`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RayleighParams {
+    /// Mass-proportional coefficient α [1/s]; ≥ 0.
+    pub alpha: f64,
+    /// Stiffness-proportional coefficient β [s]; ≥ 0.
+    pub beta: f64,
+}
+
+/// Finite-element mesh settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshParams {
+    /// Largest element length [m]; in (0, span length]. Each interval between layout points
+    /// (supports, droppers, stitch clamps) is divided into the fewest equal elements no longer
+    /// than this.
+    pub element_length: f64,
+}
+
+impl Default for MeshParams {
+    fn default() -> Self {
+        Self {
+            element_length: 0.5,
+        }
+    }
+}
+
+/// A stitched (or simple) catenary of equal spans, anchored at both ends with constant tension.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CatenaryParams {
+    /// Preset or user name, for reports.
+    pub name: String,
+    /// Span length (distance between supports) [m]; > 0.
+    pub span_length: f64,
+    /// Number of spans; ≥ 1. Supports sit at `x = k · span_length`, `k = 0..=n_spans`.
+    pub n_spans: usize,
+    /// Height of the messenger above the contact wire at the supports [m]; > 0.
+    pub encumbrance: f64,
+    /// Contact-wire design height at the droppers (before pre-sag) [m]; > 0. It sets the datum
+    /// only: the dynamics do not depend on it.
+    pub contact_height: f64,
+    /// Contact-wire pre-sag at mid-span [m]; ≥ 0 and < encumbrance. The design height at a
+    /// dropper at `ξ` from the support is `contact_height − 4·presag·ξ(L − ξ)/L²`.
+    pub presag: f64,
+    /// Contact wire.
+    pub contact_wire: WireParams,
+    /// Messenger wire.
+    pub messenger_wire: WireParams,
+    /// Stitch wire at every interior support, or `None` for a simple catenary.
+    pub stitch_wire: Option<StitchParams>,
+    /// Dropper layout and properties.
+    pub droppers: DropperParams,
+    /// Steady arms.
+    pub steady_arm: SteadyArmParams,
+    /// Vertical spring of the messenger at the interior supports [N/m] (> 0), or `None` for a
+    /// fixed support. Like the steady-arm spring it is installed at the equilibrium height. The
+    /// wire ends (first and last support) are always held vertically.
+    pub messenger_support_stiffness: Option<f64>,
+    /// Rayleigh damping of the catenary.
+    pub rayleigh: RayleighParams,
+    /// Mesh settings.
+    pub mesh: MeshParams,
+}
+
+fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
+    require_positive(&format!("{path}.density"), w.density)?;
+    require_positive(&format!("{path}.tension"), w.tension)?;
+    require_positive(&format!("{path}.ea"), w.ea)?;
+    require_non_negative(&format!("{path}.ei"), w.ei)
+}
+
+impl CatenaryParams {
+    /// Checks every field; errors name the field as `catenary.<path>`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let l = self.span_length;
+        require_positive("catenary.span_length", l)?;
+        if self.n_spans == 0 {
+            return Err(ConfigError::out_of_range("catenary.n_spans", 0.0, ">= 1"));
+        }
+        require_positive("catenary.encumbrance", self.encumbrance)?;
+        require_positive("catenary.contact_height", self.contact_height)?;
+        require_non_negative("catenary.presag", self.presag)?;
+        if self.presag >= self.encumbrance {
+            return Err(ConfigError::out_of_range(
+                "catenary.presag",
+                self.presag,
+                format!("< encumbrance ({} m)", self.encumbrance),
+            ));
+        }
+        require_wire("catenary.contact_wire", &self.contact_wire)?;
+        require_wire("catenary.messenger_wire", &self.messenger_wire)?;
+        if let Some(s) = &self.stitch_wire {
+            require_wire("catenary.stitch_wire.wire", &s.wire)?;
+            if s.wire.tension >= self.messenger_wire.tension {
+                return Err(ConfigError::out_of_range(
+                    "catenary.stitch_wire.wire.tension",
+                    s.wire.tension,
+                    format!(
+                        "< messenger tension ({} N): the messenger between the stitch clamps carries the difference",
+                        self.messenger_wire.tension
+                    ),
+                ));
+            }
+            require_positive("catenary.stitch_wire.length", s.length)?;
+            if s.length >= l {
+                return Err(ConfigError::out_of_range(
+                    "catenary.stitch_wire.length",
+                    s.length,
+                    format!("< span_length ({l} m)"),
+                ));
+            }
+        }
+        self.validate_droppers()?;
+        require_non_negative("catenary.steady_arm.mass", self.steady_arm.mass)?;
+        if let Some(k) = self.steady_arm.stiffness {
+            require_positive("catenary.steady_arm.stiffness", k)?;
+        }
+        if let Some(k) = self.messenger_support_stiffness {
+            require_positive("catenary.messenger_support_stiffness", k)?;
+        }
+        require_non_negative("catenary.rayleigh.alpha", self.rayleigh.alpha)?;
+        require_non_negative("catenary.rayleigh.beta", self.rayleigh.beta)?;
+        require_positive("catenary.mesh.element_length", self.mesh.element_length)?;
+        if self.mesh.element_length > l {
+            return Err(ConfigError::out_of_range(
+                "catenary.mesh.element_length",
+                self.mesh.element_length,
+                format!("<= span_length ({l} m)"),
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_droppers(&self) -> Result<(), ConfigError> {
+        let d = &self.droppers;
+        let l = self.span_length;
+        if d.positions.is_empty() {
+            return Err(ConfigError::invalid(
+                "catenary.droppers.positions",
+                "a span needs at least one dropper",
+            ));
+        }
+        for (i, &p) in d.positions.iter().enumerate() {
+            let field = format!("catenary.droppers.positions[{i}]");
+            require_finite(&field, p)?;
+            if !(p > 0.0 && p < l) {
+                return Err(ConfigError::out_of_range(
+                    field,
+                    p,
+                    format!("in (0, span_length = {l} m): inside its span"),
+                ));
+            }
+            if i > 0 && p <= d.positions[i - 1] {
+                return Err(ConfigError::invalid(
+                    field,
+                    format!(
+                        "positions must be strictly increasing ({p} m follows {} m)",
+                        d.positions[i - 1]
+                    ),
+                ));
+            }
+            if let Some(s) = &self.stitch_wire {
+                let half = 0.5 * s.length;
+                if (p - half).abs() < 1e-6 || (l - p - half).abs() < 1e-6 {
+                    return Err(ConfigError::invalid(
+                        field,
+                        format!(
+                            "a dropper at {p} m coincides with a stitch-wire clamp ({half} m from a support); move it onto the stitch or the messenger"
+                        ),
+                    ));
+                }
+            }
+        }
+        require_non_negative("catenary.droppers.density", d.density)?;
+        match d.stiffness {
+            DropperStiffness::Spring(k) => {
+                require_positive("catenary.droppers.stiffness.spring", k)?
+            }
+            DropperStiffness::Axial(ea) => {
+                require_positive("catenary.droppers.stiffness.axial", ea)?
+            }
+        }
+        require_non_negative("catenary.droppers.clamp_mass_upper", d.clamp_mass_upper)?;
+        require_non_negative("catenary.droppers.clamp_mass_lower", d.clamp_mass_lower)
+    }
+
+    /// Design height of the contact wire at `xi` from a span's left support [m] (parabolic pre-sag).
+    pub fn design_height(&self, xi: f64) -> f64 {
+        let l = self.span_length;
+        self.contact_height - 4.0 * self.presag * xi * (l - xi) / (l * l)
+    }
+
+    /// Total model length [m].
+    pub fn total_length(&self) -> f64 {
+        self.span_length * self.n_spans as f64
+    }
+}

@@ -3,6 +3,7 @@
 //!
 //! [`build`] goes from [`CatenaryParams`] to a [`Catenary`]: layout → shape-finding (dropper
 //! lengths for the design contact-wire height) → independent 2D truss check → assembly.
+mod assembly;
 pub mod element;
 mod geometry;
 pub mod mesh;
@@ -11,7 +12,9 @@ mod presets;
 pub mod single_wire;
 mod sparse;
 mod statics;
+mod verify;
 
+pub use assembly::{build, Catenary, DropperStatics, StaticReport, MAX_HEIGHT_ERROR};
 pub use mesh::{CatenaryMesh, Dropper, Node, Support, WireElement, WireKind};
 pub use params::{
     CatenaryParams, DropperParams, DropperStiffness, MeshParams, RayleighParams, SteadyArmParams,

@@ -8,8 +8,10 @@
 //! The shape follows MuJoCo: an immutable `Model` built once, a mutable `State`, one `step`.
 #![warn(missing_docs)]
 
+pub mod actuator;
 pub mod catenary;
 pub mod error;
 pub mod pantograph;
+pub mod static_stiffness;
 
 pub use error::ConfigError;

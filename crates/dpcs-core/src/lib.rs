@@ -5,11 +5,33 @@
 //! with penalty contact, implicit time stepping with a reused sparse factorisation, estimators
 //! for randomly missing measurements, EN 50318 metrics and MCAP run logs.
 //!
-//! The shape follows MuJoCo: an immutable `Model` built once, a mutable `State`, one `step`.
+//! The shape follows MuJoCo: an immutable [`Model`] built once from a [`SimConfig`], a mutable
+//! [`State`] and a preallocated [`Workspace`], and one allocation-free [`step`]; [`simulate`]
+//! runs a whole passage and records a [`SimResult`].
 #![warn(missing_docs)]
+// Index loops over several parallel arrays read more clearly in the numerical kernels.
+#![allow(clippy::needless_range_loop)]
 
 pub mod catenary;
+pub mod config;
+pub mod contact;
+pub mod dense;
 pub mod error;
+pub mod integrator;
+pub mod model;
 pub mod pantograph;
+pub mod simulation;
+pub mod sparse;
+pub mod state;
+mod statics;
+pub mod step_error;
 
+pub use config::{
+    ActiveSetSolver, InitialCondition, Integrator, OutputPlan, PantographSetup, Rayleigh, SimConfig,
+};
 pub use error::ConfigError;
+pub use integrator::step;
+pub use model::Model;
+pub use simulation::{simulate, simulate_with, Actuation, PantographTrace, Passive, SimResult};
+pub use state::{ContactPoint, State, Workspace};
+pub use step_error::{Place, StepError};

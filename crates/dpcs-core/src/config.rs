@@ -1,0 +1,180 @@
+//! Simulation settings: what [`crate::Model::build`] compiles.
+//!
+//! Flat structs of public fields with defaults; every field's doc gives its unit, default and
+//! admissible range. Everything is validated by `Model::build`, which names the failing field.
+
+use serde::{Deserialize, Serialize};
+
+use crate::catenary::CatenaryMesh;
+use crate::pantograph::PantographParams;
+
+/// Time integrator (fixed step, implicit).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Integrator {
+    /// Newmark average acceleration (γ = 1/2, β = 1/4): second order, no numerical damping,
+    /// conserves the energy of a linear undamped system.
+    Newmark,
+    /// Hilber–Hughes–Taylor α: second order, damps high frequencies; `alpha` in [−1/3, 0]
+    /// (0 is Newmark average acceleration).
+    Hht {
+        /// HHT parameter; in [−1/3, 0].
+        alpha: f64,
+    },
+}
+
+impl Integrator {
+    /// The HHT α of this integrator (0 for Newmark).
+    pub fn alpha(&self) -> f64 {
+        match *self {
+            Integrator::Newmark => 0.0,
+            Integrator::Hht { alpha } => alpha,
+        }
+    }
+}
+
+/// How the step handles the moving contacts and slack droppers, which change the system matrix
+/// by a few rank-one terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ActiveSetSolver {
+    /// Keep the factor of the matrix with all droppers taut and no contact fixed; correct it
+    /// through a small dense capacitance (Woodbury) system. One multi-column sparse solve per
+    /// step. The default (measured faster, see the `step` bench).
+    LowRank,
+    /// Refactor the full matrix (numeric factorisation, symbolic reused) on every active-set
+    /// iteration of every step. The reference twin of `LowRank`.
+    Refactor,
+}
+
+/// Rayleigh damping of the catenary, `C = α M + β K` (K with all droppers taut).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Rayleigh {
+    /// Mass-proportional coefficient α [1/s]; default 0.0125; ≥ 0.
+    pub alpha: f64,
+    /// Stiffness-proportional coefficient β [s]; default 1e-4; ≥ 0.
+    pub beta: f64,
+}
+
+impl Rayleigh {
+    /// No damping.
+    pub const NONE: Self = Self {
+        alpha: 0.0,
+        beta: 0.0,
+    };
+}
+
+impl Default for Rayleigh {
+    fn default() -> Self {
+        Self {
+            alpha: 0.0125,
+            beta: 1.0e-4,
+        }
+    }
+}
+
+/// One pantograph on the train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PantographSetup {
+    /// Lumped parameters.
+    pub params: PantographParams,
+    /// Position along the track at t = 0 [m]; the train runs towards +x, so the leading
+    /// pantograph has the largest `x0`. Must stay on the contact wire for the whole run.
+    pub x0: f64,
+}
+
+/// What the runner records.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct OutputPlan {
+    /// Record pantograph signals (contact force, stage states) every `decimation` steps;
+    /// default 1; ≥ 1.
+    pub decimation: usize,
+    /// Record support uplift and dropper forces every `field_decimation` steps; default 1; ≥ 1.
+    pub field_decimation: usize,
+    /// Record the uplift at every support; default true.
+    pub supports: bool,
+    /// Record every dropper's force; default false (memory: droppers × samples).
+    pub droppers: bool,
+}
+
+impl Default for OutputPlan {
+    fn default() -> Self {
+        Self {
+            decimation: 1,
+            field_decimation: 1,
+            supports: true,
+            droppers: false,
+        }
+    }
+}
+
+/// Where the run starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InitialCondition {
+    /// Static equilibrium of the catenary and the pantographs in contact at their start
+    /// positions (lift and aerodynamic forces applied, droppers allowed to slacken), at rest.
+    StaticEquilibrium,
+    /// Catenary at its equilibrium without pantograph load, pantographs unloaded, at rest.
+    Undeformed,
+}
+
+/// Everything [`crate::Model::build`] needs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    /// The linearised catenary.
+    pub mesh: CatenaryMesh,
+    /// The pantographs (any number, any spacing).
+    pub pantographs: Vec<PantographSetup>,
+    /// Train speed [km/h]; ≥ 0 and below the contact-wire wave speed.
+    pub speed_kmh: f64,
+    /// Time step [s]; default 1e-3; > 0.
+    pub dt: f64,
+    /// Simulated time [s]; > 0.
+    pub duration: f64,
+    /// Integrator; default HHT α = −0.05.
+    pub integrator: Integrator,
+    /// Penalty contact stiffness [N/m]; default 50 000; > 0.
+    pub contact_stiffness: f64,
+    /// Catenary Rayleigh damping; default α = 0.0125 1/s, β = 1e-4 s.
+    pub rayleigh: Rayleigh,
+    /// Active-set handling; default low-rank.
+    pub solver: ActiveSetSolver,
+    /// Output plan.
+    pub output: OutputPlan,
+    /// Initial condition; default static equilibrium.
+    pub initial: InitialCondition,
+    /// A displacement larger than this [m] counts as divergence; default 5; > 0.
+    pub divergence_limit: f64,
+    /// Active-set iterations per step before the step is accepted as is; default 20; ≥ 1.
+    pub max_active_set_iterations: usize,
+}
+
+impl SimConfig {
+    /// Settings with the defaults above for `mesh`, `pantographs`, `speed_kmh` and `duration`.
+    pub fn new(
+        mesh: CatenaryMesh,
+        pantographs: Vec<PantographSetup>,
+        speed_kmh: f64,
+        duration: f64,
+    ) -> Self {
+        Self {
+            mesh,
+            pantographs,
+            speed_kmh,
+            dt: 1.0e-3,
+            duration,
+            integrator: Integrator::Hht { alpha: -0.05 },
+            contact_stiffness: 50_000.0,
+            rayleigh: Rayleigh::default(),
+            solver: ActiveSetSolver::LowRank,
+            output: OutputPlan::default(),
+            initial: InitialCondition::StaticEquilibrium,
+            divergence_limit: 5.0,
+            max_active_set_iterations: 20,
+        }
+    }
+
+    /// Train speed [m/s].
+    pub fn speed(&self) -> f64 {
+        self.speed_kmh / 3.6
+    }
+}

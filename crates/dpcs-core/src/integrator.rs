@@ -1,0 +1,366 @@
+//! One implicit time step: Newmark average acceleration or HHT-α, with unilateral penalty
+//! contacts and tension-only droppers.
+//!
+//! With `w = 1 + α`, the HHT equation at `t_{n+1}` is
+//! `M a_{n+1} + w (C v_{n+1} + K q_{n+1} + f(q_{n+1})) − α (C v_n + K q_n + f(q_n)) = w F_{n+1} − α F_n`,
+//! where `f` collects the active rank-one terms `φⱼ vⱼ`, `φⱼ = k̃ⱼ vⱼᵀq + hⱼ`:
+//! a closed contact (`k̃ = k_c`, `h = k_c c₀`, φ is the contact force) and a slack dropper
+//! (`k̃ = −k_d`, `h = −P`: it removes the taut dropper's stiffness and pre-tension that `K`
+//! contains). Substituting the Newmark relations gives `A q_{n+1} = b − w Σ_S φⱼ vⱼ` with the
+//! constant `A = a₀M + w a₁C + wK`.
+//!
+//! **Low-rank path** (default): with `z = A⁻¹b` and `Wⱼ = A⁻¹vⱼ` (contacts: solved each step in the
+//! same multi-column solve as `z`; droppers: precomputed), the active terms follow from the small
+//! system `(diag(1/k̃) + w G_SS) φ_S = V_Sᵀ z + h_S/k̃` with `G = VᵀA⁻¹V`, and
+//! `q_{n+1} = z − w Σ_S φⱼ Wⱼ`. Changing the active set costs only this small solve.
+//! **Refactor path**: factorises `A + w Σ_S k̃ⱼ vⱼvⱼᵀ` on every active-set iteration.
+//!
+//! The active set starts from the previous step's and is updated (contact closed iff the
+//! penetration is positive, dropper slack iff its tension would be negative) until it repeats.
+
+use crate::config::ActiveSetSolver;
+use crate::contact::contact_force;
+use crate::dense;
+use crate::model::Model;
+use crate::state::{ContactPoint, State, Workspace};
+use crate::step_error::StepError;
+use faer::dyn_stack::MemStack;
+
+/// Advances `state` by one step of `model.dt()` with `actuator_forces[p]` [N] (upwards on the
+/// last stage of pantograph `p`) applied at the end of the step. Allocation-free.
+///
+/// On error the state is left at the last completed step.
+pub fn step(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+    actuator_forces: &[f64],
+) -> Result<(), StepError> {
+    let np = model.n_pantographs();
+    if actuator_forces.len() != np {
+        return Err(StepError::ActuatorCount {
+            expected: np,
+            got: actuator_forces.len(),
+        });
+    }
+    if let Some((p, &value)) = actuator_forces
+        .iter()
+        .enumerate()
+        .find(|(_, f)| !f.is_finite())
+    {
+        return Err(StepError::ActuatorNotFinite {
+            pantograph: p,
+            value,
+        });
+    }
+    let c = model.coef;
+    let (al, w) = (c.alpha, 1.0 + c.alpha);
+    let t1 = state.time + c.dt;
+    let step_no = state.step + 1;
+    let n = model.n_dof;
+
+    ws.cv.clear();
+    ws.cv_at.clear();
+    for p in 0..np {
+        let x = model.pantograph_x(p, t1);
+        match model.contact_vector(p, x) {
+            Some((v, e, s)) => {
+                ws.cv.push(v);
+                ws.cv_at.push((x, e, s));
+            }
+            None => {
+                return Err(StepError::OffTheWire {
+                    pantograph: p,
+                    x,
+                    time: t1,
+                })
+            }
+        }
+    }
+
+    // b = M p + C q + K r + forces + α f(q_n).
+    for i in 0..n {
+        let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
+        ws.p[i] = c.a0 * u + c.a2 * v + c.a3 * a;
+        ws.qc[i] = w * (c.a1 * u + c.b1 * v + c.b2 * a) + al * v;
+        ws.r[i] = al * u;
+    }
+    model.pattern.sym_matvec3(
+        [
+            (&model.mass, &ws.p),
+            (&model.damping, &ws.qc),
+            (&model.stiffness, &ws.r),
+        ],
+        &mut ws.b,
+    );
+    for p in 0..np {
+        let first = model.panto_first[p];
+        let f = &model.panto_force[p];
+        for (k, fk) in f.iter().enumerate() {
+            ws.b[first + k] += fk;
+        }
+        ws.b[first + f.len() - 1] += w * actuator_forces[p] - al * state.actuator[p];
+    }
+    if al != 0.0 {
+        for p in 0..np {
+            let cp = &state.contacts[p];
+            if cp.force > 0.0 {
+                if let Some((v, _, _)) = model.contact_vector(p, cp.x) {
+                    v.axpy(al * cp.force, &mut ws.b);
+                }
+            }
+        }
+        for (d, &slack) in model.droppers.iter().zip(&state.dropper_slack) {
+            if slack {
+                let phi = -(d.pretension + d.stiffness * d.dot(&state.q));
+                d.axpy(al * phi, &mut ws.b);
+            }
+        }
+    }
+
+    // Initial active set: the previous step's.
+    for p in 0..np {
+        ws.in_set[p] = state.contacts[p].force > 0.0;
+    }
+    for (k, &slack) in state.dropper_slack.iter().enumerate() {
+        ws.in_set[np + k] = slack;
+    }
+    let (iterations, settled) = match model.config.solver {
+        ActiveSetSolver::LowRank => low_rank(model, ws),
+        ActiveSetSolver::Refactor => refactor(model, ws),
+    }
+    .ok_or(StepError::NotPositiveDefinite {
+        step: step_no,
+        time: t1,
+    })?;
+
+    // The new displacement is in ws.p; check it before committing.
+    let limit = model.config.divergence_limit;
+    let mut worst = (0usize, 0.0f64);
+    for (i, &u) in ws.p.iter().enumerate() {
+        if !u.is_finite() {
+            worst = (i, u);
+            break;
+        }
+        if u.abs() > worst.1.abs() {
+            worst = (i, u);
+        }
+    }
+    if !worst.1.is_finite() || worst.1.abs() > limit {
+        return Err(StepError::Diverged {
+            step: step_no,
+            time: t1,
+            place: model.place(worst.0),
+            value: worst.1,
+            limit,
+        });
+    }
+    for i in 0..n {
+        let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
+        let du = ws.p[i] - u;
+        state.qdd[i] = c.a0 * du - c.a2 * v - c.a3 * a;
+        state.qd[i] = c.a1 * du - c.b1 * v - c.b2 * a;
+        state.q[i] = ws.p[i];
+    }
+    let kc = model.config.contact_stiffness;
+    for p in 0..np {
+        let (x, element, s) = ws.cv_at[p];
+        let pen = ws.cv[p].penetration(&state.q);
+        state.contacts[p] = ContactPoint {
+            x,
+            element,
+            s,
+            penetration: pen,
+            force: contact_force(kc, pen),
+        };
+    }
+    for (k, d) in model.droppers.iter().enumerate() {
+        let g = d.dot(&state.q);
+        state.dropper_tension[k] = d.tension(g);
+        state.dropper_slack[k] = d.pretension + d.stiffness * g <= 0.0;
+    }
+    state.actuator.copy_from_slice(actuator_forces);
+    state.time = t1;
+    state.step = step_no;
+    state.active_set_iterations = iterations;
+    if !settled {
+        state.unsettled_steps += 1;
+    }
+    Ok(())
+}
+
+/// `(k̃, h/k̃)` of candidate `i` (contacts first, then droppers).
+#[inline]
+fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
+    let np = ws.cv.len();
+    if i < np {
+        (model.config.contact_stiffness, ws.cv[i].offset)
+    } else {
+        let d = &model.droppers[i - np];
+        (-d.stiffness, d.pretension / d.stiffness)
+    }
+}
+
+/// Updates `ws.in_set` from `ws.g`; returns whether anything changed.
+fn update_set(model: &Model, ws: &mut Workspace) -> bool {
+    let np = ws.cv.len();
+    let mut changed = false;
+    for i in 0..ws.g.len() {
+        let now = if i < np {
+            ws.g[i] + ws.cv[i].offset > 0.0
+        } else {
+            let d = &model.droppers[i - np];
+            d.pretension + d.stiffness * ws.g[i] <= 0.0
+        };
+        changed |= now != ws.in_set[i];
+        ws.in_set[i] = now;
+    }
+    changed
+}
+
+/// `vᵢᵀ A⁻¹ vⱼ` for candidates `i`, `j`.
+#[inline]
+fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
+    let np = ws.cv.len();
+    let nd = model.droppers.len();
+    match (i < np, j < np) {
+        (true, true) => ws.cv[i].dot(ws.rhs.col_as_slice(1 + j)),
+        (false, true) => model.droppers[i - np].dot(ws.rhs.col_as_slice(1 + j)),
+        (true, false) => model.droppers[j - np].dot(ws.rhs.col_as_slice(1 + i)),
+        (false, false) => model.dropper_gram[(i - np) * nd + (j - np)],
+    }
+}
+
+/// Low-rank (Woodbury) active-set solve; writes `q_{n+1}` into `ws.p`. `None` if the small
+/// system is singular.
+fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
+    let np = ws.cv.len();
+    let n = model.n_dof;
+    let w = 1.0 + model.coef.alpha;
+    {
+        let mut rhs = ws.rhs.as_mut();
+        rhs.fill(0.0);
+    }
+    ws.rhs.col_as_slice_mut(0).copy_from_slice(&ws.b);
+    for p in 0..np {
+        let v = ws.cv[p];
+        v.axpy(1.0, ws.rhs.col_as_slice_mut(1 + p));
+    }
+    model
+        .factor
+        .solve_in_place(ws.rhs.as_mut(), MemStack::new(&mut ws.buf));
+    {
+        let z = ws.rhs.col_as_slice(0);
+        for p in 0..np {
+            ws.vz[p] = ws.cv[p].dot(z);
+        }
+        for (k, d) in model.droppers.iter().enumerate() {
+            ws.vz[np + k] = d.dot(z);
+        }
+    }
+    let max_it = model.config.max_active_set_iterations;
+    let mut it = 0;
+    let mut settled = false;
+    while it < max_it {
+        it += 1;
+        ws.set.clear();
+        for i in 0..ws.in_set.len() {
+            if ws.in_set[i] {
+                ws.set.push(i);
+            }
+        }
+        let m = ws.set.len();
+        for a in 0..m {
+            let (kt, hk) = candidate_coefs(model, ws, ws.set[a]);
+            for b in 0..m {
+                ws.cap[a * m + b] = w * gram(model, ws, ws.set[a], ws.set[b]);
+            }
+            ws.cap[a * m + a] += 1.0 / kt;
+            ws.phi[a] = ws.vz[ws.set[a]] + hk;
+        }
+        if !dense::solve_in_place(&mut ws.cap[..m * m], m, &mut ws.phi[..m]) {
+            return None;
+        }
+        for i in 0..ws.g.len() {
+            let mut g = ws.vz[i];
+            for b in 0..m {
+                g -= w * gram(model, ws, i, ws.set[b]) * ws.phi[b];
+            }
+            ws.g[i] = g;
+        }
+        if !update_set(model, ws) {
+            settled = true;
+            break;
+        }
+    }
+    ws.p.copy_from_slice(ws.rhs.col_as_slice(0));
+    for b in 0..ws.set.len() {
+        let j = ws.set[b];
+        let f = w * ws.phi[b];
+        if j < np {
+            let col = ws.rhs.col_as_slice(1 + j);
+            for i in 0..n {
+                ws.p[i] -= f * col[i];
+            }
+        } else {
+            let col = &model.dropper_cols[(j - np) * n..(j - np + 1) * n];
+            for i in 0..n {
+                ws.p[i] -= f * col[i];
+            }
+        }
+    }
+    Some((it, settled))
+}
+
+/// Refactoring active-set solve; writes `q_{n+1}` into `ws.p`. `None` if a factorisation fails.
+fn refactor(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
+    let np = ws.cv.len();
+    let w = 1.0 + model.coef.alpha;
+    let pat = &model.full_pattern;
+    let max_it = model.config.max_active_set_iterations;
+    let mut ent = [(0usize, 0.0f64); 5];
+    let mut it = 0;
+    let mut settled = false;
+    while it < max_it {
+        it += 1;
+        ws.full_values.copy_from_slice(&model.full_effective);
+        ws.p.copy_from_slice(&ws.b);
+        for i in 0..ws.in_set.len() {
+            if !ws.in_set[i] {
+                continue;
+            }
+            let (kt, hk) = candidate_coefs(model, ws, i);
+            if i < np {
+                let v = ws.cv[i];
+                let m = v.entries(&mut ent);
+                pat.add_rank_one(w * kt, &ent[..m], &mut ws.full_values);
+                v.axpy(-w * kt * hk, &mut ws.p);
+            } else {
+                let d = model.droppers[i - np];
+                let (e, m) = d.entries();
+                pat.add_rank_one(w * kt, &e[..m], &mut ws.full_values);
+                d.axpy(-w * kt * hk, &mut ws.p);
+            }
+        }
+        let f = ws.full_factor.as_mut()?;
+        f.refactor(pat, &ws.full_values, MemStack::new(&mut ws.buf))
+            .ok()?;
+        {
+            ws.rhs.col_as_slice_mut(0).copy_from_slice(&ws.p);
+            let col = ws.rhs.as_mut().subcols_mut(0, 1);
+            f.solve_in_place(col, MemStack::new(&mut ws.buf));
+        }
+        ws.p.copy_from_slice(ws.rhs.col_as_slice(0));
+        for i in 0..np {
+            ws.g[i] = ws.cv[i].dot(&ws.p);
+        }
+        for (k, d) in model.droppers.iter().enumerate() {
+            ws.g[np + k] = d.dot(&ws.p);
+        }
+        if !update_set(model, ws) {
+            settled = true;
+            break;
+        }
+    }
+    Some((it, settled))
+}

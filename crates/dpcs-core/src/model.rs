@@ -1,0 +1,621 @@
+//! The compiled, immutable model: DOF layout, assembled matrices, integrator constants, the
+//! factorisation of the effective matrix and the static initial condition.
+//!
+//! Unknowns: `q = [catenary DOFs (mesh numbering) | pantograph 0 stages | pantograph 1 stages …]`,
+//! displacements from the catenary's static equilibrium. The linear part of the system is
+//! `M q̈ + C q̇ + K q = F`, with `K` = wires + all droppers taut + pantograph springs and `C` =
+//! Rayleigh damping of the catenary (`α M + β K`, droppers taut) + pantograph dampers. Contacts
+//! and slack droppers enter as rank-one terms (see [`crate::integrator`]).
+//!
+//! ```
+//! use dpcs_core::catenary::single_wire::SingleWire;
+//! use dpcs_core::{Model, PantographSetup, SimConfig, State, Workspace};
+//! use dpcs_core::pantograph::PantographParams;
+//! let mesh = SingleWire { length: 100.0, n_elements: 200, ei: 195.0, tension: 20e3, density: 1.35 }
+//!     .build().unwrap();
+//! let p = PantographSetup { params: PantographParams::sss400plus(), x0: 20.0 };
+//! let model = Model::build(&SimConfig::new(mesh, vec![p], 200.0, 0.5)).unwrap();
+//! let mut state = State::new(&model);
+//! let mut ws = Workspace::new(&model);
+//! for _ in 0..100 {
+//!     dpcs_core::step(&model, &mut state, &mut ws, &[0.0]).unwrap();
+//! }
+//! assert!(state.contacts[0].force > 0.0);
+//! ```
+
+use crate::catenary::{CatenaryMesh, Dropper};
+use crate::config::{ActiveSetSolver, InitialCondition, Integrator, SimConfig};
+use crate::contact::ContactVector;
+use crate::error::{require_non_negative, require_positive, ConfigError};
+use crate::pantograph::dynamics;
+use crate::sparse::{Cholesky, FactorError, SymPattern};
+use crate::step_error::Place;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::Mat;
+
+/// Newmark/HHT constants for the fixed step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCoefficients {
+    /// HHT α (0 for Newmark).
+    pub alpha: f64,
+    /// Newmark β.
+    pub beta: f64,
+    /// Newmark γ.
+    pub gamma: f64,
+    /// Step [s].
+    pub dt: f64,
+    /// `1/(β dt²)`.
+    pub a0: f64,
+    /// `γ/(β dt)`.
+    pub a1: f64,
+    /// `1/(β dt)`.
+    pub a2: f64,
+    /// `1/(2β) − 1`.
+    pub a3: f64,
+    /// `γ/β − 1`.
+    pub b1: f64,
+    /// `dt (γ/(2β) − 1)`.
+    pub b2: f64,
+}
+
+impl StepCoefficients {
+    /// Constants of `integrator` at step `dt`.
+    pub fn new(integrator: Integrator, dt: f64) -> Self {
+        let alpha = integrator.alpha();
+        let beta = (1.0 - alpha).powi(2) / 4.0;
+        let gamma = 0.5 - alpha;
+        Self {
+            alpha,
+            beta,
+            gamma,
+            dt,
+            a0: 1.0 / (beta * dt * dt),
+            a1: gamma / (beta * dt),
+            a2: 1.0 / (beta * dt),
+            a3: 1.0 / (2.0 * beta) - 1.0,
+            b1: gamma / beta - 1.0,
+            b2: dt * (gamma / (2.0 * beta) - 1.0),
+        }
+    }
+}
+
+/// A dropper in global numbering: `v = e_upper − e_lower`, elongation `g = vᵀq`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DropperVec {
+    pub upper: Option<usize>,
+    pub lower: Option<usize>,
+    pub stiffness: f64,
+    pub pretension: f64,
+}
+
+impl DropperVec {
+    fn from(d: &Dropper) -> Self {
+        Self {
+            upper: d.dof_upper,
+            lower: d.dof_lower,
+            stiffness: d.stiffness,
+            pretension: d.pretension,
+        }
+    }
+
+    #[inline]
+    pub fn dot(&self, x: &[f64]) -> f64 {
+        self.upper.map_or(0.0, |u| x[u]) - self.lower.map_or(0.0, |l| x[l])
+    }
+
+    #[inline]
+    pub fn axpy(&self, a: f64, x: &mut [f64]) {
+        if let Some(u) = self.upper {
+            x[u] += a;
+        }
+        if let Some(l) = self.lower {
+            x[l] -= a;
+        }
+    }
+
+    pub fn entries(&self) -> ([(usize, f64); 2], usize) {
+        let mut e = [(0, 0.0); 2];
+        let mut n = 0;
+        if let Some(u) = self.upper {
+            e[n] = (u, 1.0);
+            n += 1;
+        }
+        if let Some(l) = self.lower {
+            e[n] = (l, -1.0);
+            n += 1;
+        }
+        (e, n)
+    }
+
+    /// Tension at elongation `g` (0 when slack).
+    #[inline]
+    pub fn tension(&self, g: f64) -> f64 {
+        (self.pretension + self.stiffness * g).max(0.0)
+    }
+}
+
+/// The compiled model (immutable; build once, step many times).
+#[derive(Debug)]
+pub struct Model {
+    pub(crate) config: SimConfig,
+    pub(crate) n_cat: usize,
+    pub(crate) n_dof: usize,
+    pub(crate) speed: f64,
+    pub(crate) n_steps: u64,
+    pub(crate) coef: StepCoefficients,
+    pub(crate) panto_first: Vec<usize>,
+    pub(crate) panto_force: Vec<Vec<f64>>,
+    pub(crate) panto_ref_z: Vec<f64>,
+    pub(crate) contact_z: Vec<[f64; 2]>,
+    pub(crate) droppers: Vec<DropperVec>,
+    pub(crate) dof_place: Vec<Place>,
+    /// Base pattern (no contact couplings) and its matrices.
+    pub(crate) pattern: SymPattern,
+    pub(crate) mass: Vec<f64>,
+    pub(crate) damping: Vec<f64>,
+    pub(crate) stiffness: Vec<f64>,
+    /// Factor of the effective matrix (all droppers taut, no contact).
+    pub(crate) factor: Cholesky,
+    /// `A⁻¹ v_d` of every dropper, column-major `n_dof × n_droppers` (low-rank solver only).
+    pub(crate) dropper_cols: Vec<f64>,
+    /// `v_dᵀ A⁻¹ v_e` of every dropper pair, row-major (low-rank solver only).
+    pub(crate) dropper_gram: Vec<f64>,
+    /// Pattern with every head–contact-wire coupling (refactor path, statics).
+    pub(crate) full_pattern: SymPattern,
+    /// Effective matrix on `full_pattern`.
+    pub(crate) full_effective: Vec<f64>,
+    /// Static initial displacement.
+    pub(crate) initial_q: Vec<f64>,
+}
+
+fn place_of_dofs(
+    mesh: &CatenaryMesh,
+    n_dof: usize,
+    panto_first: &[usize],
+    stages: &[usize],
+) -> Vec<Place> {
+    let mut places = vec![
+        Place::Pantograph {
+            index: usize::MAX,
+            stage: usize::MAX
+        };
+        n_dof
+    ];
+    for n in &mesh.nodes {
+        if let Some(d) = n.dof_w {
+            places[d] = Place::Catenary {
+                dof: d,
+                x: n.x,
+                wire: n.wire,
+                rotation: false,
+            };
+        }
+        if let Some(d) = n.dof_theta {
+            places[d] = Place::Catenary {
+                dof: d,
+                x: n.x,
+                wire: n.wire,
+                rotation: true,
+            };
+        }
+    }
+    for (p, (&first, &ns)) in panto_first.iter().zip(stages).enumerate() {
+        for s in 0..ns {
+            places[first + s] = Place::Pantograph { index: p, stage: s };
+        }
+    }
+    places
+}
+
+/// Equilibrium height of each contact-wire element's ends, from the mesh nodes.
+fn contact_heights(mesh: &CatenaryMesh) -> Result<Vec<[f64; 2]>, ConfigError> {
+    let mut nodes: Vec<(f64, f64)> = mesh
+        .nodes
+        .iter()
+        .filter(|n| n.wire == crate::catenary::WireKind::Contact)
+        .map(|n| (n.x, n.z))
+        .collect();
+    nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let height = |x: f64| -> Option<f64> {
+        let i = nodes.partition_point(|n| n.0 < x - 1e-9);
+        nodes
+            .get(i)
+            .filter(|n| (n.0 - x).abs() <= 1e-6)
+            .map(|n| n.1)
+    };
+    mesh.contact_wire
+        .iter()
+        .enumerate()
+        .map(|(i, e)| match (height(e.x0), height(e.x0 + e.length)) {
+            (Some(a), Some(b)) => Ok([a, b]),
+            _ => Err(ConfigError::invalid(
+                format!("mesh.contact_wire[{i}]"),
+                "no contact-wire node at the element's ends",
+            )),
+        })
+        .collect()
+}
+
+fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
+    let mesh = &cfg.mesh;
+    if mesh.contact_wire.is_empty() {
+        return Err(ConfigError::invalid(
+            "mesh.contact_wire",
+            "no contact-wire elements",
+        ));
+    }
+    require_positive("mesh.contact_tension", mesh.contact_tension)?;
+    require_positive("mesh.contact_density", mesh.contact_density)?;
+    require_positive("dt", cfg.dt)?;
+    require_positive("duration", cfg.duration)?;
+    require_non_negative("speed_kmh", cfg.speed_kmh)?;
+    let c = mesh.wave_speed();
+    if cfg.speed() >= c {
+        return Err(ConfigError::out_of_range(
+            "speed_kmh",
+            cfg.speed_kmh,
+            format!("< {:.1} (contact-wire wave speed √(T/ρ))", c * 3.6),
+        ));
+    }
+    require_positive("contact_stiffness", cfg.contact_stiffness)?;
+    require_non_negative("rayleigh.alpha", cfg.rayleigh.alpha)?;
+    require_non_negative("rayleigh.beta", cfg.rayleigh.beta)?;
+    require_positive("divergence_limit", cfg.divergence_limit)?;
+    if let Integrator::Hht { alpha } = cfg.integrator {
+        if !(alpha.is_finite() && (-1.0 / 3.0..=0.0).contains(&alpha)) {
+            return Err(ConfigError::out_of_range(
+                "integrator.alpha",
+                alpha,
+                "in [-1/3, 0]",
+            ));
+        }
+    }
+    if cfg.output.decimation == 0 {
+        return Err(ConfigError::out_of_range("output.decimation", 0.0, ">= 1"));
+    }
+    if cfg.output.field_decimation == 0 {
+        return Err(ConfigError::out_of_range(
+            "output.field_decimation",
+            0.0,
+            ">= 1",
+        ));
+    }
+    if cfg.max_active_set_iterations == 0 {
+        return Err(ConfigError::out_of_range(
+            "max_active_set_iterations",
+            0.0,
+            ">= 1",
+        ));
+    }
+    let (a, b) = mesh.contact_range();
+    let travel = cfg.speed() * cfg.duration;
+    for (i, p) in cfg.pantographs.iter().enumerate() {
+        p.params.validate(&format!("pantographs[{i}].params"))?;
+        let field = format!("pantographs[{i}].x0");
+        if !p.x0.is_finite() || p.x0 < a || p.x0 > b {
+            return Err(ConfigError::out_of_range(
+                field,
+                p.x0,
+                format!("on the contact wire, in [{a}, {b}] m"),
+            ));
+        }
+        if p.x0 + travel > b {
+            return Err(ConfigError::out_of_range(
+                field,
+                p.x0,
+                format!(
+                    "<= {:.3} m so that it stays on the wire for {} s at {} km/h",
+                    b - travel,
+                    cfg.duration,
+                    cfg.speed_kmh
+                ),
+            ));
+        }
+    }
+    for (i, d) in mesh.droppers.iter().enumerate() {
+        require_positive(&format!("mesh.droppers[{i}].stiffness"), d.stiffness)?;
+        require_non_negative(&format!("mesh.droppers[{i}].pretension"), d.pretension)?;
+        for (name, dof) in [("dof_upper", d.dof_upper), ("dof_lower", d.dof_lower)] {
+            if dof.is_some_and(|k| k >= mesh.n_dof) {
+                return Err(ConfigError::invalid(
+                    format!("mesh.droppers[{i}].{name}"),
+                    format!("DOF beyond the mesh's {} DOFs", mesh.n_dof),
+                ));
+            }
+        }
+    }
+    for (name, t) in [
+        ("mesh.mass", &mesh.mass),
+        ("mesh.stiffness_linear", &mesh.stiffness_linear),
+    ] {
+        if let Some(k) = t
+            .iter()
+            .position(|&(r, c, v)| r >= mesh.n_dof || c >= mesh.n_dof || !v.is_finite())
+        {
+            return Err(ConfigError::invalid(
+                format!("{name}[{k}]"),
+                "index beyond n_dof or non-finite value",
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn not_pd(field: &str) -> ConfigError {
+    ConfigError::invalid(
+        field,
+        "matrix is not positive definite (is every wire held, every mass positive?)",
+    )
+}
+
+impl Model {
+    /// Validates `config`, assembles the matrices, factorises the effective matrix (symbolic
+    /// analysis once), precomputes the low-rank dropper data and finds the static initial state.
+    pub fn build(config: &SimConfig) -> Result<Model, ConfigError> {
+        validate(config)?;
+        let cfg = config.clone();
+        let mesh = &cfg.mesh;
+        let n_cat = mesh.n_dof;
+        let mut panto_first = Vec::with_capacity(cfg.pantographs.len());
+        let mut n_dof = n_cat;
+        for p in &cfg.pantographs {
+            panto_first.push(n_dof);
+            n_dof += p.params.n_stages();
+        }
+        let stages: Vec<usize> = cfg
+            .pantographs
+            .iter()
+            .map(|p| p.params.n_stages())
+            .collect();
+        let droppers: Vec<DropperVec> = mesh.droppers.iter().map(DropperVec::from).collect();
+
+        // Triplets of the catenary (with taut droppers) and the pantographs.
+        let mut k_cat: Vec<(usize, usize, f64)> = mesh.stiffness_linear.clone();
+        for d in &droppers {
+            let (e, n) = d.entries();
+            for &(i, a) in &e[..n] {
+                for &(j, b) in &e[..n] {
+                    k_cat.push((i, j, d.stiffness * a * b));
+                }
+            }
+        }
+        let mut m_all = mesh.mass.clone();
+        let mut k_p = Vec::new();
+        let mut c_p = Vec::new();
+        for (p, &first) in cfg.pantographs.iter().zip(&panto_first) {
+            dynamics::mass_triplets(&p.params, first, &mut m_all);
+            dynamics::stiffness_triplets(&p.params, first, &mut k_p);
+            dynamics::damping_triplets(&p.params, first, &mut c_p);
+        }
+        let base_entries = || {
+            m_all
+                .iter()
+                .chain(&k_cat)
+                .chain(&k_p)
+                .chain(&c_p)
+                .map(|&(r, c, _)| (r, c))
+        };
+        let pattern = SymPattern::from_entries(n_dof, base_entries());
+        let mut contact_entries = Vec::new();
+        for &first in &panto_first {
+            for e in &mesh.contact_wire {
+                let ds: Vec<usize> = e.dofs.iter().flatten().copied().collect();
+                for &a in &ds {
+                    contact_entries.push((first, a));
+                    for &b in &ds {
+                        contact_entries.push((a, b));
+                    }
+                }
+            }
+        }
+        let full_pattern =
+            SymPattern::from_entries(n_dof, base_entries().chain(contact_entries.iter().copied()));
+
+        let coef = StepCoefficients::new(cfg.integrator, cfg.dt);
+        let assemble = |pat: &SymPattern| {
+            let nnz = pat.nnz();
+            let (mut m, mut c, mut k) = (vec![0.0; nnz], vec![0.0; nnz], vec![0.0; nnz]);
+            pat.scatter(&m_all, 1.0, &mut m);
+            pat.scatter(&k_cat, 1.0, &mut k);
+            pat.scatter(&k_p, 1.0, &mut k);
+            // Rayleigh on the catenary only: α M_cat + β K_cat.
+            pat.scatter(&mesh.mass, cfg.rayleigh.alpha, &mut c);
+            pat.scatter(&k_cat, cfg.rayleigh.beta, &mut c);
+            pat.scatter(&c_p, 1.0, &mut c);
+            let w = 1.0 + coef.alpha;
+            let eff: Vec<f64> = (0..nnz)
+                .map(|i| coef.a0 * m[i] + w * coef.a1 * c[i] + w * k[i])
+                .collect();
+            (m, c, k, eff)
+        };
+        let (mass, damping, stiffness, effective) = assemble(&pattern);
+        // `effective` is only needed for the first factorisation.
+        let (_, _, full_stiffness, full_effective) = assemble(&full_pattern);
+        let factor = Cholesky::new(&pattern, &effective).map_err(|e| match e {
+            FactorError::Symbolic => {
+                ConfigError::invalid("mesh", "symbolic factorisation failed (size)")
+            }
+            FactorError::NotPositiveDefinite => not_pd("mesh"),
+        })?;
+
+        // Low-rank data: A⁻¹ v_d for every dropper and the dropper Gram matrix.
+        let nd = droppers.len();
+        let (mut dropper_cols, mut dropper_gram) = (Vec::new(), Vec::new());
+        if cfg.solver == ActiveSetSolver::LowRank && nd > 0 {
+            let mut w = Mat::<f64>::zeros(n_dof, nd);
+            for (j, d) in droppers.iter().enumerate() {
+                d.axpy(1.0, w.col_as_slice_mut(j));
+            }
+            let mut buf = MemBuffer::new(factor.solve_scratch(nd));
+            factor.solve_in_place(w.as_mut(), MemStack::new(&mut buf));
+            dropper_gram = vec![0.0; nd * nd];
+            for i in 0..nd {
+                for j in 0..nd {
+                    dropper_gram[i * nd + j] = droppers[i].dot(w.col_as_slice(j));
+                }
+            }
+            dropper_cols = Vec::with_capacity(n_dof * nd);
+            for j in 0..nd {
+                dropper_cols.extend_from_slice(w.col_as_slice(j));
+            }
+        }
+
+        let mut model = Model {
+            n_cat,
+            n_dof,
+            speed: cfg.speed(),
+            n_steps: (cfg.duration / cfg.dt).round().max(1.0) as u64,
+            coef,
+            panto_force: cfg
+                .pantographs
+                .iter()
+                .map(|p| dynamics::constant_forces(&p.params, cfg.speed_kmh))
+                .collect(),
+            panto_ref_z: Vec::new(),
+            contact_z: contact_heights(mesh)?,
+            dof_place: place_of_dofs(mesh, n_dof, &panto_first, &stages),
+            panto_first,
+            droppers,
+            pattern,
+            mass,
+            damping,
+            stiffness,
+            factor,
+            dropper_cols,
+            dropper_gram,
+            full_pattern,
+            full_effective,
+            initial_q: vec![0.0; n_dof],
+            config: cfg,
+        };
+        model.panto_ref_z = (0..model.n_pantographs())
+            .map(|p| {
+                let x0 = model.config.pantographs[p].x0;
+                let (e, s) = model.locate_checked(x0);
+                let z = model.contact_z[e];
+                let r = s / model.config.mesh.contact_wire[e].length;
+                z[0] + r * (z[1] - z[0])
+            })
+            .collect();
+        if model.config.initial == InitialCondition::StaticEquilibrium && model.n_pantographs() > 0
+        {
+            model.initial_q = crate::statics::static_equilibrium(&model, &full_stiffness)?;
+        }
+        Ok(model)
+    }
+
+    /// The configuration this model was built from.
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// The catenary mesh.
+    pub fn mesh(&self) -> &CatenaryMesh {
+        &self.config.mesh
+    }
+
+    /// Total number of DOFs (catenary + pantograph stages).
+    pub fn n_dof(&self) -> usize {
+        self.n_dof
+    }
+
+    /// Number of catenary DOFs (the first `n_catenary_dof()` entries of `q`).
+    pub fn n_catenary_dof(&self) -> usize {
+        self.n_cat
+    }
+
+    /// Number of pantographs.
+    pub fn n_pantographs(&self) -> usize {
+        self.panto_first.len()
+    }
+
+    /// Global DOF of stage `stage` of pantograph `p` (0 = head).
+    pub fn pantograph_dof(&self, p: usize, stage: usize) -> usize {
+        self.panto_first[p] + stage
+    }
+
+    /// Train speed [m/s].
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.coef.dt
+    }
+
+    /// Number of steps of the configured duration.
+    pub fn n_steps(&self) -> u64 {
+        self.n_steps
+    }
+
+    /// Integrator constants.
+    pub fn coefficients(&self) -> &StepCoefficients {
+        &self.coef
+    }
+
+    /// Position of pantograph `p` at time `t` [m].
+    pub fn pantograph_x(&self, p: usize, t: f64) -> f64 {
+        self.config.pantographs[p].x0 + self.speed * t
+    }
+
+    /// What DOF `dof` is (for messages).
+    pub fn place(&self, dof: usize) -> Place {
+        self.dof_place[dof]
+    }
+
+    /// Stored non-zeros of the effective matrix (lower triangle) and of its Cholesky factor.
+    pub fn matrix_nnz(&self) -> (usize, usize) {
+        (self.pattern.nnz(), self.factor.factor_nnz())
+    }
+
+    /// Initial displacement of the configured initial condition.
+    pub fn initial_displacement(&self) -> &[f64] {
+        &self.initial_q
+    }
+
+    /// Contact vector of pantograph `p` at `x`, or `None` off the wire.
+    pub(crate) fn contact_vector(&self, p: usize, x: f64) -> Option<(ContactVector, usize, f64)> {
+        let (e, s) = self.config.mesh.locate(x)?;
+        let el = &self.config.mesh.contact_wire[e];
+        Some((
+            ContactVector::new(
+                self.panto_first[p],
+                el,
+                s,
+                self.contact_z[e],
+                self.panto_ref_z[p],
+            ),
+            e,
+            s,
+        ))
+    }
+
+    fn locate_checked(&self, x: f64) -> (usize, f64) {
+        // Positions were validated to lie on the wire.
+        self.config.mesh.locate(x).unwrap_or((0, 0.0))
+    }
+
+    /// Energy `½ q̇ᵀ M q̇ + ½ qᵀ K q` of the linear part (droppers taut, no contact) [J]; for
+    /// conservation checks.
+    pub fn linear_energy(&self, q: &[f64], qd: &[f64], scratch: &mut [f64]) -> f64 {
+        self.pattern.sym_matvec(&self.mass, qd, scratch);
+        let kin: f64 = qd.iter().zip(scratch.iter()).map(|(a, b)| a * b).sum();
+        self.pattern.sym_matvec(&self.stiffness, q, scratch);
+        let pot: f64 = q.iter().zip(scratch.iter()).map(|(a, b)| a * b).sum();
+        0.5 * (kin + pot)
+    }
+
+    /// One sparse forward/backward solve with the effective matrix, in place (the physical floor
+    /// of one step; for benchmarks).
+    pub fn solve_effective_in_place(&self, rhs: &mut [f64], buf: &mut MemBuffer) {
+        let n = rhs.len();
+        let m = faer::MatMut::from_column_major_slice_mut(rhs, n, 1);
+        self.factor.solve_in_place(m, MemStack::new(buf));
+    }
+
+    /// Scratch buffer for [`Model::solve_effective_in_place`].
+    pub fn solve_buffer(&self) -> MemBuffer {
+        MemBuffer::new(self.factor.solve_scratch(1))
+    }
+}

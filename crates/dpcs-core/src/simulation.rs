@@ -1,0 +1,187 @@
+//! The runner: steps a model through its configured duration, asks an [`Actuation`] for the
+//! actuator forces before each step, and records decimated outputs.
+//!
+//! ```
+//! use dpcs_core::catenary::single_wire::SingleWire;
+//! use dpcs_core::pantograph::PantographParams;
+//! use dpcs_core::{simulate_with, Model, PantographSetup, SimConfig, State};
+//! let mesh = SingleWire { length: 60.0, n_elements: 120, ei: 195.0, tension: 20e3, density: 1.35 }
+//!     .build().unwrap();
+//! let p = PantographSetup { params: PantographParams::sss400plus(), x0: 10.0 };
+//! let model = Model::build(&SimConfig::new(mesh, vec![p], 150.0, 0.2)).unwrap();
+//! // A constant 10 N extra push from the actuator, through a closure.
+//! let mut push = |_: &Model, _: &State, u: &mut [f64]| u[0] = 10.0;
+//! let res = simulate_with(&model, &mut push).unwrap();
+//! assert_eq!(res.pantographs[0].contact_force.len(), res.time.len());
+//! ```
+
+use crate::integrator::step;
+use crate::model::Model;
+use crate::state::{State, Workspace};
+use crate::step_error::StepError;
+
+/// Source of the actuator forces (a controller plugs in here).
+pub trait Actuation {
+    /// Writes into `forces[p]` the actuator force [N] (upwards on the last stage) of pantograph
+    /// `p` for the step from `state.time` to `state.time + model.dt()`. Called before every
+    /// step; a controller with a slower rate holds its output between updates.
+    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]);
+}
+
+/// No actuation: the passive pantographs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Passive;
+
+impl Actuation for Passive {
+    fn actuate(&mut self, _: &Model, _: &State, forces: &mut [f64]) {
+        forces.fill(0.0);
+    }
+}
+
+impl<F: FnMut(&Model, &State, &mut [f64])> Actuation for F {
+    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+        self(model, state, forces)
+    }
+}
+
+/// Recorded signals of one pantograph (sampled every `output.decimation` steps).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PantographTrace {
+    /// Position along the track [m].
+    pub x: Vec<f64>,
+    /// Contact force [N].
+    pub contact_force: Vec<f64>,
+    /// Actuator force applied [N].
+    pub actuator: Vec<f64>,
+    /// Stage displacements [m]: `displacement[stage][sample]`.
+    pub displacement: Vec<Vec<f64>>,
+    /// Stage velocities [m/s]: `velocity[stage][sample]`.
+    pub velocity: Vec<Vec<f64>>,
+}
+
+/// The outputs of a run.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SimResult {
+    /// Sample times of the pantograph signals [s].
+    pub time: Vec<f64>,
+    /// One trace per pantograph.
+    pub pantographs: Vec<PantographTrace>,
+    /// Sample times of the field signals (supports, droppers) [s].
+    pub field_time: Vec<f64>,
+    /// Support positions [m].
+    pub support_x: Vec<f64>,
+    /// Contact-wire uplift at each support [m]: `support_uplift[support][sample]` (empty if not
+    /// recorded).
+    pub support_uplift: Vec<Vec<f64>>,
+    /// Dropper forces [N]: `dropper_force[dropper][sample]` (empty if not recorded).
+    pub dropper_force: Vec<Vec<f64>>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Steps whose active set did not settle (accepted as is).
+    pub unsettled_steps: u64,
+    /// Wall-clock time of the stepping loop [s].
+    pub wall_s: f64,
+}
+
+impl SimResult {
+    fn new(model: &Model) -> Self {
+        let plan = model.config.output;
+        let n = model.n_steps as usize;
+        let ns = n / plan.decimation + 2;
+        let nf = n / plan.field_decimation + 2;
+        let mesh = model.mesh();
+        SimResult {
+            time: Vec::with_capacity(ns),
+            pantographs: model
+                .config
+                .pantographs
+                .iter()
+                .map(|p| {
+                    let k = p.params.n_stages();
+                    PantographTrace {
+                        x: Vec::with_capacity(ns),
+                        contact_force: Vec::with_capacity(ns),
+                        actuator: Vec::with_capacity(ns),
+                        displacement: vec![Vec::with_capacity(ns); k],
+                        velocity: vec![Vec::with_capacity(ns); k],
+                    }
+                })
+                .collect(),
+            field_time: Vec::with_capacity(nf),
+            support_x: mesh.supports.iter().map(|s| s.x).collect(),
+            support_uplift: if plan.supports {
+                vec![Vec::with_capacity(nf); mesh.supports.len()]
+            } else {
+                Vec::new()
+            },
+            dropper_force: if plan.droppers {
+                vec![Vec::with_capacity(nf); mesh.droppers.len()]
+            } else {
+                Vec::new()
+            },
+            ..Default::default()
+        }
+    }
+
+    fn record(&mut self, model: &Model, state: &State) {
+        let plan = model.config.output;
+        if state.step.is_multiple_of(plan.decimation as u64) {
+            self.time.push(state.time);
+            for (p, tr) in self.pantographs.iter_mut().enumerate() {
+                tr.x.push(state.contacts[p].x);
+                tr.contact_force.push(state.contacts[p].force);
+                tr.actuator.push(state.actuator[p]);
+                for (k, (d, v)) in tr.displacement.iter_mut().zip(&mut tr.velocity).enumerate() {
+                    let dof = model.pantograph_dof(p, k);
+                    d.push(state.q[dof]);
+                    v.push(state.qd[dof]);
+                }
+            }
+        }
+        if state.step.is_multiple_of(plan.field_decimation as u64) {
+            self.field_time.push(state.time);
+            for (s, u) in model.mesh().supports.iter().zip(&mut self.support_uplift) {
+                u.push(s.dof_contact.map_or(0.0, |d| state.q[d]));
+            }
+            for (f, t) in self.dropper_force.iter_mut().zip(&state.dropper_tension) {
+                f.push(*t);
+            }
+        }
+    }
+}
+
+/// Runs the passive pantographs from the configured initial condition for the configured
+/// duration.
+pub fn simulate(model: &Model) -> Result<SimResult, StepError> {
+    simulate_with(model, &mut Passive)
+}
+
+/// Runs from the configured initial condition for the configured duration, with actuator
+/// forces from `actuation`.
+pub fn simulate_with(model: &Model, actuation: &mut dyn Actuation) -> Result<SimResult, StepError> {
+    let mut state = State::new(model);
+    let mut ws = Workspace::new(model);
+    simulate_from(model, &mut state, &mut ws, actuation)
+}
+
+/// Runs `model.n_steps() − state.step` steps from `state`, recording as it goes.
+pub fn simulate_from(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+    actuation: &mut dyn Actuation,
+) -> Result<SimResult, StepError> {
+    let mut res = SimResult::new(model);
+    let mut forces = vec![0.0; model.n_pantographs()];
+    res.record(model, state);
+    let start = std::time::Instant::now();
+    while state.step < model.n_steps {
+        actuation.actuate(model, state, &mut forces);
+        step(model, state, ws, &forces)?;
+        res.record(model, state);
+    }
+    res.wall_s = start.elapsed().as_secs_f64();
+    res.steps = state.step;
+    res.unsettled_steps = state.unsettled_steps;
+    Ok(res)
+}

@@ -1,0 +1,273 @@
+//! The mutable simulation state and the preallocated step workspace.
+//!
+//! `State` is laid out in pipeline order: time, then the main unknowns (`q`, `q̇`, `q̈`, each of
+//! length `model.n_dof()`), then the quantities derived from them at the same time (contact
+//! points, dropper tensions), then diagnostics. `Workspace` holds every buffer `step` needs, so
+//! the step loop allocates nothing.
+
+use crate::config::ActiveSetSolver;
+use crate::contact::{contact_force, ContactVector};
+use crate::error::ConfigError;
+use crate::model::Model;
+use crate::sparse::Cholesky;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::Mat;
+
+/// The contact point of one pantograph at the state's time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactPoint {
+    /// Position along the track [m].
+    pub x: f64,
+    /// Contact-wire element index and local coordinate in it [m].
+    pub element: usize,
+    /// Local coordinate in the element [m].
+    pub s: f64,
+    /// Penetration head − wire [m] (> 0 in contact).
+    pub penetration: f64,
+    /// Contact force [N] (≥ 0).
+    pub force: f64,
+}
+
+/// Mutable state of a run.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Time [s].
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Displacements from the catenary's equilibrium (catenary DOFs, then pantograph stages)
+    /// [m, rad]; length `n_dof`.
+    pub q: Vec<f64>,
+    /// Velocities; length `n_dof`.
+    pub qd: Vec<f64>,
+    /// Accelerations; length `n_dof`.
+    pub qdd: Vec<f64>,
+    /// Actuator force applied in the last step, per pantograph [N] (upwards on the last stage);
+    /// length `n_pantographs`.
+    pub actuator: Vec<f64>,
+    /// Contact point per pantograph; length `n_pantographs`.
+    pub contacts: Vec<ContactPoint>,
+    /// Dropper tension [N] (0 when slack); length `n_droppers`.
+    pub dropper_tension: Vec<f64>,
+    /// Whether each dropper is slack; length `n_droppers`.
+    pub dropper_slack: Vec<bool>,
+    /// Active-set iterations of the last step.
+    pub active_set_iterations: usize,
+    /// Steps whose active set did not settle within the iteration limit (accepted as is).
+    pub unsettled_steps: u64,
+}
+
+impl State {
+    /// The configured initial condition (static equilibrium or undeformed), at rest.
+    pub fn new(model: &Model) -> State {
+        let n = model.n_dof;
+        let q = model.initial_q.clone();
+        let mut qdd = vec![0.0; n];
+        let mut s = Self::empty(model, q);
+        // Unbalanced pantograph forces (only for an undeformed start): M is block diagonal
+        // and the catenary is in equilibrium, so only the stages accelerate.
+        if model.config.initial == crate::config::InitialCondition::Undeformed {
+            for (p, f) in model.panto_force.iter().enumerate() {
+                for (k, fk) in f.iter().enumerate() {
+                    let stage = &model.config.pantographs[p].params.stages[k];
+                    qdd[model.panto_first[p] + k] = fk / stage.mass;
+                }
+            }
+        }
+        s.qdd = qdd;
+        s
+    }
+
+    /// A state with the given displacement and velocity at t = 0 and the consistent
+    /// acceleration `M⁻¹ (F − C q̇ − K q − f_nl(q))` (factorises `M`: set-up cost, not per step).
+    pub fn with_displacement(model: &Model, q: &[f64], qd: &[f64]) -> Result<State, ConfigError> {
+        let n = model.n_dof;
+        if q.len() != n || qd.len() != n {
+            return Err(ConfigError::invalid(
+                "q",
+                format!(
+                    "q and qd need {n} entries, got {} and {}",
+                    q.len(),
+                    qd.len()
+                ),
+            ));
+        }
+        let mut s = Self::empty(model, q.to_vec());
+        s.qd.copy_from_slice(qd);
+        let mut f = vec![0.0; n];
+        let mut tmp = vec![0.0; n];
+        let zero = vec![0.0; n];
+        model.pattern.sym_matvec3(
+            [
+                (&model.damping, qd),
+                (&model.stiffness, q),
+                (&model.mass, &zero),
+            ],
+            &mut tmp,
+        );
+        for (fi, t) in f.iter_mut().zip(&tmp) {
+            *fi = -t;
+        }
+        for (p, fp) in model.panto_force.iter().enumerate() {
+            for (k, fk) in fp.iter().enumerate() {
+                f[model.panto_first[p] + k] += fk;
+            }
+        }
+        for p in 0..model.n_pantographs() {
+            if let Some((v, _, _)) = model.contact_vector(p, s.contacts[p].x) {
+                v.axpy(-s.contacts[p].force, &mut f);
+            }
+        }
+        for (d, slack) in model.droppers.iter().zip(&s.dropper_slack) {
+            if *slack {
+                d.axpy(d.pretension + d.stiffness * d.dot(q), &mut f);
+            }
+        }
+        let mf = Cholesky::new(&model.pattern, &model.mass).map_err(|_| {
+            ConfigError::invalid("mesh.mass", "mass matrix is not positive definite")
+        })?;
+        let mut rhs = Mat::<f64>::zeros(n, 1);
+        rhs.col_as_slice_mut(0).copy_from_slice(&f);
+        let mut buf = MemBuffer::new(mf.solve_scratch(1));
+        mf.solve_in_place(rhs.as_mut(), MemStack::new(&mut buf));
+        s.qdd.copy_from_slice(rhs.col_as_slice(0));
+        Ok(s)
+    }
+
+    fn empty(model: &Model, q: Vec<f64>) -> State {
+        let n = model.n_dof;
+        let np = model.n_pantographs();
+        let kc = model.config.contact_stiffness;
+        let contacts = (0..np)
+            .map(|p| {
+                let x = model.pantograph_x(p, 0.0);
+                match model.contact_vector(p, x) {
+                    Some((v, element, s)) => {
+                        let pen = v.penetration(&q);
+                        ContactPoint {
+                            x,
+                            element,
+                            s,
+                            penetration: pen,
+                            force: contact_force(kc, pen),
+                        }
+                    }
+                    None => ContactPoint {
+                        x,
+                        element: 0,
+                        s: 0.0,
+                        penetration: f64::NEG_INFINITY,
+                        force: 0.0,
+                    },
+                }
+            })
+            .collect();
+        let dropper_tension: Vec<f64> = model
+            .droppers
+            .iter()
+            .map(|d| d.tension(d.dot(&q)))
+            .collect();
+        let dropper_slack = model
+            .droppers
+            .iter()
+            .map(|d| d.pretension + d.stiffness * d.dot(&q) <= 0.0)
+            .collect();
+        State {
+            time: 0.0,
+            step: 0,
+            qd: vec![0.0; n],
+            qdd: vec![0.0; n],
+            q,
+            actuator: vec![0.0; np],
+            contacts,
+            dropper_tension,
+            dropper_slack,
+            active_set_iterations: 0,
+            unsettled_steps: 0,
+        }
+    }
+
+    /// Displacement of stage `stage` of pantograph `p` [m].
+    pub fn stage_displacement(&self, model: &Model, p: usize, stage: usize) -> f64 {
+        self.q[model.pantograph_dof(p, stage)]
+    }
+
+    /// Velocity of stage `stage` of pantograph `p` [m/s].
+    pub fn stage_velocity(&self, model: &Model, p: usize, stage: usize) -> f64 {
+        self.qd[model.pantograph_dof(p, stage)]
+    }
+}
+
+/// Preallocated buffers of [`crate::step`]; one per model (and per thread).
+pub struct Workspace {
+    /// Right-hand sides: column 0 the step's load, columns 1..=P the contact vectors.
+    pub(crate) rhs: Mat<f64>,
+    pub(crate) p: Vec<f64>,
+    pub(crate) qc: Vec<f64>,
+    pub(crate) r: Vec<f64>,
+    pub(crate) b: Vec<f64>,
+    pub(crate) buf: MemBuffer,
+    /// Contact vectors at the end of the step.
+    pub(crate) cv: Vec<ContactVector>,
+    /// Where each contact vector sits: `(x, element, s)`.
+    pub(crate) cv_at: Vec<(f64, usize, f64)>,
+    /// Candidate low-rank terms: `vᵀz` per candidate (contacts first, then droppers).
+    pub(crate) vz: Vec<f64>,
+    /// Candidate elongations/penetrations `vᵀq` at the current iterate.
+    pub(crate) g: Vec<f64>,
+    /// Candidates in the active set, and membership flags.
+    pub(crate) set: Vec<usize>,
+    pub(crate) in_set: Vec<bool>,
+    pub(crate) cap: Vec<f64>,
+    pub(crate) phi: Vec<f64>,
+    /// Refactor path: full-pattern values and their factor.
+    pub(crate) full_values: Vec<f64>,
+    pub(crate) full_factor: Option<Cholesky>,
+}
+
+impl Workspace {
+    /// Buffers sized for `model`.
+    pub fn new(model: &Model) -> Workspace {
+        let n = model.n_dof;
+        let np = model.n_pantographs();
+        let nc = np + model.droppers.len();
+        let (full_factor, full_values) = match model.config.solver {
+            ActiveSetSolver::Refactor => (
+                Cholesky::new(&model.full_pattern, &model.full_effective).ok(),
+                model.full_effective.clone(),
+            ),
+            ActiveSetSolver::LowRank => (None, Vec::new()),
+        };
+        let mut req = model.factor.solve_scratch(1 + np);
+        if let Some(f) = &full_factor {
+            req = StackReq::any_of(&[req, f.solve_scratch(1), f.refactor_scratch()]);
+        }
+        Workspace {
+            rhs: Mat::zeros(n, 1 + np),
+            p: vec![0.0; n],
+            qc: vec![0.0; n],
+            r: vec![0.0; n],
+            b: vec![0.0; n],
+            buf: MemBuffer::new(req),
+            cv: Vec::with_capacity(np),
+            cv_at: Vec::with_capacity(np),
+            vz: vec![0.0; nc],
+            g: vec![0.0; nc],
+            set: Vec::with_capacity(nc),
+            in_set: vec![false; nc],
+            cap: vec![0.0; nc * nc],
+            phi: vec![0.0; nc],
+            full_values,
+            full_factor,
+        }
+    }
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Workspace")
+            .field("n_dof", &self.b.len())
+            .field("candidates", &self.g.len())
+            .finish_non_exhaustive()
+    }
+}

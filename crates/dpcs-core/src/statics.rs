@@ -1,0 +1,89 @@
+//! The static initial condition: catenary and pantographs in contact at their start positions,
+//! under static lift and aerodynamic uplift, with tension-only droppers.
+//!
+//! Solves `(K + Σ_active k̃ⱼ vⱼvⱼᵀ) q = F − Σ_active hⱼ vⱼ` and iterates on the active set
+//! (contact closed where the penetration is positive, dropper slack where its tension would be
+//! negative) until it no longer changes, refactoring the full-pattern stiffness each time
+//! (symbolic analysis once). A handful of iterations: this runs once per model.
+
+use crate::error::ConfigError;
+use crate::model::Model;
+use crate::sparse::{Cholesky, FactorError};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::Mat;
+
+const MAX_ITERATIONS: usize = 100;
+
+/// Static displacement of the model's pantographs pressing on the catenary at `x0`.
+pub(crate) fn static_equilibrium(model: &Model, k_full: &[f64]) -> Result<Vec<f64>, ConfigError> {
+    let n = model.n_dof;
+    let pat = &model.full_pattern;
+    let kc = model.config.contact_stiffness;
+    let contacts: Vec<_> = (0..model.n_pantographs())
+        .filter_map(|p| model.contact_vector(p, model.config.pantographs[p].x0))
+        .map(|(v, _, _)| v)
+        .collect();
+    let mut active = vec![true; contacts.len()];
+    let mut slack = vec![false; model.droppers.len()];
+    let mut values = k_full.to_vec();
+    let mut factor: Option<Cholesky> = None;
+    let mut rhs = Mat::<f64>::zeros(n, 1);
+    let mut ent = [(0usize, 0.0f64); 5];
+    let fail = |e: FactorError| match e {
+        FactorError::NotPositiveDefinite => ConfigError::invalid(
+            "initial",
+            "static stiffness is not positive definite with this contact/dropper state",
+        ),
+        FactorError::Symbolic => ConfigError::invalid("initial", "symbolic factorisation failed"),
+    };
+    for _ in 0..MAX_ITERATIONS {
+        values.copy_from_slice(k_full);
+        let b = rhs.col_as_slice_mut(0);
+        b.fill(0.0);
+        for (p, f) in model.panto_force.iter().enumerate() {
+            for (s, fs) in f.iter().enumerate() {
+                b[model.panto_first[p] + s] += fs;
+            }
+        }
+        for (c, _) in contacts.iter().zip(&active).filter(|(_, a)| **a) {
+            let m = c.entries(&mut ent);
+            pat.add_rank_one(kc, &ent[..m], &mut values);
+            c.axpy(-kc * c.offset, b);
+        }
+        for (d, _) in model.droppers.iter().zip(&slack).filter(|(_, s)| **s) {
+            let (e, m) = d.entries();
+            pat.add_rank_one(-d.stiffness, &e[..m], &mut values);
+            d.axpy(d.pretension, b);
+        }
+        match factor.as_mut() {
+            None => factor = Some(Cholesky::new(pat, &values).map_err(fail)?),
+            Some(f) => {
+                let mut buf = MemBuffer::new(f.refactor_scratch());
+                f.refactor(pat, &values, MemStack::new(&mut buf))
+                    .map_err(fail)?;
+            }
+        }
+        let f = factor.as_ref().ok_or_else(|| fail(FactorError::Symbolic))?;
+        let mut buf = MemBuffer::new(f.solve_scratch(1));
+        f.solve_in_place(rhs.as_mut(), MemStack::new(&mut buf));
+        let q = rhs.col_as_slice(0);
+        let mut changed = false;
+        for (c, a) in contacts.iter().zip(active.iter_mut()) {
+            let now = c.penetration(q) > 0.0;
+            changed |= now != *a;
+            *a = now;
+        }
+        for (d, s) in model.droppers.iter().zip(slack.iter_mut()) {
+            let now = d.pretension + d.stiffness * d.dot(q) <= 0.0;
+            changed |= now != *s;
+            *s = now;
+        }
+        if !changed {
+            return Ok(q.to_vec());
+        }
+    }
+    Err(ConfigError::invalid(
+        "initial",
+        format!("static contact/dropper active set did not settle in {MAX_ITERATIONS} iterations"),
+    ))
+}

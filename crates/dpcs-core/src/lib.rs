@@ -12,6 +12,7 @@
 // Index loops over several parallel arrays read more clearly in the numerical kernels.
 #![allow(clippy::needless_range_loop)]
 
+pub mod actuator;
 pub mod catenary;
 pub mod config;
 pub mod contact;
@@ -23,6 +24,7 @@ pub mod pantograph;
 pub mod simulation;
 pub mod sparse;
 pub mod state;
+pub mod static_stiffness;
 mod statics;
 pub mod step_error;
 

@@ -12,5 +12,6 @@ pub mod catenary;
 pub mod error;
 pub mod metrics;
 pub mod pantograph;
+pub mod record;
 
 pub use error::ConfigError;

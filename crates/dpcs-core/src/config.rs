@@ -173,6 +173,23 @@ impl SimConfig {
         }
     }
 
+    /// Settings for a built catenary: its mesh and its Rayleigh damping, defaults otherwise.
+    pub fn for_catenary(
+        catenary: &crate::catenary::Catenary,
+        pantographs: Vec<PantographSetup>,
+        speed_kmh: f64,
+        duration: f64,
+    ) -> Self {
+        let r = catenary.rayleigh();
+        Self {
+            rayleigh: Rayleigh {
+                alpha: r.alpha,
+                beta: r.beta,
+            },
+            ..Self::new(catenary.mesh.clone(), pantographs, speed_kmh, duration)
+        }
+    }
+
     /// Train speed [m/s].
     pub fn speed(&self) -> f64 {
         self.speed_kmh / 3.6

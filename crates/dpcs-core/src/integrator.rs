@@ -146,6 +146,15 @@ pub fn step(
             worst = (i, u);
         }
     }
+    if !worst.1.is_finite() {
+        // The solve spreads a NaN over every DOF; a non-finite input points at the source.
+        let source = (0..n).find(|&i| {
+            !(state.q[i].is_finite() && state.qd[i].is_finite() && state.qdd[i].is_finite())
+        });
+        if let Some(i) = source {
+            worst = (i, ws.p[i]);
+        }
+    }
     if !worst.1.is_finite() || worst.1.abs() > limit {
         return Err(StepError::Diverged {
             step: step_no,

@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod metrics;
 pub mod model;
 pub mod pantograph;
+pub mod passage;
 pub mod record;
 pub mod simulation;
 pub mod sparse;

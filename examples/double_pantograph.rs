@@ -1,0 +1,141 @@
+//! Passive double-pantograph run on the default Wuhan–Guangzhou catenary: an SSS400+ pair 150 m
+//! apart, statistics over the middle 8 of 20 spans (each pantograph's own passage over them),
+//! at 300, 340, 360 and 380 km/h.
+//!
+//! ```text
+//! cargo run --release --example double_pantograph -- [--json] [--speeds 300,340,360,380]
+//!     [--element-length 0.5] [--dt 0.001] [--spans 20]
+//! ```
+
+use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::passage::{passage_metrics, PassagePlan};
+use dpcs_core::{simulate, Model, PantographSetup, SimConfig};
+use serde_json::json;
+
+struct Args {
+    json: bool,
+    speeds: Vec<f64>,
+    element_length: Option<f64>,
+    dt: Option<f64>,
+    spans: Option<usize>,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        json: false,
+        speeds: vec![300.0, 340.0, 360.0, 380.0],
+        element_length: None,
+        dt: None,
+        spans: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+        match arg.as_str() {
+            "--json" => a.json = true,
+            "--speeds" => {
+                a.speeds = value("--speeds")?
+                    .split(',')
+                    .map(|s| {
+                        s.trim()
+                            .parse::<f64>()
+                            .map_err(|e| format!("--speeds: {e}"))
+                    })
+                    .collect::<Result<_, _>>()?
+            }
+            "--element-length" => {
+                a.element_length = Some(
+                    value("--element-length")?
+                        .parse()
+                        .map_err(|e| format!("--element-length: {e}"))?,
+                )
+            }
+            "--dt" => a.dt = Some(value("--dt")?.parse().map_err(|e| format!("--dt: {e}"))?),
+            "--spans" => {
+                a.spans = Some(
+                    value("--spans")?
+                        .parse()
+                        .map_err(|e| format!("--spans: {e}"))?,
+                )
+            }
+            other => return Err(format!("unknown argument {other}")),
+        }
+    }
+    Ok(a)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("double_pantograph: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let args = parse_args()?;
+    let mut params = CatenaryParams::wuhan_guangzhou();
+    if let Some(h) = args.element_length {
+        params.mesh.element_length = h;
+    }
+    if let Some(n) = args.spans {
+        params.n_spans = n;
+    }
+    let catenary = params.build()?;
+    let span = params.span_length;
+    let n_spans = params.n_spans;
+    // Middle 8 spans.
+    let first = (n_spans.saturating_sub(8)) / 2;
+    let section = (first as f64 * span, (first + 8) as f64 * span);
+    let mut runs = Vec::new();
+    for &v_kmh in &args.speeds {
+        let plan = PassagePlan::new(
+            catenary.mesh.contact_range(),
+            &[0.0, 150.0],
+            section,
+            v_kmh / 3.6,
+            span / 2.0,
+            5.0,
+        )?;
+        let pantos = plan
+            .x0
+            .iter()
+            .map(|&x0| PantographSetup {
+                params: PantographParams::sss400plus(),
+                x0,
+            })
+            .collect();
+        let mut cfg = SimConfig::for_catenary(&catenary, pantos, v_kmh, plan.duration);
+        if let Some(dt) = args.dt {
+            cfg.dt = dt;
+        }
+        let t0 = std::time::Instant::now();
+        let model = Model::build(&cfg)?;
+        let build_s = t0.elapsed().as_secs_f64();
+        let res = simulate(&model)?;
+        let m = passage_metrics(&model, &plan, &res)?;
+        if !args.json {
+            println!(
+                "{v_kmh:5.0} km/h: LP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | TP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | uplift LP {:.1} TP {:.1} mm | {} steps, {} DOFs, sim {:.2} s, wall {:.2} s (build {:.2} s), RTF {:.2}, unsettled {}",
+                m[0].mean, m[0].std, m[0].max, m[0].min, m[1].mean, m[1].std, m[1].max, m[1].min,
+                m[0].uplift_max_mm.unwrap_or(f64::NAN), m[1].uplift_max_mm.unwrap_or(f64::NAN),
+                res.steps, model.n_dof(), plan.duration, res.wall_s, build_s,
+                plan.duration / res.wall_s, res.unsettled_steps
+            );
+        }
+        runs.push(json!({
+            "speed_kmh": v_kmh,
+            "lp": m[0],
+            "tp": m[1],
+            "sim_s": plan.duration,
+            "wall_s": res.wall_s,
+            "build_s": build_s,
+            "steps": res.steps,
+            "dofs": model.n_dof(),
+        }));
+    }
+    if args.json {
+        println!("{}", json!({ "runs": runs }));
+    }
+    Ok(())
+}

@@ -49,7 +49,10 @@ impl PassagePlan {
         let rear = offsets.iter().copied().fold(0.0, f64::max);
         let lead_x0 = wire.0 + start_margin + rear;
         let x0: Vec<f64> = offsets.iter().map(|o| lead_x0 - o).collect();
-        if !(section.0 < section.1) || section.0 < lead_x0 || section.1 > wire.1 {
+        if section.0.partial_cmp(&section.1) != Some(std::cmp::Ordering::Less)
+            || section.0 < lead_x0
+            || section.1 > wire.1
+        {
             return Err(ConfigError::invalid(
                 "section",
                 format!(

@@ -8,10 +8,30 @@
 //! ```
 
 use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::metrics::En50318Metrics;
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::{passage_metrics, PassagePlan};
-use dpcs_core::{simulate, Model, PantographSetup, SimConfig};
-use serde_json::json;
+use dpcs_core::passage::{passage_metrics, train_on_catenary};
+use dpcs_core::{simulate, Model};
+use serde::Serialize;
+
+/// One speed's result, serialised in this field order.
+#[derive(Serialize)]
+struct Run {
+    speed_kmh: f64,
+    lp: En50318Metrics,
+    tp: En50318Metrics,
+    sim_s: f64,
+    wall_s: f64,
+    build_s: f64,
+    steps: u64,
+    dofs: usize,
+    real_time_factor: f64,
+}
+
+#[derive(Serialize)]
+struct Report {
+    runs: Vec<Run>,
+}
 
 struct Args {
     json: bool,
@@ -82,30 +102,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         params.n_spans = n;
     }
     let catenary = params.build()?;
-    let span = params.span_length;
-    let n_spans = params.n_spans;
-    // Middle 8 spans.
-    let first = (n_spans.saturating_sub(8)) / 2;
-    let section = (first as f64 * span, (first + 8) as f64 * span);
     let mut runs = Vec::new();
     for &v_kmh in &args.speeds {
-        let plan = PassagePlan::new(
-            catenary.mesh.contact_range(),
+        let (mut cfg, plan) = train_on_catenary(
+            &catenary,
+            &PantographParams::sss400plus(),
             &[0.0, 150.0],
-            section,
-            v_kmh / 3.6,
-            span / 2.0,
-            5.0,
+            8,
+            v_kmh,
         )?;
-        let pantos = plan
-            .x0
-            .iter()
-            .map(|&x0| PantographSetup {
-                params: PantographParams::sss400plus(),
-                x0,
-            })
-            .collect();
-        let mut cfg = SimConfig::for_catenary(&catenary, pantos, v_kmh, plan.duration);
         if let Some(dt) = args.dt {
             cfg.dt = dt;
         }
@@ -123,19 +128,20 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 plan.duration / res.wall_s, res.unsettled_steps
             );
         }
-        runs.push(json!({
-            "speed_kmh": v_kmh,
-            "lp": m[0],
-            "tp": m[1],
-            "sim_s": plan.duration,
-            "wall_s": res.wall_s,
-            "build_s": build_s,
-            "steps": res.steps,
-            "dofs": model.n_dof(),
-        }));
+        runs.push(Run {
+            speed_kmh: v_kmh,
+            lp: m[0],
+            tp: m[1],
+            sim_s: plan.duration,
+            wall_s: res.wall_s,
+            build_s,
+            steps: res.steps,
+            dofs: model.n_dof(),
+            real_time_factor: plan.duration / res.wall_s,
+        });
     }
     if args.json {
-        println!("{}", json!({ "runs": runs }));
+        println!("{}", serde_json::to_string(&Report { runs })?);
     }
     Ok(())
 }

@@ -129,3 +129,45 @@ pub fn passage_metrics(
         })
         .collect()
 }
+
+/// A train of identical pantographs (`offsets` behind the leader, e.g. `[0, 150]`) on a built
+/// catenary, with statistics over the middle `analysed_spans` spans: the seed's set-up. The
+/// rearmost pantograph starts half a span after the wire's start; the run ends 5 m after it leaves
+/// the section.
+pub fn train_on_catenary(
+    catenary: &crate::catenary::Catenary,
+    pantograph: &crate::pantograph::PantographParams,
+    offsets: &[f64],
+    analysed_spans: usize,
+    speed_kmh: f64,
+) -> Result<(crate::config::SimConfig, PassagePlan), ConfigError> {
+    let span = catenary.params.span_length;
+    let n = catenary.params.n_spans;
+    if analysed_spans == 0 || analysed_spans > n {
+        return Err(ConfigError::out_of_range(
+            "analysed_spans",
+            analysed_spans as f64,
+            format!("in [1, {n}] (spans in the model)"),
+        ));
+    }
+    let first = (n - analysed_spans) / 2;
+    let section = (first as f64 * span, (first + analysed_spans) as f64 * span);
+    let plan = PassagePlan::new(
+        catenary.mesh.contact_range(),
+        offsets,
+        section,
+        speed_kmh / 3.6,
+        span / 2.0,
+        5.0,
+    )?;
+    let pantos = plan
+        .x0
+        .iter()
+        .map(|&x0| crate::config::PantographSetup {
+            params: pantograph.clone(),
+            x0,
+        })
+        .collect();
+    let cfg = crate::config::SimConfig::for_catenary(catenary, pantos, speed_kmh, plan.duration);
+    Ok((cfg, plan))
+}

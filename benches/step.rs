@@ -1,0 +1,87 @@
+//! Step cost on the default double-pantograph model (Wuhan–Guangzhou, 20 spans, 0.5 m elements,
+//! SSS400+ pair 150 m apart, 360 km/h, dt = 1 ms), against the floor: one sparse forward/backward
+//! solve with the same effective matrix, measured in the same run. Also the refactoring twin of
+//! the low-rank step, to show which active-set strategy wins.
+//!
+//! ```text
+//! cargo bench --bench step
+//! ```
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::passage::train_on_catenary;
+use dpcs_core::{step, ActiveSetSolver, Model, State, Workspace};
+use std::hint::black_box;
+
+fn model(solver: ActiveSetSolver) -> Model {
+    let cat = CatenaryParams::wuhan_guangzhou()
+        .build()
+        .expect("preset builds");
+    let (mut cfg, _) = train_on_catenary(
+        &cat,
+        &PantographParams::sss400plus(),
+        &[0.0, 150.0],
+        8,
+        360.0,
+    )
+    .expect("valid passage");
+    cfg.solver = solver;
+    Model::build(&cfg).expect("model builds")
+}
+
+/// A state 1 s into the run (pantographs moving, droppers near them active).
+fn warm_state(model: &Model, ws: &mut Workspace) -> State {
+    let mut s = State::new(model);
+    for _ in 0..1000 {
+        step(model, &mut s, ws, &[0.0, 0.0]).expect("warm-up");
+    }
+    s
+}
+
+fn bench_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("double_pantograph_360");
+    for (name, solver) in [
+        ("step_low_rank", ActiveSetSolver::LowRank),
+        ("step_refactor", ActiveSetSolver::Refactor),
+    ] {
+        let m = model(solver);
+        let mut ws = Workspace::new(&m);
+        let snapshot = warm_state(&m, &mut ws);
+        let mut state = snapshot.clone();
+        // Stay within the run: rewind every 3000 steps (a cheap clone, amortised).
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                if state.step >= snapshot.step + 3000 {
+                    state.clone_from(&snapshot);
+                }
+                step(&m, &mut state, &mut ws, black_box(&[0.0, 0.0])).expect("step");
+            })
+        });
+    }
+    let m = model(ActiveSetSolver::LowRank);
+    let mut buf = m.solve_buffer();
+    let source: Vec<f64> = (0..m.n_dof()).map(|i| (i as f64 * 0.1).sin()).collect();
+    let mut rhs = source.clone();
+    let (nnz_a, nnz_l) = m.matrix_nnz();
+    println!(
+        "model: {} DOFs, nnz(A lower) = {nnz_a}, nnz(L) = {nnz_l}",
+        m.n_dof()
+    );
+    g.bench_function("solve_floor", |b| {
+        // Fresh right-hand side each time (repeated solves would shrink it into denormals); the
+        // copy is a few µs, included.
+        b.iter(|| {
+            rhs.copy_from_slice(&source);
+            m.solve_effective_in_place(black_box(&mut rhs), &mut buf);
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = bench_step
+}
+criterion_main!(benches);

@@ -68,8 +68,8 @@ fn measured_speed(tension: f64, density: f64, ei: f64) -> f64 {
 
 #[test]
 fn pulse_travels_at_sqrt_t_over_rho() {
-    for (t, rho) in [(20_000.0, 1.35), (30_000.0, 1.35), (16_000.0, 1.07)] {
-        let c = (t / rho as f64).sqrt();
+    for (t, rho) in [(20_000.0f64, 1.35f64), (30_000.0, 1.35), (16_000.0, 1.07)] {
+        let c = (t / rho).sqrt();
         let v = measured_speed(t, rho, 195.0);
         let err = (v - c).abs() / c;
         println!(

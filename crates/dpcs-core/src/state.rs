@@ -271,3 +271,18 @@ impl std::fmt::Debug for Workspace {
             .finish_non_exhaustive()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn send_sync<T: Send + Sync>() {}
+    fn send<T: Send>() {}
+
+    #[test]
+    fn model_state_and_workspace_can_move_between_threads() {
+        send_sync::<Model>();
+        send_sync::<State>();
+        send::<Workspace>();
+    }
+}

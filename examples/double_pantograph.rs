@@ -128,7 +128,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 plan.duration / res.wall_s, res.unsettled_steps
             );
         }
-        let uplift = m[0].uplift_max_mm.max(m[1].uplift_max_mm).unwrap_or(0.0);
+        let uplift = m[0]
+            .uplift_max_mm
+            .unwrap_or(0.0)
+            .max(m[1].uplift_max_mm.unwrap_or(0.0));
         if !args.json && uplift > 120.0 {
             println!(
                 "        note: support uplift {uplift:.1} mm exceeds the usual 120 mm design limit"

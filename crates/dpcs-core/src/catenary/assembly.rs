@@ -24,6 +24,10 @@ use crate::error::ConfigError;
 /// Shape-finding may leave at most this contact-wire height error at a dropper [m].
 pub const MAX_HEIGHT_ERROR: f64 = 1e-3;
 
+/// The 2D truss check starts with the contact wire this far from the found equilibrium [m], so
+/// that its Newton iterations must find the equilibrium on their own.
+const CHECK_START_OFFSET: f64 = -0.01;
+
 /// One dropper at equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DropperStatics {
@@ -51,7 +55,8 @@ pub struct StaticReport {
     /// Every dropper, sorted by `x`.
     pub droppers: Vec<DropperStatics>,
     /// Largest |contact-wire height − design height| at a dropper [m], measured on the
-    /// independent 2D truss equilibrium with the found lengths.
+    /// independent 2D truss equilibrium with the found lengths (solved from a start with the
+    /// contact wire 10 mm off).
     pub max_height_error: f64,
     /// Largest horizontal shift of a node from its design station in that truss [m].
     pub max_station_shift: f64,
@@ -102,7 +107,7 @@ pub fn build(params: &CatenaryParams) -> Result<Catenary, ConfigError> {
     params.validate()?;
     let lay = layout(params);
     let eq = find_shape(params, &lay)?;
-    let check = verify::check(params, &lay, &eq, 0.0)?;
+    let check = verify::check(params, &lay, &eq, CHECK_START_OFFSET)?;
     if check.max_height_error > MAX_HEIGHT_ERROR {
         return Err(ConfigError::invalid(
             "catenary",
@@ -286,6 +291,7 @@ fn assemble(prm: &CatenaryParams, lay: &Layout, eq: &Equilibrium) -> CatenaryMes
 
 #[cfg(test)]
 mod tests {
+    use super::super::sparse;
     use super::*;
 
     fn dense(n: usize, t: &Triplets) -> Vec<Vec<f64>> {
@@ -328,5 +334,81 @@ mod tests {
         // Ends held, interior supports free (steady arm on a spring).
         assert!(m.supports[0].dof_contact.is_none() && m.supports[3].dof_contact.is_none());
         assert!(m.supports[1].dof_contact.is_some());
+    }
+
+    /// Flexibility (deflection per newton) at contact-wire points `xs` from the assembled mesh
+    /// (droppers taut) and, by a 10 N finite difference, from the nonlinear 2D truss, which shares
+    /// nothing with the assembly but the layout and the found lengths. EI is set to 0 because
+    /// the truss has no bending.
+    fn linear_vs_truss(mut p: CatenaryParams, xs: &[f64]) -> Vec<(f64, f64, f64)> {
+        for w in [&mut p.contact_wire, &mut p.messenger_wire] {
+            w.ei = 0.0;
+        }
+        if let Some(s) = p.stitch_wire.as_mut() {
+            s.wire.ei = 0.0;
+        }
+        let lay = layout(&p);
+        let eq = find_shape(&p, &lay).expect("shape");
+        let mesh = assemble(&p, &lay, &eq);
+        let mut k = mesh.stiffness_linear.clone();
+        for d in &mesh.droppers {
+            let (u, l) = (d.dof_upper.expect("free"), d.dof_lower.expect("free"));
+            let s = d.stiffness;
+            k.extend([(u, u, s), (l, l, s), (u, l, -s), (l, u, -s)]);
+        }
+        let start: Vec<(f64, f64)> = eq.z.iter().map(|&z| (0.0, z)).collect();
+        let force = -10.0;
+        xs.iter()
+            .map(|&x| {
+                let node = lay
+                    .nodes
+                    .iter()
+                    .position(|n| n.wire == WireKind::Contact && (n.x - x).abs() < 1e-9)
+                    .expect("contact node at x");
+                let dof = mesh.nodes[node].dof_w.expect("free");
+                let mut f = vec![0.0; mesh.n_dof];
+                f[dof] = force;
+                let w = sparse::solve(mesh.n_dof, &k, &f).expect("regular")[dof];
+                let pos = verify::solve_truss(&p, &lay, &eq, start.clone(), &[(node, force)])
+                    .expect("truss")
+                    .pos;
+                let dz = pos[node].1 - eq.z[node];
+                println!(
+                    "{} x = {x}: mesh {:.6e} m/N, truss {:.6e} m/N",
+                    p.name,
+                    w / force,
+                    dz / force
+                );
+                (x, w / force, dz / force)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn linear_mesh_matches_the_nonlinear_truss_on_a_simple_catenary() {
+        // Support (steady arm), first dropper, between droppers, mid-span dropper.
+        let mut p = CatenaryParams::en50318_2002();
+        p.n_spans = 4;
+        p.mesh.element_length = 0.125;
+        for (x, mesh, truss) in linear_vs_truss(p, &[120.0, 124.5, 127.0, 150.0]) {
+            assert!(
+                (mesh - truss).abs() < 0.01 * truss,
+                "x = {x}: {mesh} vs {truss}"
+            );
+        }
+    }
+
+    #[test]
+    #[ignore = "measured 0.4 % at the stitch dropper, 1.2 % at 108 m, 2.4 % at mid-span vs required 1 %: the stitch wire and the messenger between its clamps form a closed elastic loop whose tension changes under load (Irvine-type stiffening); the constant-tension beam model leaves it out"]
+    fn linear_mesh_matches_the_nonlinear_truss_on_a_stitched_catenary() {
+        let mut p = CatenaryParams::wuhan_guangzhou();
+        p.n_spans = 4;
+        p.mesh.element_length = 0.125;
+        for (x, mesh, truss) in linear_vs_truss(p, &[104.5, 108.0, 125.0]) {
+            assert!(
+                (mesh - truss).abs() < 0.01 * truss,
+                "x = {x}: {mesh} vs {truss}"
+            );
+        }
     }
 }

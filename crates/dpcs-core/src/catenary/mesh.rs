@@ -35,7 +35,8 @@ pub struct Node {
     pub z: f64,
     /// Which wire.
     pub wire: WireKind,
-    /// Free vertical-displacement DOF.
+    /// Free vertical-displacement DOF. A stitch-wire end node shares the DOF of the messenger
+    /// node it is clamped to (at the same `x`); every other node has its own.
     pub dof_w: Option<usize>,
     /// Free rotation DOF.
     pub dof_theta: Option<usize>,

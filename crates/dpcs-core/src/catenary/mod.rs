@@ -3,6 +3,17 @@
 //!
 //! [`build`] goes from [`CatenaryParams`] to a [`Catenary`]: layout → shape-finding (dropper
 //! lengths for the design contact-wire height) → independent 2D truss check → assembly.
+//!
+//! ```
+//! use dpcs_core::catenary::{build, CatenaryParams};
+//! let mut p = CatenaryParams::en50318_2002();
+//! p.n_spans = 4;
+//! let cat = build(&p)?;
+//! assert!(cat.statics.max_height_error < 1e-3);
+//! let (alpha, beta) = (cat.rayleigh().alpha, cat.rayleigh().beta);
+//! println!("{} DOFs, c = {:.1} m/s, α = {alpha}, β = {beta}", cat.mesh.n_dof, cat.mesh.wave_speed());
+//! # Ok::<(), dpcs_core::ConfigError>(())
+//! ```
 mod assembly;
 pub mod element;
 mod geometry;

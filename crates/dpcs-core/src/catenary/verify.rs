@@ -29,6 +29,16 @@ pub(crate) struct TrussCheck {
     pub max_residual: f64,
 }
 
+/// A solved truss.
+pub(crate) struct TrussSolution {
+    /// (horizontal displacement from the station, height) of every node [m].
+    pub pos: Vec<(f64, f64)>,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// Largest out-of-balance force left [N].
+    pub max_residual: f64,
+}
+
 const FORCE_TOLERANCE: f64 = 1e-6;
 const MAX_ITERATIONS: usize = 60;
 
@@ -191,10 +201,8 @@ pub(crate) fn check(
     eq: &Equilibrium,
     contact_offset: f64,
 ) -> Result<TrussCheck, ConfigError> {
-    let dofs = number(lay);
-    let loads = external_loads(prm, lay, eq);
     // (horizontal displacement from the station, height) of every node.
-    let mut pos: Vec<(f64, f64)> = lay
+    let start: Vec<(f64, f64)> = lay
         .nodes
         .iter()
         .zip(&eq.z)
@@ -203,6 +211,39 @@ pub(crate) fn check(
             (0.0, if moved { z + contact_offset } else { z })
         })
         .collect();
+    let TrussSolution {
+        pos,
+        iterations,
+        max_residual,
+    } = solve_truss(prm, lay, eq, start, &[])?;
+    let max_height_error = lay
+        .droppers
+        .iter()
+        .map(|d| (pos[d.lower].1 - d.target_z).abs())
+        .fold(0.0, f64::max);
+    let max_station_shift = pos.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    Ok(TrussCheck {
+        max_height_error,
+        max_station_shift,
+        iterations,
+        max_residual,
+    })
+}
+
+/// Newton solve of the truss from `pos` (horizontal displacement, height per node) with extra
+/// vertical point loads `(node, force)`.
+pub(crate) fn solve_truss(
+    prm: &CatenaryParams,
+    lay: &Layout,
+    eq: &Equilibrium,
+    mut pos: Vec<(f64, f64)>,
+    extra: &[(usize, f64)],
+) -> Result<TrussSolution, ConfigError> {
+    let dofs = number(lay);
+    let mut loads = external_loads(prm, lay, eq);
+    for &(node, f) in extra {
+        loads[lay.owner(node)].1 += f;
+    }
     let mut iterations = 0;
     let (mut r, mut jac) = residual(prm, lay, eq, &dofs, &pos, &loads);
     while worst(&r) >= FORCE_TOLERANCE {
@@ -249,15 +290,8 @@ pub(crate) fn check(
         }
         iterations += 1;
     }
-    let max_height_error = lay
-        .droppers
-        .iter()
-        .map(|d| (pos[d.lower].1 - d.target_z).abs())
-        .fold(0.0, f64::max);
-    let max_station_shift = pos.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
-    Ok(TrussCheck {
-        max_height_error,
-        max_station_shift,
+    Ok(TrussSolution {
+        pos,
         iterations,
         max_residual: worst(&r),
     })

@@ -10,7 +10,10 @@
 
 pub mod actuator;
 pub mod catenary;
+pub mod control_model;
 pub mod error;
+pub mod estimation;
+pub mod metrics;
 pub mod pantograph;
 pub mod static_stiffness;
 

@@ -125,7 +125,9 @@ pub struct CatenaryParams {
     /// Height of the messenger above the contact wire at the supports [m]; > 0.
     pub encumbrance: f64,
     /// Contact-wire design height at the droppers (before pre-sag) [m]; > 0. It sets the datum
-    /// only: the dynamics do not depend on it.
+    /// only: the dynamics do not depend on it. The height at the steady arms is not imposed: it
+    /// follows from the statics (a few millimetres below the neighbouring droppers' for the
+    /// presets) and is reported in [`super::StaticReport::support_contact_heights`].
     pub contact_height: f64,
     /// Contact-wire pre-sag at mid-span [m]; ≥ 0 and < encumbrance. The design height at a
     /// dropper at `ξ` from the support is `contact_height − 4·presag·ξ(L − ξ)/L²`.

@@ -46,7 +46,7 @@ pub use discretize::{
     DiscreteMatrices,
 };
 pub use kalman::IntermittentKalman;
-pub use model::{require_spd, DiscreteModel, ModelSensitivity};
+pub use model::{require_spd, whiten, DiscreteModel, ModelSensitivity};
 pub use pantograph_model::{pantograph_model, PantographEstimationModel, PantographModelConfig};
 pub use robust::{closed_form_prediction, direct_form_prediction, RobustEstimator};
 pub use sensor::{ArrivalMode, Sensor, SensorConfig, Signal};

@@ -146,6 +146,35 @@ impl DiscreteModel {
     }
 }
 
+/// Whitens the measurements: with `R = L Lᵀ` (Cholesky), returns the model with `C ← L⁻¹C`,
+/// `R ← I`, the sensitivities with `∂C ← L⁻¹∂C`, and `L⁻¹`, by which the caller multiplies each
+/// measurement vector. The Kalman filter is unchanged by this; the robust estimator's penalty
+/// `λ‖S x + T w + s‖²` is then counted in units of the measurement-noise standard deviation, so
+/// channels of different units (m, m/s, N) weigh alike.
+pub fn whiten(
+    model: &DiscreteModel,
+    sensitivity: &ModelSensitivity,
+) -> Result<(DiscreteModel, ModelSensitivity, DMatrix<f64>), ConfigError> {
+    model.validate()?;
+    sensitivity.validate(model)?;
+    let p = model.n_outputs();
+    let l_inv = model
+        .r
+        .clone()
+        .cholesky()
+        .map(|c| c.l())
+        .and_then(|l| l.try_inverse())
+        .ok_or_else(|| ConfigError::invalid("model.r", "must be symmetric positive definite"))?;
+    let mut out = model.clone();
+    out.c = &l_inv * &model.c;
+    out.r = DMatrix::identity(p, p);
+    let mut sens = sensitivity.clone();
+    for dc in &mut sens.d_c {
+        *dc = &l_inv * &*dc;
+    }
+    Ok((out, sens, l_inv))
+}
+
 impl ModelSensitivity {
     /// Number of uncertain parameters m.
     pub fn n_parameters(&self) -> usize {

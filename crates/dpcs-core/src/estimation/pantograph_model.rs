@@ -171,3 +171,72 @@ pub fn pantograph_model(
         sample_time: config.sample_time,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimation::Signal;
+
+    #[test]
+    fn sensitivities_are_derivatives_per_unit_half_width() {
+        let p = PantographParams::sss400plus();
+        let sensor = SensorConfig {
+            channels: vec![Signal::Displacement(0), Signal::ContactForce],
+            noise_std: vec![1e-3, 5.0],
+            ..Default::default()
+        };
+        let cfg = PantographModelConfig {
+            uncertain: UncertainParameter::ALL.to_vec(),
+            ..Default::default()
+        };
+        let base = pantograph_model(&p, &sensor, &cfg).unwrap();
+        assert_eq!(base.model.n_states(), 6);
+        // ε_i = δθ_i/(r_i θ_i): central differences in ε of the whole pipeline.
+        let h = 1e-2;
+        for (i, par) in cfg.uncertain.iter().enumerate() {
+            let build = |eps: f64| {
+                let mut q = p.clone();
+                let mut c = cfg.clone();
+                match par {
+                    UncertainParameter::HeadMass => q.stages[0].mass *= 1.0 + 0.05 * eps,
+                    UncertainParameter::HeadDamping => q.stages[0].damping *= 1.0 + 0.05 * eps,
+                    UncertainParameter::HeadStiffness => q.stages[0].stiffness *= 1.0 + 0.05 * eps,
+                    UncertainParameter::CatenaryStiffness => c.stiffness *= 1.0 + 0.2 * eps,
+                }
+                pantograph_model(&q, &sensor, &c).unwrap().model
+            };
+            let (hi, lo) = (build(h), build(-h));
+            let fd_a = (&hi.a - &lo.a) / (2.0 * h);
+            let fd_c = (&hi.c - &lo.c) / (2.0 * h);
+            let fd_w = (&hi.b_w - &lo.b_w) / (2.0 * h);
+            let rel = (&base.sensitivity.d_a[i] - &fd_a).norm() / fd_a.norm();
+            assert!(rel < 1e-4, "{par:?}: ∂A rel {rel:e}");
+            let rel = (&base.sensitivity.d_bw[i] - &fd_w).norm() / fd_w.norm();
+            assert!(rel < 1e-4, "{par:?}: ∂Bw rel {rel:e}");
+            assert!(
+                (&base.sensitivity.d_c[i] - &fd_c).abs().max() < 1e-9 * fd_c.abs().max().max(1.0)
+            );
+        }
+        // The force channel reads k0 ỹ1.
+        assert_eq!(base.model.c[(1, 0)], 4000.0);
+    }
+
+    #[test]
+    fn integral_state_is_optional() {
+        let p = PantographParams::sss400plus();
+        let cfg = PantographModelConfig {
+            include_integral: true,
+            ..Default::default()
+        };
+        let m = pantograph_model(&p, &SensorConfig::default(), &cfg).unwrap();
+        assert_eq!(m.model.n_states(), 7);
+        let bad = PantographModelConfig {
+            uncertain: vec![UncertainParameter::HeadMass, UncertainParameter::HeadMass],
+            ..Default::default()
+        };
+        assert!(matches!(
+            pantograph_model(&p, &SensorConfig::default(), &bad),
+            Err(ConfigError::Invalid { ref field, .. }) if field == "estimator.uncertain"
+        ));
+    }
+}

@@ -15,14 +15,6 @@ pub(crate) enum Op {
 }
 
 #[inline]
-fn at(m: &DMatrix<f64>, op: Op, i: usize, j: usize) -> f64 {
-    match op {
-        Op::N => m[(i, j)],
-        Op::T => m[(j, i)],
-    }
-}
-
-#[inline]
 fn dims(m: &DMatrix<f64>, op: Op) -> (usize, usize) {
     match op {
         Op::N => (m.nrows(), m.ncols()),
@@ -31,6 +23,9 @@ fn dims(m: &DMatrix<f64>, op: Op) -> (usize, usize) {
 }
 
 /// `out = beta·out + alpha·op(a)·op(b)`; `out` must already have the product's shape.
+///
+/// Works on the column-major slices: the N·N and N·T cases as column axpys, the T·N case as dot
+/// products of columns, so the inner loops are contiguous.
 pub(crate) fn gemm(
     out: &mut DMatrix<f64>,
     alpha: f64,
@@ -44,18 +39,62 @@ pub(crate) fn gemm(
     let (k2, n) = dims(b, tb);
     debug_assert_eq!(k, k2, "inner dimensions");
     debug_assert_eq!(out.shape(), (m, n), "output shape");
-    for j in 0..n {
-        for i in 0..m {
-            let mut s = 0.0;
-            for l in 0..k {
-                s += at(a, ta, i, l) * at(b, tb, l, j);
+    let (ar, br) = (a.nrows(), b.nrows());
+    let av = a.as_slice();
+    let bv = b.as_slice();
+    let ov = out.as_mut_slice();
+    match (ta, tb) {
+        (Op::N, _) => {
+            for j in 0..n {
+                let oc = &mut ov[j * m..(j + 1) * m];
+                if beta == 0.0 {
+                    oc.fill(0.0);
+                } else if beta != 1.0 {
+                    oc.iter_mut().for_each(|v| *v *= beta);
+                }
+                for l in 0..k {
+                    let blj = match tb {
+                        Op::N => bv[l + j * br],
+                        Op::T => bv[j + l * br],
+                    } * alpha;
+                    if blj == 0.0 {
+                        continue;
+                    }
+                    let ac = &av[l * ar..l * ar + m];
+                    for (o, x) in oc.iter_mut().zip(ac) {
+                        *o += x * blj;
+                    }
+                }
             }
-            let o = &mut out[(i, j)];
-            *o = if beta == 0.0 {
-                alpha * s
-            } else {
-                beta * *o + alpha * s
-            };
+        }
+        (Op::T, Op::N) => {
+            for j in 0..n {
+                let bc = &bv[j * br..j * br + k];
+                for i in 0..m {
+                    let ac = &av[i * ar..i * ar + k];
+                    let s: f64 = ac.iter().zip(bc).map(|(x, y)| x * y).sum();
+                    let o = &mut ov[i + j * m];
+                    *o = if beta == 0.0 {
+                        alpha * s
+                    } else {
+                        beta * *o + alpha * s
+                    };
+                }
+            }
+        }
+        (Op::T, Op::T) => {
+            for j in 0..n {
+                for i in 0..m {
+                    let ac = &av[i * ar..i * ar + k];
+                    let s: f64 = ac.iter().enumerate().map(|(l, x)| x * bv[j + l * br]).sum();
+                    let o = &mut ov[i + j * m];
+                    *o = if beta == 0.0 {
+                        alpha * s
+                    } else {
+                        beta * *o + alpha * s
+                    };
+                }
+            }
         }
     }
 }
@@ -65,16 +104,36 @@ pub(crate) fn gemv(out: &mut [f64], alpha: f64, a: &DMatrix<f64>, ta: Op, x: &[f
     let (m, k) = dims(a, ta);
     debug_assert_eq!(x.len(), k);
     debug_assert_eq!(out.len(), m);
-    for (i, o) in out.iter_mut().enumerate() {
-        let mut s = 0.0;
-        for (l, xl) in x.iter().enumerate() {
-            s += at(a, ta, i, l) * xl;
+    let ar = a.nrows();
+    let av = a.as_slice();
+    match ta {
+        Op::N => {
+            if beta == 0.0 {
+                out.fill(0.0);
+            } else if beta != 1.0 {
+                out.iter_mut().for_each(|v| *v *= beta);
+            }
+            for (l, xl) in x.iter().enumerate() {
+                let c = alpha * xl;
+                for (o, v) in out.iter_mut().zip(&av[l * ar..l * ar + m]) {
+                    *o += v * c;
+                }
+            }
         }
-        *o = if beta == 0.0 {
-            alpha * s
-        } else {
-            beta * *o + alpha * s
-        };
+        Op::T => {
+            for (i, o) in out.iter_mut().enumerate() {
+                let s: f64 = av[i * ar..i * ar + k]
+                    .iter()
+                    .zip(x)
+                    .map(|(p, q)| p * q)
+                    .sum();
+                *o = if beta == 0.0 {
+                    alpha * s
+                } else {
+                    beta * *o + alpha * s
+                };
+            }
+        }
     }
 }
 
@@ -83,23 +142,33 @@ pub(crate) fn gemv(out: &mut [f64], alpha: f64, a: &DMatrix<f64>, ta: Op, x: &[f
 pub(crate) fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
     let n = m.nrows();
     debug_assert_eq!(n, m.ncols());
+    let v = m.as_mut_slice();
+    // Column-major: entry (i, j) at i + j n. Left-looking, column by column.
     for j in 0..n {
-        let mut d = m[(j, j)];
+        let mut d = v[j + j * n];
         for k in 0..j {
-            d -= m[(j, k)] * m[(j, k)];
+            d -= v[j + k * n] * v[j + k * n];
         }
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();
-        m[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = m[(i, j)];
-            for k in 0..j {
-                s -= m[(i, k)] * m[(j, k)];
+        v[j + j * n] = d;
+        for k in 0..j {
+            let ljk = v[j + k * n];
+            if ljk == 0.0 {
+                continue;
             }
-            m[(i, j)] = s / d;
+            let (left, right) = v.split_at_mut(j * n);
+            let col_k = &left[k * n + j + 1..k * n + n];
+            for (t, s) in right[j + 1..n].iter_mut().zip(col_k) {
+                *t -= s * ljk;
+            }
         }
+        let inv = 1.0 / d;
+        v[j * n + j + 1..j * n + n]
+            .iter_mut()
+            .for_each(|t| *t *= inv);
     }
     true
 }
@@ -109,41 +178,35 @@ pub(crate) fn cholesky_in_place(m: &mut DMatrix<f64>) -> bool {
 pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
     debug_assert_eq!(b.nrows(), n);
-    for c in 0..b.ncols() {
-        for i in 0..n {
-            let mut s = b[(i, c)];
-            for k in 0..i {
-                s -= l[(i, k)] * b[(k, c)];
-            }
-            b[(i, c)] = s / l[(i, i)];
-        }
-        for i in (0..n).rev() {
-            let mut s = b[(i, c)];
-            for k in i + 1..n {
-                s -= l[(k, i)] * b[(k, c)];
-            }
-            b[(i, c)] = s / l[(i, i)];
-        }
+    for col in b.as_mut_slice().chunks_exact_mut(n.max(1)) {
+        solve_column(l.as_slice(), n, col);
     }
 }
 
 /// Same as [`cholesky_solve_in_place`] for one right-hand side held in a slice.
 pub(crate) fn cholesky_solve_vec(l: &DMatrix<f64>, b: &mut [f64]) {
-    let n = l.nrows();
-    debug_assert_eq!(b.len(), n);
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
+    debug_assert_eq!(b.len(), l.nrows());
+    solve_column(l.as_slice(), l.nrows(), b);
+}
+
+/// Forward then backward substitution with the column-major lower factor `l` (n×n).
+fn solve_column(l: &[f64], n: usize, b: &mut [f64]) {
+    for k in 0..n {
+        let bk = b[k] / l[k + k * n];
+        b[k] = bk;
+        if bk != 0.0 {
+            for (t, lik) in b[k + 1..n].iter_mut().zip(&l[k * n + k + 1..k * n + n]) {
+                *t -= lik * bk;
+            }
         }
-        b[i] = s / l[(i, i)];
     }
     for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
+        let s: f64 = l[i * n + i + 1..i * n + n]
+            .iter()
+            .zip(&b[i + 1..n])
+            .map(|(x, y)| x * y)
+            .sum();
+        b[i] = (b[i] - s) / l[i + i * n];
     }
 }
 

@@ -23,7 +23,9 @@
 //! [`closed_form_prediction`] (§F.2 as printed) and [`direct_form_prediction`] (§F.3 information
 //! form) are kept as reference implementations; the tests check all three against the full
 //! least-squares minimiser. With per-channel arrival the sensitivity rows of missing channels
-//! are dropped as well.
+//! are dropped as well. When every channel arrives, L is replaced by the triangular factor V of
+//! its thin QR (`L = Q1 V`, and `s_k` by `Q1ᵀ s_k`), which leaves the minimiser unchanged and
+//! shrinks W from (p·m)² to at most (n+nw)².
 
 use nalgebra::{DMatrix, DVector};
 
@@ -45,13 +47,42 @@ pub struct RobustEstimator {
     l_full: DMatrix<f64>,
     /// U, (p·m)×nu.
     u_full: DMatrix<f64>,
+    /// Thin-QR reduction of L for the all-arrived case: L = Q1 V, so ‖L z + s‖² = ‖V z + Q1ᵀ s‖²
+    /// + (a term free of z); V is min(p·m, n+nw)×(n+nw) and the minimiser is unchanged.
+    l_red: DMatrix<f64>,
+    /// Q1ᵀ U.
+    u_red: DMatrix<f64>,
     /// G = [A Bw], n×(n+nw).
     g: DMatrix<f64>,
     x: Vec<f64>,
     p: DMatrix<f64>,
     steps: u64,
+    /// Workspace for per-channel arrival (masked full L).
     ws: RobustWorkspace,
+    /// Workspace for the all-arrived case (reduced L).
+    ws_red: RobustWorkspace,
     upd: UpdateWorkspace,
+}
+
+impl RobustWorkspace {
+    fn new(n: usize, nw: usize, q: usize) -> Self {
+        let nz = n + nw;
+        Self {
+            x_prev: vec![0.0; n],
+            ap: DMatrix::zeros(n, n),
+            nmat: DMatrix::zeros(nz, nz),
+            lm: DMatrix::zeros(q, nz),
+            ln: DMatrix::zeros(q, nz),
+            w: DMatrix::zeros(q, q),
+            wln: DMatrix::zeros(q, nz),
+            minv: DMatrix::zeros(nz, nz),
+            gm: DMatrix::zeros(n, nz),
+            z0: vec![0.0; nz],
+            zbar: vec![0.0; nz],
+            rq: vec![0.0; q],
+            su: vec![0.0; q],
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -104,31 +135,25 @@ impl RobustEstimator {
         let mut g = DMatrix::zeros(n, nz);
         g.view_mut((0, 0), (n, n)).copy_from(&model.a);
         g.view_mut((0, n), (n, nw)).copy_from(&model.b_w);
-        let ws = RobustWorkspace {
-            x_prev: vec![0.0; n],
-            ap: DMatrix::zeros(n, n),
-            nmat: DMatrix::zeros(nz, nz),
-            lm: DMatrix::zeros(q, nz),
-            ln: DMatrix::zeros(q, nz),
-            w: DMatrix::zeros(q, q),
-            wln: DMatrix::zeros(q, nz),
-            minv: DMatrix::zeros(nz, nz),
-            gm: DMatrix::zeros(n, nz),
-            z0: vec![0.0; nz],
-            zbar: vec![0.0; nz],
-            rq: vec![0.0; q],
-            su: vec![0.0; q],
-        };
+        let qr = l_full.clone().qr();
+        let q1 = qr.q();
+        let l_red = qr.r();
+        let u_red = q1.transpose() * &u_full;
+        let ws = RobustWorkspace::new(n, nw, q);
+        let ws_red = RobustWorkspace::new(n, nw, l_red.nrows());
         Ok(Self {
             state_noise: model.state_noise(),
             lambda,
             l_full,
             u_full,
+            l_red,
+            u_red,
             g,
             x: x0.to_vec(),
             p: p0.clone(),
             steps: 0,
             ws,
+            ws_red,
             upd: UpdateWorkspace::new(n, np),
             model,
         })
@@ -171,21 +196,33 @@ impl RobustEstimator {
         let nw = self.model.n_noise();
         let np = self.model.n_outputs();
         let lam = self.lambda;
-        let ws = &mut self.ws;
+        let all = match arrival {
+            Arrival::Channels(f) => f.iter().all(|&b| b),
+            _ => true,
+        };
+        let (l_use, u_use, ws) = if all {
+            (&self.l_red, &self.u_red, &mut self.ws_red)
+        } else {
+            (&self.l_full, &self.u_full, &mut self.ws)
+        };
         let q = ws.lm.nrows();
         // N = blkdiag(Π, Q).
         ws.nmat.fill(0.0);
         ws.nmat.view_mut((0, 0), (n, n)).copy_from(&self.p);
         ws.nmat.view_mut((n, n), (nw, nw)).copy_from(&self.model.q);
         // Masked L and s_k = U u.
-        dense::gemv(&mut ws.su, 1.0, &self.u_full, Op::N, u, 0.0);
-        for row in 0..q {
-            let on = arrival.arrived(row % np);
-            for j in 0..n + nw {
-                ws.lm[(row, j)] = if on { self.l_full[(row, j)] } else { 0.0 };
-            }
-            if !on {
-                ws.su[row] = 0.0;
+        dense::gemv(&mut ws.su, 1.0, u_use, Op::N, u, 0.0);
+        if all {
+            ws.lm.copy_from(l_use);
+        } else {
+            for row in 0..q {
+                let on = arrival.arrived(row % np);
+                for j in 0..n + nw {
+                    ws.lm[(row, j)] = if on { l_use[(row, j)] } else { 0.0 };
+                }
+                if !on {
+                    ws.su[row] = 0.0;
+                }
             }
         }
         dense::gemm(&mut ws.ln, 1.0, &ws.lm, Op::N, &ws.nmat, Op::N, 0.0);

@@ -5,6 +5,8 @@
 //!   i.e. the per-step cost a simulator pays while recording;
 //! - `run`: a whole 1000-step recording including create, summary, fsync and rename.
 //!
+//! - `json_only`: the same messages serialised into a reused buffer, the JSON floor of `steps`.
+//!
 //! Throughput is in messages; the file size per step is printed once per configuration.
 
 use std::hint::black_box;
@@ -109,12 +111,73 @@ fn bench_record(c: &mut Criterion) {
     let path = dir.join("bench.mcap");
     let mut group = c.benchmark_group("record");
     group.throughput(Throughput::Elements((STEPS * MESSAGES_PER_STEP) as u64));
+    group.bench_function("json_only", |b| {
+        let mut buf = Vec::with_capacity(1 << 12);
+        let mut uplift_m = vec![0.0; 21];
+        b.iter(|| {
+            for k in 0..STEPS {
+                let t = k as f64 * 1e-3;
+                for p in 0..2 {
+                    let f = 110.0 + 30.0 * (t * 37.0 + p as f64).sin();
+                    let state = PantographState {
+                        displacement_m: vec![1e-3 * f, 2e-3 * f, 3e-3 * f],
+                        velocity_m_s: vec![0.1 * t, 0.2 * t, 0.3 * t],
+                    };
+                    buf.clear();
+                    serde_json::to_writer(
+                        &mut buf,
+                        &ContactForce {
+                            force_n: f,
+                            x_m: 100.0 * t,
+                        },
+                    )
+                    .unwrap();
+                    serde_json::to_writer(&mut buf, &state).unwrap();
+                    serde_json::to_writer(
+                        &mut buf,
+                        &Estimate {
+                            state: vec![1e-3 * f; 7],
+                        },
+                    )
+                    .unwrap();
+                    let y = Measurement {
+                        arrived: k % 5 != 0,
+                        y: vec![f, t],
+                    };
+                    serde_json::to_writer(&mut buf, &y).unwrap();
+                    let u = Control {
+                        command_n: -0.1 * f,
+                        applied_n: -0.09 * f,
+                        delay_s: 0.03,
+                    };
+                    serde_json::to_writer(&mut buf, &u).unwrap();
+                    black_box(&buf);
+                }
+                for (i, u) in uplift_m.iter_mut().enumerate() {
+                    *u = 0.05 * (t * 3.0 + i as f64).sin();
+                }
+                buf.clear();
+                let uplift = CatenaryUplift {
+                    uplift_m: uplift_m.clone(),
+                };
+                serde_json::to_writer(&mut buf, &uplift).unwrap();
+                black_box(&buf);
+            }
+        })
+    });
     for (name, options) in [
-        ("zstd_inline", RecorderOptions::default()),
+        ("zstd_level_1_inline", RecorderOptions::default()),
         (
             "zstd_1_thread",
             RecorderOptions {
                 compression_threads: 1,
+                ..Default::default()
+            },
+        ),
+        (
+            "zstd_level_3",
+            RecorderOptions {
+                zstd_level: 3,
                 ..Default::default()
             },
         ),

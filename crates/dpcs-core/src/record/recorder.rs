@@ -32,7 +32,9 @@ pub struct RecorderOptions {
     /// Target uncompressed chunk size [bytes]; default 1 MiB; > 0. A chunk is the unit that is
     /// compressed and the granularity a crashed run can lose at most.
     pub chunk_size_bytes: u64,
-    /// zstd level; default 0 (the library's default level, 3); 1..=22 trade speed for size.
+    /// zstd level; default 1; 0 means zstd's own default (3); up to 22 trades speed for size.
+    /// Level 1 is the default because on the simulator's JSON it was measured no slower and
+    /// smaller than level 3 (benches/record.rs: 576 vs 614 bytes per double-pantograph step).
     pub zstd_level: u32,
     /// zstd worker threads; default 0 (compress on the caller's thread, so a recorder never
     /// competes with the simulator for cores it was not given).
@@ -43,7 +45,7 @@ impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
             chunk_size_bytes: 1 << 20,
-            zstd_level: 0,
+            zstd_level: 1,
             compression_threads: 0,
         }
     }

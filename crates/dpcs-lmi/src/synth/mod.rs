@@ -494,17 +494,32 @@ impl Search<'_> {
                 return Ok((better.then_some(c), false));
             }
         }
-        let top = match below {
-            Some(b) => b / (1.0 + 2.0 * self.settings.rel_tol),
-            None => self.gamma_hi,
-        };
-        if top <= self.gamma_lo {
-            return Ok((None, false));
+        if let Some(b) = below {
+            let top = b / (1.0 + 2.0 * self.settings.rel_tol);
+            if top <= self.gamma_lo {
+                return Ok((None, false));
+            }
+            return match self.evaluate(top, eps)? {
+                Verdict::Feasible(c) => Ok((Some(self.bisect(eps, self.gamma_lo, c)?), false)),
+                Verdict::Infeasible => Ok((None, true)),
+                Verdict::Unknown => Ok((None, false)),
+            };
         }
-        match self.evaluate(top, eps)? {
-            Verdict::Feasible(c) => Ok((Some(self.bisect(eps, self.gamma_lo, c)?), false)),
-            Verdict::Infeasible => Ok((None, true)),
-            Verdict::Unknown => Ok((None, false)),
+        // Bracket from below: γ = max(10 γ_lo, 1), ×10 per step up to gamma_max. Very large γ make
+        // the −γ² I block badly conditioned, so the smallest feasible rung is the best start.
+        let mut lo = self.gamma_lo;
+        let mut all_proven = true;
+        let mut rung = (10.0 * self.gamma_lo).max(1.0).min(self.gamma_hi);
+        loop {
+            match self.evaluate(rung, eps)? {
+                Verdict::Feasible(c) => return Ok((Some(self.bisect(eps, lo, c)?), false)),
+                Verdict::Infeasible => lo = lo.max(rung),
+                Verdict::Unknown => all_proven = false,
+            }
+            if rung >= self.gamma_hi {
+                return Ok((None, all_proven));
+            }
+            rung = (rung * 10.0).min(self.gamma_hi);
         }
     }
 }

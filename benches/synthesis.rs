@@ -1,0 +1,90 @@
+//! Synthesis time of Controllers I, II, III on the SSS400+ control-oriented plant (same set-up as
+//! `examples/design_controllers.rs`), γ search included.
+//!
+//! `full/*` runs the whole search (ε grid + refinement for II and III); `fixed_eps/*` only the
+//! γ bisection at the ε that the full search picked, for a like-for-like comparison with
+//! `benches/cvxpy_synthesis.py --fixed-eps`.
+//!
+//! ```text
+//! OPENBLAS_NUM_THREADS=1 cargo bench --bench synthesis
+//! ```
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_lmi::synth::{
+    synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, SynthesisSettings,
+};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn plant() -> PolytopicPlant {
+    let params = PantographParams::sss400plus();
+    let vertices = stiffness_vertices(&params, 3000.0, 5000.0, &OutputWeights::default())
+        .expect("valid preset");
+    let first = &vertices[0].plant;
+    PolytopicPlant::new(
+        vertices.iter().map(|v| v.plant.a.clone()).collect(),
+        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
+        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
+        first.b2.clone(),
+        first.d11.clone(),
+        first.d12.clone(),
+    )
+    .expect("consistent plant")
+}
+
+fn settings() -> SynthesisSettings {
+    SynthesisSettings {
+        scaling: Scaling {
+            state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
+            input: 100.0,
+            disturbance: 10.0,
+            time: 0.01,
+        },
+        ..Default::default()
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let plant = plant();
+    let force = ForceLimit {
+        u_max: vec![100.0],
+        rho: 1000.0,
+    };
+    let base = settings();
+    let mut group = c.benchmark_group("synthesis");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(100));
+    for (name, ctrl) in [
+        ("I", Controller::NoDelay),
+        ("II", Controller::ConstantDelay { h: 0.03 }),
+        ("III", Controller::IntervalDelay { h1: 0.0, h2: 0.03 }),
+    ] {
+        let full = synthesise(&plant, ctrl, Some(&force), &base).expect("valid input");
+        group.measurement_time(Duration::from_secs_f64(
+            (full.stats.wall_time_s * 12.0).max(1.0),
+        ));
+        group.bench_function(format!("full/{name}"), |b| {
+            b.iter(|| {
+                synthesise(black_box(&plant), ctrl, Some(&force), &base).expect("valid input")
+            })
+        });
+        if let Some(eps) = full.eps {
+            let fixed = SynthesisSettings {
+                eps: EpsSearch::Fixed(eps),
+                ..base.clone()
+            };
+            group.bench_function(format!("fixed_eps/{name}"), |b| {
+                b.iter(|| {
+                    synthesise(black_box(&plant), ctrl, Some(&force), &fixed).expect("valid input")
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,164 @@
+//! Designs Controllers I, II and III for the SSS400+ control-oriented plant and prints them.
+//!
+//! ```text
+//! cargo run --release --example design_controllers            # human-readable summary
+//! cargo run --release --example design_controllers -- --json  # machine-readable (schema below)
+//! ```
+//!
+//! Plant: §A.4 of `control-estimation.md` (dpcs-core `control_model`), collector of
+//! `PantographParams::sss400plus()` (m1 = 6 kg, c1 = 10 N·s/m, k1 = 1e4 N/m), weights
+//! qF = 1, qξ = 30, qu = 0.1, polytope over the catenary stiffness k ∈ [3000, 5000] N/m.
+//! **That k range is a placeholder** (errata 6: ≈ the static stiffness range of a 50 m stitched
+//! span at 30 kN) until the FEM catenary's static stiffness provides k_min/k_max.
+//! Force bound |u| ≤ 100 N with ρ = 1000 (scaled units, §A.6 scaling: T = diag(1e-3, 0.1, 1e-3,
+//! 0.1, 1e-3, 0.1, 1), su = 100 N, sw = 10 N, T0 = 10 ms).
+//!
+//! JSON: `{"plant":{"A":[…],"B1":[…],"C1":[…],"B2":…,"D11":…,"D12":…},"controllers":[{"kind","gamma",
+//! "K","delay_s","eps","lmi_max_eig","verify","solve_s",…}]}`, matrices as row-major nested lists in
+//! SI units; `A`, `B1`, `C1` list one matrix per vertex (k_min first).
+
+use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_lmi::synth::{
+    synthesise, verify, Controller, ForceLimit, PolytopicPlant, Scaling, Synthesis,
+    SynthesisSettings, VerifySettings,
+};
+use nalgebra::DMatrix;
+use serde_json::{json, Value};
+
+/// Catenary stiffness range [N/m] (placeholder, see the module docs).
+const K_RANGE: [f64; 2] = [3000.0, 5000.0];
+/// Actuator force bound [N].
+const U_MAX: f64 = 100.0;
+/// ρ of the energy-to-peak constraint (scaled units).
+const RHO: f64 = 1000.0;
+
+fn rows(m: &DMatrix<f64>) -> Value {
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+            .collect(),
+    )
+}
+
+fn controller_json(s: &Synthesis, plant: &PolytopicPlant) -> Value {
+    let delay = s.controller.delay_range();
+    let lmi: serde_json::Map<String, Value> = s
+        .lmi_checks
+        .iter()
+        .map(|c| (c.name.clone(), json!(c.max_eig)))
+        .collect();
+    let verification = match (&s.gain, s.gamma) {
+        (Some(k), Some(gamma)) => {
+            let v = verify(
+                plant,
+                k,
+                gamma,
+                delay,
+                s.energy_bound,
+                Some(&[U_MAX]),
+                &VerifySettings::default(),
+            );
+            serde_json::to_value(&v).unwrap_or(Value::Null)
+        }
+        _ => Value::Null,
+    };
+    json!({
+        "kind": s.controller.label(),
+        "status": format!("{:?}", s.status),
+        "gamma": s.gamma,
+        "gamma_scaled": s.gamma_scaled,
+        "K": s.gain.as_ref().map(rows),
+        "delay_s": delay,
+        "eps": s.eps,
+        "margin": s.margin,
+        "lmi_max_eig": lmi,
+        "energy_bound_N2s": s.energy_bound,
+        "verify": verification,
+        "solve_s": s.stats.wall_time_s,
+        "stats": s.stats,
+    })
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let as_json = std::env::args().any(|a| a == "--json");
+    let params = PantographParams::sss400plus();
+    let vertices = stiffness_vertices(&params, K_RANGE[0], K_RANGE[1], &OutputWeights::default())?;
+    let first = &vertices[0].plant;
+    let plant = PolytopicPlant::new(
+        vertices.iter().map(|v| v.plant.a.clone()).collect(),
+        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
+        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
+        first.b2.clone(),
+        first.d11.clone(),
+        first.d12.clone(),
+    )?;
+    let settings = SynthesisSettings {
+        scaling: Scaling {
+            state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
+            input: 100.0,
+            disturbance: 10.0,
+            time: 0.01,
+        },
+        ..Default::default()
+    };
+    let force = ForceLimit {
+        u_max: vec![U_MAX],
+        rho: RHO,
+    };
+    let designs = [
+        Controller::NoDelay,
+        Controller::ConstantDelay { h: 0.03 },
+        Controller::IntervalDelay { h1: 0.0, h2: 0.03 },
+    ];
+    let verbose = std::env::args().any(|a| a == "--verbose");
+    let mut out = Vec::new();
+    for c in designs {
+        let s = synthesise(&plant, c, Some(&force), &settings)?;
+        if verbose {
+            for e in &s.evaluations {
+                eprintln!("{} {e:?}", c.label());
+            }
+        }
+        out.push(controller_json(&s, &plant));
+    }
+    if as_json {
+        let doc = json!({
+            "plant": {
+                "A": plant.a().iter().map(rows).collect::<Vec<_>>(),
+                "B1": plant.b1().iter().map(rows).collect::<Vec<_>>(),
+                "C1": plant.c1().iter().map(rows).collect::<Vec<_>>(),
+                "B2": rows(plant.b2()),
+                "D11": rows(plant.d11()),
+                "D12": rows(plant.d12()),
+                "k_range_N_per_m": K_RANGE,
+                "k_range_note": "placeholder [3000, 5000] N/m until the FEM catenary's static stiffness range is wired in",
+                "u_max_N": U_MAX,
+                "rho": RHO,
+            },
+            "controllers": out,
+        });
+        println!("{doc}");
+    } else {
+        println!(
+            "SSS400+ COM, k ∈ [{}, {}] N/m (placeholder), |u| ≤ {U_MAX} N, ρ = {RHO}",
+            K_RANGE[0], K_RANGE[1]
+        );
+        for c in &out {
+            println!(
+                "Controller {:>3}: status {} γ = {} ε = {} delay {} s, K = {}, solve {:.2} s, verify peak {} ≤ γ: {}, u-peak {}",
+                c["kind"].as_str().unwrap_or("?"),
+                c["status"],
+                c["gamma"],
+                c["eps"],
+                c["delay_s"],
+                c["K"],
+                c["solve_s"].as_f64().unwrap_or(f64::NAN),
+                c["verify"]["peak_max"],
+                c["verify"]["peak_below_gamma"],
+                c["verify"]["u_peak"],
+            );
+        }
+    }
+    Ok(())
+}

@@ -149,6 +149,9 @@ pub struct SynthesisSettings {
     pub gamma_min: f64,
     /// Relative γ accuracy of the bisection; default 1e-5; (0, 1).
     pub rel_tol: f64,
+    /// Relative γ accuracy while scanning ε (the best ε is then refined to `rel_tol`);
+    /// default 1e-4; (0, 1).
+    pub search_tol: f64,
     /// Cap on the maximised margin t; default 1e-2; > 0.
     pub margin_cap: f64,
     /// Positivity margin δ of P̄, Q̄, R̄, … (`⪰ δ I`, LMI units); default 1e-7; ≥ 0.
@@ -173,6 +176,7 @@ impl Default for SynthesisSettings {
             gamma_max: 1e4,
             gamma_min: 1e-4,
             rel_tol: 1e-5,
+            search_tol: 1e-4,
             margin_cap: 1e-2,
             delta_pos: 1e-7,
             nonstrict_tol: 1e-8,
@@ -193,12 +197,17 @@ impl SynthesisSettings {
                 expected: format!("> settings.gamma_min = {}", self.gamma_min),
             });
         }
-        if !(self.rel_tol > 0.0 && self.rel_tol < 1.0) {
-            return Err(LmiError::OutOfRange {
-                argument: "settings.rel_tol".into(),
-                value: self.rel_tol,
-                expected: "in (0, 1)".into(),
-            });
+        for (name, v) in [
+            ("settings.rel_tol", self.rel_tol),
+            ("settings.search_tol", self.search_tol),
+        ] {
+            if !(v > 0.0 && v < 1.0) {
+                return Err(LmiError::OutOfRange {
+                    argument: name.into(),
+                    value: v,
+                    expected: "in (0, 1)".into(),
+                });
+            }
         }
         require_positive("settings.margin_cap", self.margin_cap)?;
         for (name, v) in [
@@ -319,7 +328,8 @@ struct Certificate {
 
 enum Verdict {
     Feasible(Certificate),
-    Infeasible,
+    /// Proven infeasible at this γ; the (non-positive) margin when one was computed.
+    Infeasible(Option<f64>),
     Unknown,
 }
 
@@ -332,6 +342,8 @@ struct Search<'a> {
     gamma_hi: f64,
     stats: SearchStats,
     evaluations: Vec<Evaluation>,
+    /// Relative γ accuracy of the current phase (coarse during the ε search).
+    tol: f64,
 }
 
 impl Search<'_> {
@@ -370,7 +382,7 @@ impl Search<'_> {
         let verdict = match (&sol.point, sol.margin) {
             (Some(point), Some(t)) if sol.status == SolveStatus::Solved => {
                 if t <= 0.0 {
-                    Verdict::Infeasible
+                    Verdict::Infeasible(Some(t))
                 } else {
                     let checks = built.problem.check_lmis(point)?;
                     let ok = checks.iter().all(|c| c.holds(self.settings.nonstrict_tol));
@@ -386,7 +398,7 @@ impl Search<'_> {
                     }
                 }
             }
-            _ if sol.status.is_infeasible() => Verdict::Infeasible,
+            _ if sol.status.is_infeasible() => Verdict::Infeasible(None),
             _ => Verdict::Unknown,
         };
         self.evaluations.push(Evaluation {
@@ -396,13 +408,13 @@ impl Search<'_> {
             margin: sol.margin,
             verdict: match &verdict {
                 Verdict::Feasible(_) => SynthesisStatus::Feasible,
-                Verdict::Infeasible => SynthesisStatus::Infeasible,
+                Verdict::Infeasible(_) => SynthesisStatus::Infeasible,
                 Verdict::Unknown => SynthesisStatus::Unknown,
             },
         });
         match verdict {
             Verdict::Feasible(_) => self.stats.feasible += 1,
-            Verdict::Infeasible => self.stats.infeasible += 1,
+            Verdict::Infeasible(_) => self.stats.infeasible += 1,
             Verdict::Unknown => self.stats.unknown += 1,
         }
         Ok(verdict)
@@ -458,27 +470,117 @@ impl Search<'_> {
         }
     }
 
-    /// Geometric bisection on (lo, hi] given a certificate at hi.
+    /// Shrinks `[lo, best.γ]` around the optimal γ at this ε until the relative gap is below
+    /// `rel_tol`.
+    ///
+    /// The maximised margin t*(g) is concave and non-decreasing in g = γ² (the feasible set is
+    /// jointly convex in the decision variables, t and g). Hence the secant through an infeasible
+    /// and a feasible point crosses zero where t* ≥ 0 (a good next trial), and a chord through two
+    /// points on the same side, extended towards the root, crosses zero at or below it (a lower
+    /// bound). Trials fall back to geometric bisection when no secant is available or after an
+    /// unknown verdict; an unknown verdict moves the lower end (conservative for the result).
     fn bisect(
         &mut self,
         eps: f64,
-        mut lo: f64,
+        lo: f64,
+        infeasible: Option<(f64, f64)>,
         mut best: Certificate,
     ) -> Result<Certificate, LmiError> {
-        let mut hi = best.gamma_s;
-        while hi / lo - 1.0 > self.settings.rel_tol {
-            let mid = (lo * hi).sqrt();
-            match self.evaluate(mid, eps)? {
-                Verdict::Feasible(c) => {
-                    hi = mid;
-                    best = c;
+        let tol = self.tol;
+        let cap = self.settings.margin_cap;
+        let mut lo_g = lo * lo;
+        let mut hi_g = best.gamma_s * best.gamma_s;
+        // (g, t) samples: the two smallest feasible ones and the two largest infeasible ones.
+        let mut feas: Vec<(f64, f64)> = vec![(hi_g, best.margin)];
+        let mut infs: Vec<(f64, f64)> = infeasible
+            .map(|(g, t)| vec![(g * g, t)])
+            .unwrap_or_default();
+        let mut last_unknown = false;
+        // Consecutive trials on the same side (+ feasible, − infeasible), for the Illinois
+        // down-weighting that keeps the secant from creeping in from one side only.
+        let mut streak: i32 = 0;
+        let root = |(g1, t1): (f64, f64), (g2, t2): (f64, f64)| -> Option<f64> {
+            (t2 != t1 && g2 != g1)
+                .then(|| g1 - t1 * (g2 - g1) / (t2 - t1))
+                .filter(|r| r.is_finite())
+        };
+        loop {
+            // Lower bounds from same-side chords (capped margins carry no slope information).
+            if feas.len() >= 2 && feas[1].1 < cap * (1.0 - 1e-5) && feas[1].1 > feas[0].1 {
+                if let Some(r) = root(feas[0], feas[1]) {
+                    lo_g = lo_g.max(r);
                 }
-                // Unknown moves the lower end as well: the returned γ stays certified, at worst
-                // slightly conservative (counted in stats.unknown).
-                Verdict::Infeasible | Verdict::Unknown => lo = mid,
+            }
+            if infs.len() >= 2 && infs[1].1 > infs[0].1 {
+                if let Some(r) = root(infs[0], infs[1]) {
+                    lo_g = lo_g.max(r);
+                }
+            }
+            if lo_g >= hi_g || (hi_g / lo_g).sqrt() - 1.0 <= tol {
+                return Ok(best);
+            }
+            let mid = (lo_g * hi_g).sqrt();
+            let uncapped =
+                feas.len() >= 2 && feas[1].1 < cap * (1.0 - 1e-5) && feas[1].1 > feas[0].1;
+            // A capped margin says nothing about the distance to the root: bisect until uncapped.
+            let capped = feas.first().is_some_and(|f| f.1 >= cap * (1.0 - 1e-5));
+            let estimate = if capped || last_unknown {
+                None
+            } else if streak > 0 && uncapped {
+                // After a feasible trial: the feasible chord's root is a lower bound that is
+                // close to the optimum when t* is nearly linear there; step just above it.
+                root(feas[0], feas[1])
+            } else {
+                match (infs.last(), feas.first()) {
+                    (Some(&(gi, ti)), Some(&(gf, tf))) => {
+                        let wi = if streak > 1 {
+                            0.5f64.powi(streak - 1)
+                        } else {
+                            1.0
+                        };
+                        let wf = if streak < -1 {
+                            0.5f64.powi(-streak - 1)
+                        } else {
+                            1.0
+                        };
+                        root((gi, ti * wi), (gf, tf * wf))
+                    }
+                    _ => None,
+                }
+            };
+            let trial = match estimate.map(|r| r * (1.0 + tol)) {
+                Some(r) if r.is_finite() => {
+                    r.clamp(lo_g * (1.0 + 0.5 * tol), hi_g / (1.0 + 0.5 * tol))
+                }
+                _ => mid,
+            };
+            match self.evaluate(trial.sqrt(), eps)? {
+                Verdict::Feasible(c) => {
+                    hi_g = trial;
+                    feas.insert(0, (trial, c.margin));
+                    feas.truncate(2);
+                    best = c;
+                    last_unknown = false;
+                    streak = streak.max(0) + 1;
+                }
+                Verdict::Infeasible(t) => {
+                    lo_g = trial;
+                    if let Some(t) = t {
+                        infs.push((trial, t));
+                        if infs.len() > 2 {
+                            infs.remove(0);
+                        }
+                    }
+                    last_unknown = false;
+                    streak = streak.min(0) - 1;
+                }
+                Verdict::Unknown => {
+                    lo_g = trial;
+                    last_unknown = true;
+                    streak = 0;
+                }
             }
         }
-        Ok(best)
     }
 
     /// Best certified γ at this ε strictly below `below` (or below gamma_max).
@@ -495,25 +597,33 @@ impl Search<'_> {
             }
         }
         if let Some(b) = below {
-            let top = b / (1.0 + 2.0 * self.settings.rel_tol);
+            let top = b / (1.0 + 2.0 * self.tol);
             if top <= self.gamma_lo {
                 return Ok((None, false));
             }
             return match self.evaluate(top, eps)? {
-                Verdict::Feasible(c) => Ok((Some(self.bisect(eps, self.gamma_lo, c)?), false)),
-                Verdict::Infeasible => Ok((None, true)),
+                Verdict::Feasible(c) => {
+                    Ok((Some(self.bisect(eps, self.gamma_lo, None, c)?), false))
+                }
+                Verdict::Infeasible(_) => Ok((None, true)),
                 Verdict::Unknown => Ok((None, false)),
             };
         }
         // Bracket from below: γ = max(10 γ_lo, 1), ×10 per step up to gamma_max. Very large γ make
         // the −γ² I block badly conditioned, so the smallest feasible rung is the best start.
         let mut lo = self.gamma_lo;
+        let mut last_infeasible = None;
         let mut all_proven = true;
         let mut rung = (10.0 * self.gamma_lo).max(1.0).min(self.gamma_hi);
         loop {
             match self.evaluate(rung, eps)? {
-                Verdict::Feasible(c) => return Ok((Some(self.bisect(eps, lo, c)?), false)),
-                Verdict::Infeasible => lo = lo.max(rung),
+                Verdict::Feasible(c) => {
+                    return Ok((Some(self.bisect(eps, lo, last_infeasible, c)?), false))
+                }
+                Verdict::Infeasible(t) => {
+                    lo = lo.max(rung);
+                    last_infeasible = t.map(|t| (rung, t));
+                }
                 Verdict::Unknown => all_proven = false,
             }
             if rung >= self.gamma_hi {
@@ -581,6 +691,7 @@ pub fn synthesise(
         gamma_hi: settings.gamma_max * sw,
         stats: SearchStats::default(),
         evaluations: Vec::new(),
+        tol: settings.rel_tol,
     };
 
     let mut trace = Vec::new();
@@ -607,6 +718,7 @@ pub fn synthesise(
             try_eps(&mut search, *e, &mut best)?;
         }
         (_, EpsSearch::Grid { values, refine }) => {
+            search.tol = settings.search_tol.max(settings.rel_tol);
             for &e in values {
                 try_eps(&mut search, e, &mut best)?;
             }
@@ -628,6 +740,13 @@ pub fn synthesise(
                     }
                     step /= 2.0;
                 }
+            }
+            search.tol = settings.rel_tol;
+            if let Some(b) = best.take() {
+                // Refine the best ε to the final accuracy, starting from its coarse bracket.
+                let lo = (b.gamma_s / (1.0 + 2.0 * settings.search_tol)).max(search.gamma_lo);
+                let eps = b.eps;
+                best = Some(search.bisect(eps, lo, None, b)?);
             }
         }
     }

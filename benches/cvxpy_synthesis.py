@@ -149,47 +149,105 @@ class Search:
         try:
             self.prob.solve(solver=cp.CLARABEL, max_iter=200, tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8)
         except cp.error.SolverError:
-            return "U", None
+            return "U", None, None
         if self.prob.status != cp.OPTIMAL:
-            return "U", None
-        t = self.t.value
+            return "U", None, None
+        t = float(self.t.value)
         if t <= 0:
-            return "I", None
+            return "I", None, t
         tol = self.d["nonstrict_tol"]
         for f, is_strict in self.lmis:
             lam = np.linalg.eigvalsh((f.value + f.value.T) / 2).max()
             if (is_strict and lam >= 0) or (not is_strict and lam > tol):
-                return "U", None
+                return "U", None, None
         ks = np.linalg.solve(self.X.value.T, self.Y.value.T).T
-        return "F", (gamma_s, eps, ks, t)
+        return "F", (gamma_s, eps, ks, t), t
 
-    def bisect(self, eps, lo, best):
-        hi = best[0]
-        while hi / lo - 1 > self.d["rel_tol"]:
-            mid = math.sqrt(lo * hi)
-            v, c = self.evaluate(mid, eps)
-            if v == "F":
-                hi, best = mid, c
+    def bisect(self, eps, lo, best, infeasible=None):
+        """Same bracketing as dpcs_lmi::synth (secant/chord steps on the concave t*(γ²))."""
+        tol, cap = self.tol, self.d["margin_cap"]
+        lo_g, hi_g = lo * lo, best[0] ** 2
+        feas = [(hi_g, best[3])]
+        infs = [(infeasible[0] ** 2, infeasible[1])] if infeasible else []
+        last_unknown, streak = False, 0
+
+        def root(p1, p2):
+            (g1, t1), (g2, t2) = p1, p2
+            if t2 == t1 or g2 == g1:
+                return None
+            r = g1 - t1 * (g2 - g1) / (t2 - t1)
+            return r if math.isfinite(r) else None
+
+        while True:
+            uncapped = len(feas) >= 2 and feas[1][1] < cap * (1 - 1e-5) and feas[1][1] > feas[0][1]
+            if uncapped:
+                r = root(feas[0], feas[1])
+                if r is not None:
+                    lo_g = max(lo_g, r)
+            if len(infs) >= 2 and infs[1][1] > infs[0][1]:
+                r = root(infs[0], infs[1])
+                if r is not None:
+                    lo_g = max(lo_g, r)
+            if lo_g >= hi_g or math.sqrt(hi_g / lo_g) - 1 <= tol:
+                return best
+            mid = math.sqrt(lo_g * hi_g)
+            capped = bool(feas) and feas[0][1] >= cap * (1 - 1e-5)
+            est = None
+            if not (capped or last_unknown):
+                if streak > 0 and uncapped:
+                    est = root(feas[0], feas[1])
+                elif infs and feas:
+                    (gi, ti), (gf, tf) = infs[-1], feas[0]
+                    wi = 0.5 ** (streak - 1) if streak > 1 else 1.0
+                    wf = 0.5 ** (-streak - 1) if streak < -1 else 1.0
+                    est = root((gi, ti * wi), (gf, tf * wf))
+            if est is not None and math.isfinite(est * (1 + tol)):
+                trial = min(max(est * (1 + tol), lo_g * (1 + 0.5 * tol)), hi_g / (1 + 0.5 * tol))
             else:
-                lo = mid
-        return best
+                trial = mid
+            v, c, t = self.evaluate(math.sqrt(trial), eps)
+            if v == "F":
+                hi_g, best = trial, c
+                feas = [(trial, c[3])] + feas[:1]
+                last_unknown, streak = False, max(streak, 0) + 1
+            elif v == "I":
+                lo_g = trial
+                infs = (infs + [(trial, t)])[-2:]
+                last_unknown, streak = False, min(streak, 0) - 1
+            else:
+                lo_g, last_unknown, streak = trial, True, 0
 
     def gamma_for_eps(self, eps, below):
         lo = max(self.d["gamma_min"] * self.sw, np.linalg.svd(self.D11, compute_uv=False).max())
-        top = below / (1 + 2 * self.d["rel_tol"]) if below is not None else self.d["gamma_max"] * self.sw
-        if top <= lo:
-            return None
-        v, c = self.evaluate(top, eps)
-        return self.bisect(eps, lo, c) if v == "F" else None
+        hi = self.d["gamma_max"] * self.sw
+        if below is not None:
+            top = below / (1 + 2 * self.tol)
+            if top <= lo:
+                return None
+            v, c, _ = self.evaluate(top, eps)
+            return self.bisect(eps, lo, c) if v == "F" else None
+        rung, last_inf = min(max(10 * lo, 1.0), hi), None
+        while True:
+            v, c, t = self.evaluate(rung, eps)
+            if v == "F":
+                return self.bisect(eps, lo, c, last_inf)
+            if v == "I":
+                lo, last_inf = max(lo, rung), (rung, t)
+            if rung >= hi:
+                return None
+            rung = min(rung * 10, hi)
 
-    def run(self, fixed_eps=None):
+    def run(self, fixed_eps=None, grid=None, refine=None):
         best = None
+        self.tol = self.d["rel_tol"]
         if self.kind == "I":
             best = self.gamma_for_eps(1.0, None)
         elif fixed_eps is not None:
             best = self.gamma_for_eps(fixed_eps, None)
         else:
-            grid = self.d["eps_grid"]
+            grid = grid or self.d["eps_grid"]
+            refine = self.d["eps_refine"] if refine is None else refine
+            self.tol = max(self.d["search_tol"], self.d["rel_tol"])
             for e in grid:
                 c = self.gamma_for_eps(e, best[0] if best else None)
                 best = c or best
@@ -197,13 +255,16 @@ class Search:
                 centre = best[1]
                 s = sorted(grid)
                 step = min(math.log(b / a) for a, b in zip(s, s[1:])) / 2 if len(s) > 1 else 0.5
-                for _ in range(self.d["eps_refine"]):
+                for _ in range(refine):
                     for e in (centre * math.exp(step), centre / math.exp(step)):
                         c = self.gamma_for_eps(e, best[0])
                         if c is not None:
                             best, centre = c, e
                             break
                     step /= 2
+                self.tol = self.d["rel_tol"]
+                lo = best[0] / (1 + 2 * self.d["search_tol"])
+                best = self.bisect(best[1], lo, best)
         if best is None:
             return None
         gamma_s, eps, ks, t = best
@@ -219,12 +280,17 @@ def main():
         only = sys.argv[sys.argv.index("--only") + 1].split(",")
     doc = json.load(open(path))
     plant, design = doc["plant"], doc["design"]
+    eps_ii = next((c["eps"] for c in doc["controllers"] if c["kind"] == "II"), None)
     for c in doc["controllers"]:
         if only and c["kind"] not in only:
             continue
         t0 = time.perf_counter()
         s = Search(plant, design, c["kind"], c["delay_s"])
-        res = s.run(fixed_eps=c["eps"] if fixed else None)
+        if c["kind"] == "III" and eps_ii is not None:
+            # Same seeding as the Rust example: III starts from II's ε, two refinement steps.
+            res = s.run(fixed_eps=c["eps"] if fixed else None, grid=[eps_ii], refine=2)
+        else:
+            res = s.run(fixed_eps=c["eps"] if fixed else None)
         wall = time.perf_counter() - t0
         if res is None:
             print(json.dumps({"kind": c["kind"], "status": "no certificate", "solves": s.solves, "wall_s": wall}))

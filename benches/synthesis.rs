@@ -1,7 +1,8 @@
 //! Synthesis time of Controllers I, II, III on the SSS400+ control-oriented plant (same set-up as
 //! `examples/design_controllers.rs`), γ search included.
 //!
-//! `full/*` runs the whole search (ε grid + refinement for II and III); `fixed_eps/*` only the
+//! `full/*` runs the whole search (ε grid {1, 3, 10, 30} + 3 refinements for II; II's ε + 2
+//! refinements for III); `fixed_eps/*` only the
 //! γ bisection at the ε that the full search picked, for a like-for-like comparison with
 //! `benches/cvxpy_synthesis.py --fixed-eps`.
 //!
@@ -42,6 +43,10 @@ fn settings() -> SynthesisSettings {
             disturbance: 10.0,
             time: 0.01,
         },
+        eps: EpsSearch::Grid {
+            values: vec![1.0, 3.0, 10.0, 30.0],
+            refine: 3,
+        },
         ..Default::default()
     }
 }
@@ -57,12 +62,28 @@ fn bench(c: &mut Criterion) {
     group
         .sample_size(10)
         .warm_up_time(Duration::from_millis(100));
+    let mut eps_ii = 15.0;
     for (name, ctrl) in [
         ("I", Controller::NoDelay),
         ("II", Controller::ConstantDelay { h: 0.03 }),
         ("III", Controller::IntervalDelay { h1: 0.0, h2: 0.03 }),
     ] {
+        // As in the example: III is seeded with II's ε and refined twice.
+        let base = if name == "III" {
+            SynthesisSettings {
+                eps: EpsSearch::Grid {
+                    values: vec![eps_ii],
+                    refine: 2,
+                },
+                ..base.clone()
+            }
+        } else {
+            base.clone()
+        };
         let full = synthesise(&plant, ctrl, Some(&force), &base).expect("valid input");
+        if name == "II" {
+            eps_ii = full.eps.unwrap_or(eps_ii);
+        }
         group.measurement_time(Duration::from_secs_f64(
             (full.stats.wall_time_s * 12.0).max(1.0),
         ));

@@ -20,7 +20,7 @@
 use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, ForceLimit, PolytopicPlant, Scaling, Synthesis,
+    synthesise, verify, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, Synthesis,
     SynthesisSettings, VerifySettings,
 };
 use nalgebra::DMatrix;
@@ -100,6 +100,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             disturbance: 10.0,
             time: 0.01,
         },
+        // ε in units of T0 = 10 ms; the optimum for h = 30 ms lies near 15.
+        eps: EpsSearch::Grid {
+            values: vec![1.0, 3.0, 10.0, 30.0],
+            refine: 3,
+        },
         ..Default::default()
     };
     let force = ForceLimit {
@@ -113,8 +118,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     let verbose = std::env::args().any(|a| a == "--verbose");
     let mut out = Vec::new();
+    let mut eps_ii = None;
     for c in designs {
-        let s = synthesise(&plant, c, Some(&force), &settings)?;
+        // III is seeded with II's ε (errata 8: the constant delay τ = h is its binding case) and
+        // refined locally, which saves most of a full ε scan of the larger LMI.
+        let s_c = match (c, eps_ii) {
+            (Controller::IntervalDelay { .. }, Some(e)) => SynthesisSettings {
+                eps: EpsSearch::Grid {
+                    values: vec![e],
+                    refine: 2,
+                },
+                ..settings.clone()
+            },
+            _ => settings.clone(),
+        };
+        let s = synthesise(&plant, c, Some(&force), &s_c)?;
+        if matches!(c, Controller::ConstantDelay { .. }) {
+            eps_ii = s.eps;
+        }
         if verbose {
             for e in &s.evaluations {
                 eprintln!("{} {e:?}", c.label());
@@ -135,6 +156,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "k_range_note": "placeholder [3000, 5000] N/m until the FEM catenary's static stiffness range is wired in",
                 "u_max_N": U_MAX,
                 "rho": RHO,
+            },
+            "design": {
+                "scaling": settings.scaling,
+                "rel_tol": settings.rel_tol,
+                "search_tol": settings.search_tol,
+                "margin_cap": settings.margin_cap,
+                "delta_pos": settings.delta_pos,
+                "nonstrict_tol": settings.nonstrict_tol,
+                "gamma_min": settings.gamma_min,
+                "gamma_max": settings.gamma_max,
+                "eps_grid": [1.0, 3.0, 10.0, 30.0],
+                "eps_refine": 3,
+                "note": "III uses eps_grid = [eps of II], eps_refine = 2",
             },
             "controllers": out,
         });

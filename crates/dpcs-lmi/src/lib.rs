@@ -11,6 +11,26 @@
 //!
 //! **Synthesis** ([`synth`]): for `ẋ = A_j x + B1_j w + B2 u(t − τ)`, `z = C1_j x + D11 w + D12 u(t − τ)`
 //! over the vertices `j`, find `u = K x` with `‖z‖₂ < γ‖w‖₂` and `|u| ≤ u_max` for `‖w‖₂² ≤ ρ/γ²`.
+//!
+//! ```
+//! use dpcs_lmi::synth::{synthesise, Controller, EpsSearch, PolytopicPlant, SynthesisSettings, SynthesisStatus};
+//! use nalgebra::dmatrix;
+//! // Fridman's example: τ(t) ∈ [0, 0.3] s, ε = 0.7 ⇒ γ ≈ 1.06887.
+//! let plant = PolytopicPlant::new(
+//!     vec![dmatrix![1.0, 0.5; 0.1, -1.0]], // A_j, one per vertex
+//!     vec![dmatrix![0.0; 1.0]],            // B1_j
+//!     vec![dmatrix![0.0, 1.0]],            // C1_j
+//!     dmatrix![1.3; -1.0],                 // B2
+//!     dmatrix![0.0],                       // D11
+//!     dmatrix![0.1],                       // D12
+//! ).unwrap();
+//! let settings = SynthesisSettings { eps: EpsSearch::Fixed(0.7), ..Default::default() };
+//! let s = synthesise(&plant, Controller::IntervalDelay { h1: 0.0, h2: 0.3 }, None, &settings).unwrap();
+//! assert_eq!(s.status, SynthesisStatus::Feasible);
+//! assert!((s.gamma.unwrap() - 1.06887).abs() < 1e-3);
+//! let k = s.gain.unwrap(); // 1 × 2, u = K x
+//! # assert_eq!(k.shape(), (1, 2));
+//! ```
 #![warn(missing_docs)]
 // Links the system OpenBLAS that Clarabel's SDP cone needs.
 extern crate openblas_src;

@@ -297,3 +297,33 @@ fn bad_input_is_a_typed_error_naming_the_argument() {
         "{err}"
     );
 }
+
+#[test]
+fn rescaling_the_data_leaves_gamma_and_the_gain_unchanged() {
+    // §A.6: states, input and time scaled; disturbance scaled by sw ⇒ γ_phys = γs / sw.
+    use dpcs_lmi::synth::Scaling;
+    let plant = fridman_plant();
+    let plain = SynthesisSettings {
+        eps: EpsSearch::Fixed(0.7),
+        ..Default::default()
+    };
+    let scaled = SynthesisSettings {
+        scaling: Scaling {
+            state: vec![2.0, 0.5],
+            input: 3.0,
+            disturbance: 4.0,
+            time: 0.5,
+        },
+        // ε is in the LMI's time unit: the same descriptor weight in physical time is ε / T0.
+        eps: EpsSearch::Fixed(0.7 / 0.5),
+        ..Default::default()
+    };
+    let ctrl = Controller::IntervalDelay { h1: 0.0, h2: 0.3 };
+    let a = synthesise(&plant, ctrl, None, &plain).unwrap();
+    let b = synthesise(&plant, ctrl, None, &scaled).unwrap();
+    let (ga, gb) = (a.gamma.unwrap(), b.gamma.unwrap());
+    assert!((ga - gb).abs() / ga < 1e-4, "γ {ga} vs {gb}");
+    assert!((b.gamma_scaled.unwrap() / 4.0 - gb).abs() < 1e-12);
+    let (ka, kb) = (a.gain.unwrap(), b.gain.unwrap());
+    assert!((&ka - &kb).amax() < 1e-2 * ka.amax(), "K {ka} vs {kb}");
+}

@@ -6,3 +6,7 @@
 
 pub use dpcs_core as core;
 pub use dpcs_lmi as lmi;
+
+pub mod cases;
+pub mod closed_loop;
+pub mod design;

@@ -1,0 +1,400 @@
+//! The seed paper's five cases on the FEM double-pantograph–catenary plant, plus a delay sweep.
+//!
+//! ```text
+//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep]
+//! ```
+//!
+//! * COM: static stiffness of two central spans of the Wuhan–Guangzhou preset, cosine fit (span
+//!   harmonics 1–3 + dropper harmonic), polytope `[k_min, k_max]` ± 5 %.
+//! * Designs (SSS400+ nominal collector, cached): I; II at 30 and 40 ms; III on [0, 30] and
+//!   [0, 40] ms. Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
+//!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
+//! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
+//! * Cases 2–5 as in the issue; uncertainty examples II and III are the seed's fixed perturbed
+//!   collectors, built into the plant exactly. Example I (redraw every step) is NOT run: the FEM's
+//!   pantograph parameters live in its factorised system matrix (see the report).
+//! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
+//!   0–60 ms.
+//! * `--case N` runs one case only (1–5; 6 = the sweep).
+//! Passages run on two threads.
+
+use std::sync::Mutex;
+
+use dpcs::cases::{run_passage, ForceStats, Passage, PassageControl, PassageOutcome};
+use dpcs::closed_loop::{EstimatorKind, LoopSettings};
+use dpcs::core::actuator::DelayModel;
+use dpcs::core::catenary::{Catenary, CatenaryParams};
+use dpcs::core::pantograph::PantographParams;
+use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
+use dpcs::lmi::synth::Controller;
+use serde_json::{json, Value};
+
+const SEED: [(u32, f64, [f64; 2], [f64; 2]); 3] = [
+    (2, 360.0, [6.5, 10.2], [15.5, 19.2]),
+    (3, 340.0, [10.2, 3.1], [17.5, 19.9]),
+    (5, 300.0, [6.9, 7.1], [14.8, 18.8]),
+];
+
+fn example_params(name: &str) -> PantographParams {
+    let mut p = PantographParams::sss400plus();
+    match name {
+        "example II" => {
+            p.stages[0].mass = 5.80;
+            p.stages[0].damping = 9.81;
+            p.stages[0].stiffness = 10368.02;
+        }
+        "example III" => {
+            p.stages[0].mass = 6.25;
+            p.stages[0].damping = 10.27;
+            p.stages[0].stiffness = 9898.33;
+        }
+        _ => {}
+    }
+    p
+}
+
+struct Job {
+    key: String,
+    passage: Passage,
+}
+
+fn run_all(cat: &Catenary, jobs: Vec<Job>) -> Result<Vec<(String, PassageOutcome)>, String> {
+    let queue = Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let out = Mutex::new(Vec::new());
+    let err = Mutex::new(None::<String>);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let job = queue.lock().ok().and_then(|mut q| q.pop());
+                let Some((i, job)) = job else { break };
+                match run_passage(cat, &job.passage) {
+                    Ok(o) => {
+                        eprintln!("  done {} (wall {:.1} s)", job.key, o.wall_s);
+                        if let Ok(mut v) = out.lock() {
+                            v.push((i, job.key, o));
+                        }
+                    }
+                    Err(e) => {
+                        if let Ok(mut g) = err.lock() {
+                            *g = Some(format!("{}: {e}", job.key));
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = err.into_inner().map_err(|e| e.to_string())? {
+        return Err(e);
+    }
+    let mut v = out.into_inner().map_err(|e| e.to_string())?;
+    v.sort_by_key(|(i, _, _)| *i);
+    Ok(v.into_iter().map(|(_, k, o)| (k, o)).collect())
+}
+
+fn stats_json(f: &ForceStats) -> Value {
+    json!({"mean": f.mean, "std": f.std, "max": f.max, "min": f.min, "q1": f.q1, "median": f.median, "q3": f.q3})
+}
+
+fn sd_red(passive: &PassageOutcome, active: &PassageOutcome) -> [f64; 2] {
+    [0, 1].map(|p| 100.0 * (passive.force[p].std - active.force[p].std) / passive.force[p].std)
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("paper: {e}");
+        std::process::exit(1);
+    }
+}
+
+struct CaseDef {
+    case: u32,
+    speed: f64,
+    delay: DelayModel,
+    uncertainty: Option<&'static str>,
+    strategies: Vec<(&'static str, Design)>,
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let t_start = std::time::Instant::now();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let json_out = args.iter().any(|a| a == "--json");
+    let no_sweep = args.iter().any(|a| a == "--no-sweep");
+    let value = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let only: Option<u32> = value("--case").map(|s| s.parse()).transpose()?;
+    let mut params = CatenaryParams::wuhan_guangzhou();
+    if let Some(n) = value("--spans") {
+        params.n_spans = n.parse()?;
+    }
+    let cat = params.build()?;
+    let nominal = PantographParams::sss400plus();
+    let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05)?;
+    eprintln!(
+        "COM: k ∈ [{:.0}, {:.0}] N/m sampled, polytope [{:.0}, {:.0}], mean {:.0}, fit harmonics {:?}, residual rms {:.2} % max {:.2} %",
+        com.k_sampled[0], com.k_sampled[1], com.k_range[0], com.k_range[1], com.k_mean,
+        com.fit.harmonics, 100.0 * com.fit.rms_rel_residual, 100.0 * com.fit.max_rel_residual
+    );
+    let k_mean = com.k_mean;
+    let mut designer = Designer::new(nominal.clone(), com.clone(), DesignSettings::default())?;
+    let d1 = designer.design(Controller::NoDelay, None)?;
+    let d2_30 = designer.design(Controller::ConstantDelay { h: 0.03 }, None)?;
+    let d3_30 = designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)?;
+    let want = |c: u32| only.is_none() || only == Some(c);
+    let (d2_40, d3_40) = if want(4) || want(5) {
+        (
+            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, None)?),
+            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, None)?),
+        )
+    } else {
+        (None, None)
+    };
+    for d in designer.designs() {
+        eprintln!(
+            "design {:>3} {:?}: γ = {:.4}, K = {:?}, {:.1} s",
+            d.controller.label(),
+            d.controller.delay_range(),
+            d.gamma,
+            d.gain,
+            d.solve_s
+        );
+    }
+    let base = LoopSettings {
+        model_stiffness: k_mean,
+        ..Default::default()
+    };
+    let fixed = |ms: f64| DelayModel::Constant { tau: ms * 1e-3 };
+    let random = |ms: f64| DelayModel::Interval {
+        min: 0.0,
+        max: ms * 1e-3,
+    };
+    let mut cases = Vec::new();
+    for v in [360.0, 340.0] {
+        cases.push(CaseDef {
+            case: 2,
+            speed: v,
+            delay: fixed(30.0),
+            uncertainty: None,
+            strategies: vec![("I", d1.clone()), ("II", d2_30.clone())],
+        });
+    }
+    for v in [340.0, 360.0] {
+        cases.push(CaseDef {
+            case: 3,
+            speed: v,
+            delay: random(30.0),
+            uncertainty: None,
+            strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
+        });
+    }
+    if let (Some(d2), Some(d3)) = (&d2_40, &d3_40) {
+        for ex in ["example II", "example III"] {
+            cases.push(CaseDef {
+                case: 4,
+                speed: 320.0,
+                delay: fixed(40.0),
+                uncertainty: Some(ex),
+                strategies: vec![("I", d1.clone()), ("II", d2.clone())],
+            });
+        }
+        for ex in ["example II", "example III"] {
+            cases.push(CaseDef {
+                case: 5,
+                speed: 300.0,
+                delay: random(40.0),
+                uncertainty: Some(ex),
+                strategies: vec![("I", d1.clone()), ("III", d3.clone())],
+            });
+        }
+    }
+    cases.retain(|c| want(c.case));
+    let sweep_delays: Vec<f64> = if !no_sweep && want(6) {
+        (0..=6).map(|i| 10.0 * i as f64).collect()
+    } else {
+        Vec::new()
+    };
+
+    // Jobs: one passive run per (speed, plant), shared by every strategy.
+    let mut jobs: Vec<Job> = Vec::new();
+    let add = |jobs: &mut Vec<Job>, key: String, passage: Passage| {
+        if !jobs.iter().any(|j| j.key == key) {
+            jobs.push(Job { key, passage });
+        }
+    };
+    let passage = |v: f64, ex: Option<&str>, control: Option<PassageControl>| Passage {
+        speed_kmh: v,
+        plant: example_params(ex.unwrap_or("")),
+        nominal: nominal.clone(),
+        analysed_spans: 8,
+        control,
+    };
+    let ctl = |d: &Design, delay: DelayModel, est: EstimatorKind| PassageControl {
+        gain: d.gain,
+        controller: d.controller,
+        settings: LoopSettings {
+            delay,
+            estimator: est,
+            ..base.clone()
+        },
+    };
+    let robust = base.estimator;
+    for c in &cases {
+        let ex = c.uncertainty.unwrap_or("nominal");
+        add(
+            &mut jobs,
+            format!("passive {} {ex}", c.speed),
+            passage(c.speed, c.uncertainty, None),
+        );
+        for (name, d) in &c.strategies {
+            add(
+                &mut jobs,
+                format!("{name} {} {ex} {:?}", c.speed, c.delay),
+                passage(c.speed, c.uncertainty, Some(ctl(d, c.delay, robust))),
+            );
+        }
+    }
+    if want(1) {
+        for (name, est) in [("robust", robust), ("kalman", EstimatorKind::Kalman)] {
+            add(
+                &mut jobs,
+                format!("case1 {name}"),
+                passage(380.0, None, Some(ctl(&d2_30, fixed(30.0), est))),
+            );
+        }
+    }
+    if !sweep_delays.is_empty() {
+        add(
+            &mut jobs,
+            "passive 360 nominal".into(),
+            passage(360.0, None, None),
+        );
+        for &ms in &sweep_delays {
+            for (name, d) in [("I", &d1), ("II", &d2_30), ("III", &d3_30)] {
+                add(
+                    &mut jobs,
+                    format!("sweep {name} {ms}"),
+                    passage(360.0, None, Some(ctl(d, fixed(ms), robust))),
+                );
+            }
+        }
+    }
+    eprintln!("{} passages on 2 threads …", jobs.len());
+    let results = run_all(&cat, jobs)?;
+    let get = |key: &str| results.iter().find(|(k, _)| k == key).map(|(_, o)| o);
+
+    // Case 1.
+    let mut case1 = Vec::new();
+    if want(1) {
+        println!(
+            "Case 1: estimation RMSE at 380 km/h (Controller II, 30 ms, γ̄ = {}):",
+            base.arrival_probability
+        );
+        for name in ["robust", "kalman"] {
+            if let Some(o) = get(&format!("case1 {name}")) {
+                for (p, e) in o.estimation.iter().enumerate() {
+                    let r = e.rmse();
+                    println!("  {name:>6} {}: y1 {:.3} mm, y1' {:.4} m/s, y2 {:.3} mm, y2' {:.4} m/s, y3 {:.3} mm, y3' {:.4} m/s",
+                        ["LP", "TP"][p], r[0] * 1e3, r[1], r[2] * 1e3, r[3], r[4] * 1e3, r[5]);
+                    let pan = ["LP", "TP"][p];
+                    case1.push(json!({"estimator": name, "pantograph": pan, "rmse": r}));
+                }
+            }
+        }
+    }
+    // Cases 2–5.
+    let mut cases_json = Vec::new();
+    let mut summary = Vec::new();
+    for c in &cases {
+        let ex = c.uncertainty.unwrap_or("nominal");
+        let Some(passive) = get(&format!("passive {} {ex}", c.speed)) else {
+            continue;
+        };
+        let (kind, ms) = match c.delay {
+            DelayModel::Constant { tau } => ("fixed", [tau * 1e3, tau * 1e3]),
+            DelayModel::Interval { min, max } => ("random", [min * 1e3, max * 1e3]),
+            DelayModel::None => ("fixed", [0.0, 0.0]),
+        };
+        let mut strategies = vec![json!({
+            "name": "passive", "lp": stats_json(&passive.force[0]), "tp": stats_json(&passive.force[1]),
+            "sd_reduction_pct": {"lp": 0.0, "tp": 0.0}, "u_max_abs": {"lp": 0.0, "tp": 0.0}})];
+        println!("Case {} {:.0} km/h, {kind} {:?} ms, {}: passive σ LP {:.2} TP {:.2} N, mean LP {:.1} TP {:.1} N",
+            c.case, c.speed, ms, ex, passive.force[0].std, passive.force[1].std, passive.force[0].mean, passive.force[1].mean);
+        for (name, _) in &c.strategies {
+            let Some(o) = get(&format!("{name} {} {ex} {:?}", c.speed, c.delay)) else {
+                continue;
+            };
+            let r = sd_red(passive, o);
+            let shift = [0, 1]
+                .map(|p| 100.0 * (o.force[p].mean - passive.force[p].mean) / passive.force[p].mean);
+            println!("  {name:>3}: SD reduction LP {:5.1} % TP {:5.1} %, |u|max LP {:.1} TP {:.1} N, mean shift LP {:+.2} % TP {:+.2} %",
+                r[0], r[1], o.u_max_abs[0], o.u_max_abs[1], shift[0], shift[1]);
+            summary.push((c.case, c.speed, ex, *name, r));
+            strategies.push(
+                json!({"name": name, "lp": stats_json(&o.force[0]), "tp": stats_json(&o.force[1]),
+                "sd_reduction_pct": {"lp": r[0], "tp": r[1]},
+                "u_max_abs": {"lp": o.u_max_abs[0], "tp": o.u_max_abs[1]},
+                "mean_shift_pct": {"lp": shift[0], "tp": shift[1]},
+                "real_time_factor": o.sim_s / o.wall_s,
+                "control_cost_pct": 100.0 * (o.wall_s / passive.wall_s - 1.0)}),
+            );
+            if c.case == 2 && c.speed == 360.0 {
+                println!("       RTF {:.2} (passive {:.2}), closed loop costs {:+.1} % wall vs passive ({:.2} s of {:.2} s inside the controller)",
+                    o.sim_s / o.wall_s, passive.sim_s / passive.wall_s, 100.0 * (o.wall_s / passive.wall_s - 1.0), o.control_s, o.wall_s);
+            }
+        }
+        cases_json.push(
+            json!({"case": c.case, "speed_kmh": c.speed, "delay": {"kind": kind, "ms": ms},
+            "uncertainty": c.uncertainty, "strategies": strategies}),
+        );
+    }
+    // Sweep.
+    let mut sweep_json = Vec::new();
+    if let Some(passive) = get("passive 360 nominal").filter(|_| !sweep_delays.is_empty()) {
+        println!(
+            "Delay sweep at 360 km/h (designs I, II@30 ms, III@[0,30] ms; fixed actual delay):"
+        );
+        for name in ["I", "II", "III"] {
+            let mut stop = None;
+            let mut line = format!("  {name:>3}:");
+            for &ms in &sweep_delays {
+                if let Some(o) = get(&format!("sweep {name} {ms}")) {
+                    let r = sd_red(passive, o);
+                    line += &format!(" {ms:.0} ms {:.1}/{:.1}", r[0], r[1]);
+                    if stop.is_none() && (r[0] <= 0.0 || r[1] <= 0.0) {
+                        stop = Some(ms);
+                    }
+                    sweep_json.push(json!({"controller": name, "delay_ms": ms, "sd_reduction_pct": {"lp": r[0], "tp": r[1]}}));
+                }
+            }
+            println!(
+                "{line}  → stops improving on passive at {}",
+                stop.map_or("> 60 ms".into(), |s| format!("{s:.0} ms"))
+            );
+        }
+    }
+    println!("Summary (SD reduction LP / TP, %; seed in brackets where reported):");
+    for (case, v, ex, name, r) in &summary {
+        let seed = SEED
+            .iter()
+            .find(|s| s.0 == *case)
+            .map(|s| if *name == "I" { s.2 } else { s.3 });
+        println!(
+            "  case {case} {v:.0} km/h {ex:>11} {name:>3}: {:5.1} / {:5.1}   {}",
+            r[0],
+            r[1],
+            seed.map_or(String::new(), |s| format!("[{:.1} / {:.1}]", s[0], s[1]))
+        );
+    }
+    println!("paper: wall time {:.1} s", t_start.elapsed().as_secs_f64());
+    if json_out {
+        let doc = json!({"cases": cases_json, "delay_sweep": sweep_json, "case1": case1,
+            "com": {"k_sampled": com.k_sampled, "k_range": com.k_range, "fit_rms_rel_residual": com.fit.rms_rel_residual,
+                    "fit_max_rel_residual": com.fit.max_rel_residual, "harmonics": com.fit.harmonics},
+            "designs": designer.designs()});
+        println!("{doc}");
+    }
+    Ok(())
+}

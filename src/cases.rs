@@ -1,0 +1,173 @@
+//! One double-pantograph passage, passive or in closed loop, and its statistics: the building block
+//! of the seed's cases (`examples/paper.rs`) and of the closed-loop tests.
+//!
+//! The train is two pantographs 150 m apart on a built catenary, statistics over the middle
+//! `analysed_spans` spans ([`dpcs_core::passage::train_on_catenary`]); each pantograph's contact force
+//! is low-passed at 20 Hz (EN 50318) and summarised over its own window: mean, σ, max, min and the
+//! type-5 quartiles.
+
+use dpcs_core::catenary::Catenary;
+use dpcs_core::metrics::{boxplot_stats, low_pass_zero_phase, MetricsError, EN50318_CUTOFF_HZ};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::passage::{train_on_catenary, window_indices};
+use dpcs_core::{simulate_with, Model, Passive, StepError};
+use dpcs_lmi::synth::Controller;
+use serde::Serialize;
+
+use crate::closed_loop::{
+    ClosedLoop, EstimationErrorStats, LoopError, LoopSettings, PantographLoopSpec,
+};
+
+/// Why a passage failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// Bad input.
+    #[error(transparent)]
+    Config(#[from] dpcs_core::error::ConfigError),
+    /// The plant diverged or failed.
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// The closed loop failed.
+    #[error(transparent)]
+    Loop(#[from] LoopError),
+    /// The statistics could not be computed.
+    #[error(transparent)]
+    Metrics(#[from] MetricsError),
+}
+
+/// Contact-force statistics of one pantograph over its window (20 Hz low-passed) [N].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ForceStats {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation (N − 1).
+    pub std: f64,
+    /// Maximum.
+    pub max: f64,
+    /// Minimum.
+    pub min: f64,
+    /// First quartile (type 5).
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+}
+
+/// The controller of a passage (`None` in [`Passage::control`] = passive pantographs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassageControl {
+    /// Gain (SI, 7 entries).
+    pub gain: [f64; 7],
+    /// The design it came from.
+    pub controller: Controller,
+    /// Loop settings (delay, estimator, sensors, seed).
+    pub settings: LoopSettings,
+}
+
+/// One passage to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Passage {
+    /// Train speed [km/h].
+    pub speed_kmh: f64,
+    /// The pantograph of the plant (may differ from the nominal one: parametric uncertainty).
+    pub plant: PantographParams,
+    /// The nominal pantograph the estimator and controller assume.
+    pub nominal: PantographParams,
+    /// Spans analysed (middle of the catenary).
+    pub analysed_spans: usize,
+    /// Closed loop, or passive.
+    pub control: Option<PassageControl>,
+}
+
+/// What a passage produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PassageOutcome {
+    /// Per pantograph (LP, TP).
+    pub force: Vec<ForceStats>,
+    /// Largest |u| commanded (after saturation) per pantograph [N]; 0 for passive.
+    pub u_max_abs: Vec<f64>,
+    /// Largest |applied actuator force| in the recorded trace per pantograph [N].
+    pub u_applied_max_abs: Vec<f64>,
+    /// Estimation RMSE per pantograph over its window (empty for passive).
+    pub estimation: Vec<EstimationErrorStats>,
+    /// Simulated time [s].
+    pub sim_s: f64,
+    /// Wall time of the stepping loop [s].
+    pub wall_s: f64,
+    /// Wall time inside the closed loop (sensing, estimation, control) [s].
+    pub control_s: f64,
+    /// Loop warnings (delays outside the design range).
+    pub warnings: Vec<String>,
+}
+
+/// Runs `passage` on `catenary` (two pantographs 150 m apart).
+pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutcome, CaseError> {
+    let (cfg, plan) = train_on_catenary(
+        catenary,
+        &passage.plant,
+        &[0.0, 150.0],
+        passage.analysed_spans,
+        passage.speed_kmh,
+    )?;
+    let model = Model::build(&cfg)?;
+    let (res, u_max_abs, estimation, control_s, warnings) = match &passage.control {
+        None => {
+            let res = simulate_with(&model, &mut Passive)?;
+            (res, vec![0.0; 2], Vec::new(), 0.0, Vec::new())
+        }
+        Some(c) => {
+            let fr = passage.nominal.static_lift + passage.nominal.aero.force(passage.speed_kmh);
+            let spec = PantographLoopSpec {
+                nominal: passage.nominal.clone(),
+                gain: c.gain,
+                controller: c.controller,
+                reference_force: fr,
+            };
+            let mut cl = ClosedLoop::new(&model, vec![spec.clone(), spec], &c.settings)?;
+            for (p, w) in plan.windows.iter().enumerate() {
+                cl.set_error_window(p, *w);
+            }
+            let res = simulate_with(&model, &mut cl)?;
+            cl.check()?;
+            (
+                res,
+                cl.u_max_abs(),
+                cl.estimation_errors(),
+                cl.busy_s(),
+                cl.warnings().to_vec(),
+            )
+        }
+    };
+    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let mut force = Vec::new();
+    let mut u_applied_max_abs = Vec::new();
+    for (tr, win) in res.pantographs.iter().zip(&plan.windows) {
+        let filtered = low_pass_zero_phase(&tr.contact_force, fs, EN50318_CUTOFF_HZ)?;
+        let w = window_indices(&res.time, *win);
+        let seg = &filtered[w.clone()];
+        let b = boxplot_stats(seg)?;
+        let n = seg.len() as f64;
+        let var = seg.iter().map(|f| (f - b.mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+        force.push(ForceStats {
+            mean: b.mean,
+            std: var.sqrt(),
+            max: seg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            min: seg.iter().copied().fold(f64::INFINITY, f64::min),
+            q1: b.q1,
+            median: b.median,
+            q3: b.q3,
+        });
+        u_applied_max_abs.push(tr.actuator.iter().fold(0.0f64, |m, u| m.max(u.abs())));
+    }
+    Ok(PassageOutcome {
+        force,
+        u_max_abs,
+        u_applied_max_abs,
+        estimation,
+        sim_s: plan.duration,
+        wall_s: res.wall_s,
+        control_s,
+        warnings,
+    })
+}

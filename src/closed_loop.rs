@@ -1,0 +1,518 @@
+//! The closed loop of each pantograph on the FEM plant, plugged into the simulator as an
+//! [`Actuation`].
+//!
+//! Per pantograph, at every control instant `t_j = j·T_c` (default `T_c` = 1 ms, independent of the
+//! plant step; the command is held in between):
+//!
+//! 1. the sensor reads the six mechanical states (deviations from the static start, noisy, lost
+//!    with probability 1 − γ̄, seeded) and, separately, the contact force (noisy, lost alike);
+//! 2. the estimator (robust §F.3 by default, or the intermittent Kalman filter) predicts with the
+//!    **applied** actuator force averaged over the last control period (the delayed, saturated
+//!    force that really acted) and updates with what arrived;
+//! 3. `ξ += (F_meas − F_r) T_c` with the last force reading that arrived (§F.5: the controller
+//!    integrates the measured force itself);
+//! 4. `u = u0 + K [x̂; ξ]` is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
+//!    or per-command random delay (newest-arrived semantics).
+//!
+//! Deviation coordinates are taken about the FEM's static start (the pantograph at rest under
+//! `F_l + F_aero` against the wire). The reference force is `F_r = F_l + F_aero(v)`: over a run the
+//! stage accelerations average to zero, so the passive mean contact force is the sum of the
+//! constant upward forces less the roof spring force (k3 = 0.1 N/m: < 0.01 N) — tracking this
+//! `F_r` with the integral state keeps the passive mean, and the feedforward `u0` relative to the
+//! passive pantograph is 0.
+//!
+//! ```no_run
+//! # use dpcs::closed_loop::{ClosedLoop, LoopSettings, PantographLoopSpec};
+//! # fn demo(model: &dpcs::core::Model, spec: Vec<PantographLoopSpec>) -> Result<(), Box<dyn std::error::Error>> {
+//! let mut lp = ClosedLoop::new(model, spec, &LoopSettings::default())?;
+//! let res = dpcs::core::simulate_with(model, &mut lp)?;
+//! lp.check()?; // an estimator failure inside the loop surfaces here
+//! println!("|u|max LP {} N", lp.u_max_abs()[0]);
+//! # Ok(()) }
+//! ```
+
+use std::time::Instant;
+
+use dpcs_core::actuator::{Actuator, DelayModel};
+use dpcs_core::error::{require_positive, ConfigError};
+use dpcs_core::estimation::{
+    pantograph_model, Arrival, EstimationError, Estimator, IntermittentKalman,
+    PantographModelConfig, RobustEstimator, Sensor, SensorConfig, Signal,
+};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::{Actuation, Model, State};
+use dpcs_lmi::synth::Controller;
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+/// Why a closed loop could not be built or run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LoopError {
+    /// Bad input.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The estimator failed during the run.
+    #[error("pantograph {pantograph} at t = {time:.4} s: {source}")]
+    Estimation {
+        /// Pantograph index.
+        pantograph: usize,
+        /// Simulation time [s].
+        time: f64,
+        /// The failure.
+        source: EstimationError,
+    },
+    /// The actuator's delay range is outside the range the controller was designed for (only
+    /// with [`DelayPolicy::Reject`]).
+    #[error("pantograph {pantograph}: actuator delay [{lo_ms}, {hi_ms}] ms is outside controller {controller}'s design range [{design_lo_ms}, {design_hi_ms}] ms")]
+    DelayOutsideDesign {
+        /// Pantograph index.
+        pantograph: usize,
+        /// Controller label.
+        controller: &'static str,
+        /// Actual delay range [ms].
+        lo_ms: f64,
+        /// Actual delay range [ms].
+        hi_ms: f64,
+        /// Design delay range [ms].
+        design_lo_ms: f64,
+        /// Design delay range [ms].
+        design_hi_ms: f64,
+    },
+}
+
+/// Which estimator closes the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum EstimatorKind {
+    /// Sensitivity-penalised robust estimator (§F.3) with penalty λ ≥ 0, desensitised to
+    /// (m1, c1, k1) per unit of the ±5 % half-widths.
+    Robust {
+        /// Penalty λ.
+        lambda: f64,
+    },
+    /// Kalman filter with intermittent observations (§F.1).
+    Kalman,
+}
+
+/// What to do when the actuator delay lies outside a controller's design range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum DelayPolicy {
+    /// Build the loop and record a warning ([`ClosedLoop::warnings`]); the seed runs Controller I
+    /// (designed for no delay) against delayed actuators, so this is the default.
+    Warn,
+    /// Refuse with [`LoopError::DelayOutsideDesign`].
+    Reject,
+}
+
+/// Settings shared by every pantograph loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopSettings {
+    /// Control (and estimator) period [s]; default 1e-3; > 0.
+    pub control_period: f64,
+    /// Actuator delay; default constant 30 ms.
+    pub delay: DelayModel,
+    /// Actuator force bound [N]; default 100; > 0.
+    pub u_max: f64,
+    /// Estimator; default robust, λ = 1.
+    pub estimator: EstimatorKind,
+    /// Noise of the six state channels [m, m/s, …]; default 0.5 mm and 0.02 m/s.
+    pub state_noise_std: [f64; 6],
+    /// Noise of the force channel [N]; default 2 N.
+    pub force_noise_std: f64,
+    /// Arrival probability γ̄ of each measurement packet; default 0.9; in (0, 1].
+    pub arrival_probability: f64,
+    /// Catenary stiffness the estimator assumes [N/m]; default 4000 (set it to the COM mean).
+    pub model_stiffness: f64,
+    /// Behaviour for delays outside the design range; default warn.
+    pub delay_policy: DelayPolicy,
+    /// Seed of the sensor noise, arrivals and random delays (pantograph p uses seed + 10 p).
+    pub seed: u64,
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        Self {
+            control_period: 1e-3,
+            delay: DelayModel::Constant { tau: 0.03 },
+            u_max: 100.0,
+            estimator: EstimatorKind::Robust { lambda: 1.0 },
+            state_noise_std: [5e-4, 0.02, 5e-4, 0.02, 5e-4, 0.02],
+            force_noise_std: 2.0,
+            arrival_probability: 0.9,
+            model_stiffness: 4000.0,
+            delay_policy: DelayPolicy::Warn,
+            seed: 1,
+        }
+    }
+}
+
+impl LoopSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        require_positive("loop.control_period", self.control_period)?;
+        require_positive("loop.u_max", self.u_max)?;
+        self.delay.validate("loop.delay")?;
+        require_positive("loop.force_noise_std", self.force_noise_std)?;
+        require_positive("loop.model_stiffness", self.model_stiffness)?;
+        if let EstimatorKind::Robust { lambda } = self.estimator {
+            dpcs_core::error::require_non_negative("loop.estimator.lambda", lambda)?;
+        }
+        Ok(())
+    }
+}
+
+/// One pantograph's controller: the nominal parameters the estimator uses, the gain and what it
+/// was designed for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PantographLoopSpec {
+    /// Nominal pantograph (the estimator's model; the plant may differ).
+    pub nominal: PantographParams,
+    /// Gain `ũ = K [ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', ξ]` (SI); all zeros = estimator only, no control.
+    pub gain: [f64; 7],
+    /// The design the gain comes from (for the delay-range check).
+    pub controller: Controller,
+    /// Reference force `F_r` [N] (normally `F_l + F_aero(v)`).
+    pub reference_force: f64,
+}
+
+/// Running squared-error sums of the estimate over a time window.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct EstimationErrorStats {
+    /// Σ (x̂ − x)² per mechanical state.
+    pub sum_sq: [f64; 6],
+    /// Samples summed.
+    pub n: u64,
+}
+
+impl EstimationErrorStats {
+    /// Root-mean-square error per state [m, m/s, …].
+    pub fn rmse(&self) -> [f64; 6] {
+        let n = self.n.max(1) as f64;
+        self.sum_sq.map(|s| (s / n).sqrt())
+    }
+}
+
+struct PantographLoop {
+    gain: [f64; 7],
+    fr: f64,
+    estimator: Box<dyn Estimator + Send>,
+    sensor: Sensor,
+    force_sensor: Sensor,
+    actuator: Actuator,
+    x_ref: [f64; 6],
+    xi: f64,
+    last_force: f64,
+    applied_sum: f64,
+    applied_n: u32,
+    started: bool,
+    y: [f64; 6],
+    arrived: [bool; 6],
+    u_max_abs: f64,
+    errors: EstimationErrorStats,
+    window: (f64, f64),
+}
+
+/// The closed loops of all pantographs, as one [`Actuation`].
+pub struct ClosedLoop {
+    loops: Vec<PantographLoop>,
+    period: f64,
+    next_control: f64,
+    warnings: Vec<String>,
+    error: Option<LoopError>,
+    busy_s: f64,
+}
+
+impl std::fmt::Debug for ClosedLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ClosedLoop")
+            .field("pantographs", &self.loops.len())
+            .field("period", &self.period)
+            .field("warnings", &self.warnings)
+            .finish()
+    }
+}
+
+/// Whether the actual delay range `[lo, hi]` lies in the design range of `c` (1 µs slack).
+fn delay_within(c: &Controller, lo: f64, hi: f64) -> bool {
+    let [a, b] = c.delay_range();
+    lo >= a - 1e-6 && hi <= b + 1e-6
+}
+
+impl ClosedLoop {
+    /// Builds one loop per pantograph of `model` (`specs.len()` must equal the pantograph count).
+    ///
+    /// Errors: bad settings (`loop.*`), `u_max` ≤ 0, negative delays, a spec count mismatch, a
+    /// delay outside the design range with [`DelayPolicy::Reject`].
+    pub fn new(
+        model: &Model,
+        specs: Vec<PantographLoopSpec>,
+        settings: &LoopSettings,
+    ) -> Result<Self, LoopError> {
+        settings.validate()?;
+        if specs.len() != model.n_pantographs() {
+            return Err(ConfigError::invalid(
+                "loop.specs",
+                format!(
+                    "needs one spec per pantograph ({}), got {}",
+                    model.n_pantographs(),
+                    specs.len()
+                ),
+            )
+            .into());
+        }
+        let (lo, hi) = settings.delay.range();
+        let mut warnings = Vec::new();
+        let mut loops = Vec::with_capacity(specs.len());
+        for (p, spec) in specs.into_iter().enumerate() {
+            if spec.nominal.n_stages() != 3 {
+                return Err(ConfigError::invalid(
+                    format!("loop.specs[{p}].nominal"),
+                    "the control-oriented model needs a three-stage pantograph",
+                )
+                .into());
+            }
+            if spec.gain.iter().any(|g| !g.is_finite()) {
+                return Err(ConfigError::invalid(
+                    format!("loop.specs[{p}].gain"),
+                    "all entries must be finite",
+                )
+                .into());
+            }
+            dpcs_core::error::require_finite(
+                &format!("loop.specs[{p}].reference_force"),
+                spec.reference_force,
+            )?;
+            if !delay_within(&spec.controller, lo, hi) {
+                let [a, b] = spec.controller.delay_range();
+                let e = LoopError::DelayOutsideDesign {
+                    pantograph: p,
+                    controller: spec.controller.label(),
+                    lo_ms: lo * 1e3,
+                    hi_ms: hi * 1e3,
+                    design_lo_ms: a * 1e3,
+                    design_hi_ms: b * 1e3,
+                };
+                match settings.delay_policy {
+                    DelayPolicy::Reject => return Err(e),
+                    DelayPolicy::Warn => warnings.push(e.to_string()),
+                }
+            }
+            loops.push(build_loop(p, spec, settings)?);
+        }
+        Ok(Self {
+            loops,
+            period: settings.control_period,
+            next_control: 0.0,
+            warnings,
+            error: None,
+            busy_s: 0.0,
+        })
+    }
+
+    /// Warnings recorded at construction (delays outside a design range).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// `Err` with the first failure inside the loop, if any (the loop then held its last command).
+    pub fn check(&self) -> Result<(), LoopError> {
+        match &self.error {
+            Some(e) => Err(e.clone()),
+            None => Ok(()),
+        }
+    }
+
+    /// Largest |commanded force after saturation| per pantograph [N].
+    pub fn u_max_abs(&self) -> Vec<f64> {
+        self.loops.iter().map(|l| l.u_max_abs).collect()
+    }
+
+    /// Saturated commands and total commands per pantograph.
+    pub fn saturation_counts(&self) -> Vec<(u64, u64)> {
+        self.loops
+            .iter()
+            .map(|l| l.actuator.saturation_count())
+            .collect()
+    }
+
+    /// Wall time spent in sensing, estimation and control [s].
+    pub fn busy_s(&self) -> f64 {
+        self.busy_s
+    }
+
+    /// Sets the window `[t_a, t_b]` [s] over which pantograph `p`'s estimation error is summed.
+    pub fn set_error_window(&mut self, p: usize, window: (f64, f64)) {
+        if let Some(l) = self.loops.get_mut(p) {
+            l.window = window;
+        }
+    }
+
+    /// Estimation-error sums per pantograph over its window.
+    pub fn estimation_errors(&self) -> Vec<EstimationErrorStats> {
+        self.loops.iter().map(|l| l.errors).collect()
+    }
+
+    fn control(&mut self, model: &Model, state: &State) -> Result<(), (usize, EstimationError)> {
+        let ts = self.period;
+        for (p, l) in self.loops.iter_mut().enumerate() {
+            let mut truth = [0.0; 6];
+            for s in 0..3 {
+                truth[2 * s] = state.stage_displacement(model, p, s);
+                truth[2 * s + 1] = state.stage_velocity(model, p, s);
+            }
+            if !l.started {
+                l.x_ref = truth;
+                l.started = true;
+            }
+            for (t, r) in truth.iter_mut().zip(&l.x_ref) {
+                *t -= r;
+            }
+            let force_dev = state.contacts[p].force - l.fr;
+            let mut yf = [0.0];
+            let mut af = [false];
+            l.sensor
+                .measure(&truth, force_dev, &mut l.y, &mut l.arrived)
+                .map_err(|e| (p, e.into()))?;
+            l.force_sensor
+                .measure(&truth, force_dev, &mut yf, &mut af)
+                .map_err(|e| (p, e.into()))?;
+            if state.step > 0 {
+                let u_avg = if l.applied_n > 0 {
+                    l.applied_sum / l.applied_n as f64
+                } else {
+                    0.0
+                };
+                l.estimator
+                    .step(&[u_avg], &l.y, Arrival::Channels(&l.arrived))
+                    .map_err(|e| (p, e))?;
+                if af[0] {
+                    l.last_force = yf[0];
+                }
+                l.xi += l.last_force * ts;
+            } else if af[0] {
+                l.last_force = yf[0];
+            }
+            l.applied_sum = 0.0;
+            l.applied_n = 0;
+            let xh = l.estimator.estimate();
+            if state.time >= l.window.0 && state.time <= l.window.1 {
+                for (i, s) in l.errors.sum_sq.iter_mut().enumerate() {
+                    let e = xh[i] - truth[i];
+                    *s += e * e;
+                }
+                l.errors.n += 1;
+            }
+            let mut u = l.gain[6] * l.xi;
+            for i in 0..6 {
+                u += l.gain[i] * xh[i];
+            }
+            let sat = l.actuator.command(state.time, u);
+            l.u_max_abs = l.u_max_abs.max(sat.abs());
+        }
+        Ok(())
+    }
+}
+
+fn build_loop(
+    p: usize,
+    spec: PantographLoopSpec,
+    settings: &LoopSettings,
+) -> Result<PantographLoop, LoopError> {
+    let seed = settings.seed.wrapping_add(10 * p as u64);
+    let n = &spec.nominal;
+    let channels: Vec<Signal> = (0..3)
+        .flat_map(|s| [Signal::Displacement(s), Signal::Velocity(s)])
+        .collect();
+    let sensor_cfg = SensorConfig {
+        channels,
+        noise_std: settings.state_noise_std.to_vec(),
+        arrival_probability: settings.arrival_probability,
+        seed,
+        ..Default::default()
+    };
+    let force_cfg = SensorConfig {
+        channels: vec![Signal::ContactForce],
+        noise_std: vec![settings.force_noise_std],
+        arrival_probability: settings.arrival_probability,
+        seed: seed.wrapping_add(1),
+        ..Default::default()
+    };
+    let em = pantograph_model(
+        n,
+        &sensor_cfg,
+        &PantographModelConfig {
+            sample_time: settings.control_period,
+            stiffness: settings.model_stiffness,
+            ..Default::default()
+        },
+    )?;
+    let x0 = [0.0; 6];
+    // Start covariance: the static start is known to about the sensor noise.
+    let p0 = DMatrix::from_fn(6, 6, |i, j| {
+        if i == j {
+            settings.state_noise_std[i].powi(2)
+        } else {
+            0.0
+        }
+    });
+    let estimator: Box<dyn Estimator + Send> = match settings.estimator {
+        EstimatorKind::Kalman => Box::new(IntermittentKalman::new(em.model, &x0, &p0)?),
+        EstimatorKind::Robust { lambda } => Box::new(RobustEstimator::new(
+            em.model,
+            &em.sensitivity,
+            lambda,
+            &x0,
+            &p0,
+        )?),
+    };
+    Ok(PantographLoop {
+        gain: spec.gain,
+        fr: spec.reference_force,
+        estimator,
+        sensor: Sensor::new(sensor_cfg, 3)?,
+        force_sensor: Sensor::new(force_cfg, 3)?,
+        actuator: Actuator::new(
+            settings.delay,
+            settings.u_max,
+            settings.control_period,
+            0.0,
+            seed.wrapping_add(2),
+        )?,
+        x_ref: [0.0; 6],
+        xi: 0.0,
+        last_force: 0.0,
+        applied_sum: 0.0,
+        applied_n: 0,
+        started: false,
+        y: [0.0; 6],
+        arrived: [false; 6],
+        u_max_abs: 0.0,
+        errors: EstimationErrorStats::default(),
+        window: (f64::NEG_INFINITY, f64::INFINITY),
+    })
+}
+
+impl Actuation for ClosedLoop {
+    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+        let t0 = Instant::now();
+        if self.error.is_none() && state.time >= self.next_control - 1e-9 {
+            if let Err((p, e)) = self.control(model, state) {
+                self.error = Some(LoopError::Estimation {
+                    pantograph: p,
+                    time: state.time,
+                    source: e,
+                });
+            }
+            // Next instant on the grid j·T_c (no drift from repeated addition).
+            let j = ((state.time + 1e-9) / self.period).floor() + 1.0;
+            self.next_control = j * self.period;
+        }
+        for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
+            // The force acting over this plant step: what has arrived by its end.
+            let u = l.actuator.applied(state.time + model.dt() - 1e-12);
+            l.applied_sum += u;
+            l.applied_n += 1;
+            *f = u;
+        }
+        self.busy_s += t0.elapsed().as_secs_f64();
+    }
+}

@@ -1,0 +1,302 @@
+//! From the FEM catenary to controller gains: the control-oriented model (COM) and the LMI designs.
+//!
+//! 1. [`ControlOrientedModel::from_catenary`]: static contact-wire stiffness by unit-load stepping
+//!    over `spans` central spans, a cosine fit over the span harmonics 1–3 and the dropper
+//!    harmonic (`round(L / dropper spacing)`), and the polytope `[k_min, k_max]` widened by a
+//!    relative `margin` on each side (default 5 %: the fit is to the static, linearised stiffness,
+//!    and the dynamic stiffness seen by a moving head differs; errata 6 asks for "the FEM range plus
+//!    a small margin").
+//! 2. [`Designer`]: builds the §A.4 plant at the polytope vertices (2 for the nominal collector, 16
+//!    for the (1/m1, c1, k1, k) box), synthesises Controllers I/II/III with `dpcs-lmi` and caches
+//!    every gain by (controller, box), so a design for a delay is reused across speeds.
+//!
+//! ```no_run
+//! use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
+//! use dpcs::lmi::synth::Controller;
+//! # fn demo() -> Result<(), Box<dyn std::error::Error>> {
+//! let cat = dpcs::core::catenary::CatenaryParams::wuhan_guangzhou().build()?;
+//! let p = dpcs::core::pantograph::PantographParams::sss400plus();
+//! let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05)?;
+//! let mut designer = Designer::new(p, com, DesignSettings::default())?;
+//! let ii = designer.design(Controller::ConstantDelay { h: 0.03 }, None)?;
+//! println!("K = {:?}, γ = {}", ii.gain, ii.gamma);
+//! # Ok(()) }
+//! ```
+
+use dpcs_core::catenary::Catenary;
+use dpcs_core::control_model::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
+use dpcs_core::error::{require_positive, ConfigError};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::static_stiffness::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
+use dpcs_lmi::synth::{
+    synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, SynthesisSettings,
+    SynthesisStatus,
+};
+use dpcs_lmi::LmiError;
+use serde::Serialize;
+
+/// Why a design could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignError {
+    /// Bad input.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The static stiffness could not be computed.
+    #[error(transparent)]
+    Stiffness(#[from] StiffnessError),
+    /// The LMI layer rejected the problem.
+    #[error(transparent)]
+    Lmi(#[from] LmiError),
+    /// The synthesis found no certified gain.
+    #[error("controller {controller} (delay {delay_ms:?} ms): synthesis status {status:?}, no certified gain")]
+    NoGain {
+        /// Controller label.
+        controller: &'static str,
+        /// Design delay range [ms].
+        delay_ms: [f64; 2],
+        /// Synthesis outcome.
+        status: SynthesisStatus,
+    },
+}
+
+/// The catenary side of the control-oriented model.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlOrientedModel {
+    /// Sampled static stiffness.
+    pub profile: StiffnessProfile,
+    /// Cosine fit of the profile.
+    pub fit: CosineFit,
+    /// Sampled minimum and maximum stiffness [N/m].
+    pub k_sampled: [f64; 2],
+    /// Polytope bounds after the margin [N/m].
+    pub k_range: [f64; 2],
+    /// Mean stiffness [N/m] (the estimator's model stiffness).
+    pub k_mean: f64,
+    /// Relative margin applied on each side of the sampled range.
+    pub margin: f64,
+}
+
+impl ControlOrientedModel {
+    /// Stiffness over `spans` (≥ 1) central spans of `catenary` at 0.25 m, fitted, with the
+    /// polytope widened by `margin` (in [0, 0.5)) on each side.
+    pub fn from_catenary(
+        catenary: &Catenary,
+        spans: usize,
+        margin: f64,
+    ) -> Result<Self, DesignError> {
+        let l = catenary.params.span_length;
+        let n = catenary.params.n_spans;
+        if spans == 0 || spans > n {
+            return Err(ConfigError::out_of_range(
+                "com.spans",
+                spans as f64,
+                format!("in [1, {n}] (spans of the catenary)"),
+            )
+            .into());
+        }
+        if !(margin.is_finite() && (0.0..0.5).contains(&margin)) {
+            return Err(ConfigError::out_of_range("com.margin", margin, "in [0, 0.5)").into());
+        }
+        let first = (n - spans) / 2;
+        let x0 = first as f64 * l;
+        let samples = (spans as f64 * l / 0.25).round() as usize;
+        let xs: Vec<f64> = (0..=samples)
+            .map(|i| x0 + i as f64 * spans as f64 * l / samples as f64)
+            .collect();
+        let profile = contact_stiffness(&catenary.mesh, &xs)?;
+        let mut harmonics = vec![1, 2, 3];
+        let dh = dropper_harmonic(&catenary.params.droppers.positions, l);
+        for h in [dh.saturating_sub(1), dh, dh + 1] {
+            if h > 3 && !harmonics.contains(&h) {
+                harmonics.push(h);
+            }
+        }
+        let fit = CosineFit::fit(&profile.x, &profile.k, l, &harmonics)?;
+        let (kmin, kmax) = (profile.k_min(), profile.k_max());
+        Ok(Self {
+            k_mean: profile.k_mean(),
+            k_sampled: [kmin, kmax],
+            k_range: [kmin * (1.0 - margin), kmax * (1.0 + margin)],
+            margin,
+            fit,
+            profile,
+        })
+    }
+}
+
+/// The harmonic of the span length that matches the mean dropper spacing.
+fn dropper_harmonic(positions: &[f64], span: f64) -> usize {
+    if positions.len() < 2 {
+        return 0;
+    }
+    let spacing = (positions[positions.len() - 1] - positions[0]) / (positions.len() - 1) as f64;
+    (span / spacing).round() as usize
+}
+
+/// Design weights and limits.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignSettings {
+    /// Output weights (qF, qξ, qu).
+    pub weights: OutputWeights,
+    /// Actuator force bound [N]; > 0.
+    pub u_max: f64,
+    /// ρ of the energy-to-peak force constraint (scaled units); > 0.
+    pub rho: f64,
+    /// Descriptor ε values tried for II and III.
+    pub eps_grid: Vec<f64>,
+    /// ε refinement steps.
+    pub eps_refine: usize,
+}
+
+impl Default for DesignSettings {
+    fn default() -> Self {
+        Self {
+            weights: OutputWeights {
+                q_force: 1.0,
+                q_integral: 30.0,
+                q_input: 0.1,
+            },
+            u_max: 100.0,
+            rho: 1000.0,
+            eps_grid: vec![0.1, 0.3, 1.0, 3.0],
+            eps_refine: 2,
+        }
+    }
+}
+
+/// A certified gain.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Design {
+    /// Which controller (and design delay).
+    pub controller: Controller,
+    /// The collector box the design is robust to (`None` = nominal collector).
+    pub uncertainty: Option<[f64; 3]>,
+    /// State-feedback gain `ũ = K x`, x = [ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', ξ] (SI).
+    pub gain: [f64; 7],
+    /// Guaranteed H∞ level γ.
+    pub gamma: f64,
+    /// Synthesis wall time [s].
+    pub solve_s: f64,
+}
+
+/// Designs controllers for one pantograph on one COM, caching every result.
+#[derive(Debug)]
+pub struct Designer {
+    pantograph: PantographParams,
+    com: ControlOrientedModel,
+    settings: DesignSettings,
+    cache: Vec<Design>,
+}
+
+impl Designer {
+    /// A designer; checks the settings.
+    pub fn new(
+        pantograph: PantographParams,
+        com: ControlOrientedModel,
+        settings: DesignSettings,
+    ) -> Result<Self, DesignError> {
+        require_positive("design.u_max", settings.u_max)?;
+        require_positive("design.rho", settings.rho)?;
+        settings.weights.validate()?;
+        pantograph.validate("design.pantograph")?;
+        Ok(Self {
+            pantograph,
+            com,
+            settings,
+            cache: Vec::new(),
+        })
+    }
+
+    /// The COM the designs use.
+    pub fn com(&self) -> &ControlOrientedModel {
+        &self.com
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &DesignSettings {
+        &self.settings
+    }
+
+    /// Every design made so far.
+    pub fn designs(&self) -> &[Design] {
+        &self.cache
+    }
+
+    /// The gain for `controller`, robust to the relative collector box `uncertainty` if given
+    /// (`None`: nominal collector, 2 stiffness vertices). Cached.
+    pub fn design(
+        &mut self,
+        controller: Controller,
+        uncertainty: Option<UncertaintyBox>,
+    ) -> Result<Design, DesignError> {
+        let key = uncertainty.map(|u| [u.m1, u.c1, u.k1]);
+        if let Some(d) = self
+            .cache
+            .iter()
+            .find(|d| d.controller == controller && d.uncertainty == key)
+        {
+            return Ok(d.clone());
+        }
+        let [kmin, kmax] = self.com.k_range;
+        let w = &self.settings.weights;
+        let vertices = match &uncertainty {
+            None => stiffness_vertices(&self.pantograph, kmin, kmax, w)?,
+            Some(b) => box_vertices(&self.pantograph, kmin, kmax, b, w)?,
+        };
+        let first = &vertices[0].plant;
+        let plant = PolytopicPlant::new(
+            vertices.iter().map(|v| v.plant.a.clone()).collect(),
+            vertices.iter().map(|v| v.plant.b1.clone()).collect(),
+            vertices.iter().map(|v| v.plant.c1.clone()).collect(),
+            first.b2.clone(),
+            first.d11.clone(),
+            first.d12.clone(),
+        )?;
+        let settings = SynthesisSettings {
+            // §A.6 scaling (mm, 0.1 m/s, 100 N, 10 N, 10 ms), as in `design_controllers`.
+            scaling: Scaling {
+                state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
+                input: self.settings.u_max,
+                disturbance: 10.0,
+                time: 0.01,
+            },
+            eps: EpsSearch::Grid {
+                values: self.settings.eps_grid.clone(),
+                refine: self.settings.eps_refine,
+            },
+            rel_tol: 1e-3,
+            // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back
+            // AlmostSolved and the bisection never starts.
+            gamma_max: 300.0,
+            ..Default::default()
+        };
+        let force = ForceLimit {
+            u_max: vec![self.settings.u_max],
+            rho: self.settings.rho,
+        };
+        let s = synthesise(&plant, controller, Some(&force), &settings)?;
+        let range = controller.delay_range();
+        let no_gain = || DesignError::NoGain {
+            controller: controller.label(),
+            delay_ms: [range[0] * 1e3, range[1] * 1e3],
+            status: s.status,
+        };
+        let (k, gamma) = match (&s.gain, s.gamma) {
+            (Some(k), Some(g)) if k.len() == 7 => (k, g),
+            _ => return Err(no_gain()),
+        };
+        let mut gain = [0.0; 7];
+        for (i, g) in gain.iter_mut().enumerate() {
+            *g = k[(0, i)];
+        }
+        let d = Design {
+            controller,
+            uncertainty: key,
+            gain,
+            gamma,
+            solve_s: s.stats.wall_time_s,
+        };
+        self.cache.push(d.clone());
+        Ok(d)
+    }
+}

@@ -1,0 +1,113 @@
+//! Closed-loop checks on a short FEM double-pantograph passage (10 spans, 2 analysed).
+
+use dpcs::cases::{run_passage, Passage, PassageControl};
+use dpcs::closed_loop::LoopSettings;
+use dpcs::core::actuator::DelayModel;
+use dpcs::core::catenary::{Catenary, CatenaryParams};
+use dpcs::core::pantograph::PantographParams;
+use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
+use dpcs::lmi::synth::Controller;
+
+fn short_catenary() -> Catenary {
+    let mut p = CatenaryParams::wuhan_guangzhou();
+    p.n_spans = 10;
+    p.build().unwrap()
+}
+
+fn passage(speed_kmh: f64, control: Option<PassageControl>) -> Passage {
+    Passage {
+        speed_kmh,
+        plant: PantographParams::sss400plus(),
+        nominal: PantographParams::sss400plus(),
+        analysed_spans: 2,
+        control,
+    }
+}
+
+#[test]
+fn force_stays_bounded_and_the_mean_stays_under_control() {
+    let cat = short_catenary();
+    let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05).unwrap();
+    // The polytope comes from the FEM: a stitched 50 m span at ~30 kN is a few kN/m (errata 6).
+    assert!(
+        com.k_sampled[0] > 1500.0 && com.k_sampled[1] < 8000.0,
+        "{:?}",
+        com.k_sampled
+    );
+    assert!(
+        com.fit.rms_rel_residual < 0.05,
+        "fit residual {}",
+        com.fit.rms_rel_residual
+    );
+    let mut d = Designer::new(
+        PantographParams::sss400plus(),
+        com.clone(),
+        DesignSettings::default(),
+    )
+    .unwrap();
+    let i = d.design(Controller::NoDelay, None).unwrap();
+    let passive = run_passage(&cat, &passage(300.0, None)).unwrap();
+    // A tiny force bound makes saturation certain: the bound must still hold.
+    for (u_max, delay) in [
+        (
+            100.0,
+            DelayModel::Interval {
+                min: 0.0,
+                max: 0.03,
+            },
+        ),
+        (5.0, DelayModel::Constant { tau: 0.03 }),
+    ] {
+        let ctl = PassageControl {
+            gain: i.gain,
+            controller: i.controller,
+            settings: LoopSettings {
+                delay,
+                u_max,
+                model_stiffness: com.k_mean,
+                ..Default::default()
+            },
+        };
+        let o = run_passage(&cat, &passage(300.0, Some(ctl))).unwrap();
+        for p in 0..2 {
+            assert!(
+                o.u_max_abs[p] <= u_max && o.u_applied_max_abs[p] <= u_max + 1e-12,
+                "{:?}",
+                o.u_applied_max_abs
+            );
+            assert!(o.u_max_abs[p] > 0.0);
+            let shift = (o.force[p].mean - passive.force[p].mean).abs() / passive.force[p].mean;
+            assert!(
+                shift < 0.02,
+                "pantograph {p}: mean moved {:.2} %",
+                100.0 * shift
+            );
+        }
+        if u_max == 5.0 {
+            assert!(
+                o.u_max_abs.iter().all(|&u| (u - 5.0).abs() < 1e-12),
+                "saturation expected"
+            );
+        }
+    }
+}
+
+#[test]
+fn zero_gain_loop_reproduces_the_passive_run() {
+    let cat = short_catenary();
+    let passive = run_passage(&cat, &passage(300.0, None)).unwrap();
+    let ctl = PassageControl {
+        gain: [0.0; 7],
+        controller: Controller::NoDelay,
+        settings: LoopSettings {
+            delay: DelayModel::None,
+            ..Default::default()
+        },
+    };
+    let o = run_passage(&cat, &passage(300.0, Some(ctl))).unwrap();
+    assert_eq!(o.force, passive.force);
+    // The estimator ran and tracked the FEM pantograph: RMSE of the head displacement below 1 mm.
+    for e in &o.estimation {
+        assert!(e.n > 100 && e.rmse()[0] < 1e-3, "{:?}", e.rmse());
+    }
+}

@@ -6,3 +6,8 @@
 
 pub use dpcs_core as core;
 pub use dpcs_lmi as lmi;
+
+pub mod run;
+pub mod run_log;
+pub mod scenario;
+pub mod validation;

@@ -39,6 +39,9 @@ pub use config::{
 pub use error::ConfigError;
 pub use integrator::step;
 pub use model::Model;
-pub use simulation::{simulate, simulate_with, Actuation, PantographTrace, Passive, SimResult};
+pub use simulation::{
+    simulate, simulate_observed, simulate_with, Actuation, NoObserver, Observer, PantographTrace,
+    Passive, SimResult,
+};
 pub use state::{ContactPoint, State, Workspace};
 pub use step_error::{Place, StepError};

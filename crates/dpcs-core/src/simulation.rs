@@ -44,6 +44,23 @@ impl<F: FnMut(&Model, &State, &mut [f64])> Actuation for F {
     }
 }
 
+/// Sees the state after every step (and the initial state): run logs and progress reports plug
+/// in here. It cannot change the run; an observer that fails (e.g. a full disk) keeps its error
+/// and reports it after the run.
+pub trait Observer {
+    /// Called with the initial state and then after every accepted step, with the actuator
+    /// forces that were applied during it (zeros for the initial state).
+    fn observe(&mut self, model: &Model, state: &State);
+}
+
+/// Observes nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn observe(&mut self, _: &Model, _: &State) {}
+}
+
 /// Recorded signals of one pantograph (sampled every `output.decimation` steps).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PantographTrace {
@@ -164,6 +181,17 @@ pub fn simulate_with(model: &Model, actuation: &mut dyn Actuation) -> Result<Sim
     simulate_from(model, &mut state, &mut ws, actuation)
 }
 
+/// [`simulate_with`] with an `observer` called on the initial state and after every step.
+pub fn simulate_observed(
+    model: &Model,
+    actuation: &mut dyn Actuation,
+    observer: &mut dyn Observer,
+) -> Result<SimResult, StepError> {
+    let mut state = State::new(model);
+    let mut ws = Workspace::new(model);
+    simulate_from_observed(model, &mut state, &mut ws, actuation, observer)
+}
+
 /// Runs `model.n_steps() − state.step` steps from `state`, recording as it goes.
 pub fn simulate_from(
     model: &Model,
@@ -171,14 +199,27 @@ pub fn simulate_from(
     ws: &mut Workspace,
     actuation: &mut dyn Actuation,
 ) -> Result<SimResult, StepError> {
+    simulate_from_observed(model, state, ws, actuation, &mut NoObserver)
+}
+
+/// [`simulate_from`] with an `observer` called on `state` and after every step.
+pub fn simulate_from_observed(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+    actuation: &mut dyn Actuation,
+    observer: &mut dyn Observer,
+) -> Result<SimResult, StepError> {
     let mut res = SimResult::new(model);
     let mut forces = vec![0.0; model.n_pantographs()];
     res.record(model, state);
+    observer.observe(model, state);
     let start = std::time::Instant::now();
     while state.step < model.n_steps {
         actuation.actuate(model, state, &mut forces);
         step(model, state, ws, &forces)?;
         res.record(model, state);
+        observer.observe(model, state);
     }
     res.wall_s = start.elapsed().as_secs_f64();
     res.steps = state.step;

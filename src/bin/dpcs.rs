@@ -1,0 +1,271 @@
+//! The `dpcs` command line: run scenario files, validate against EN 50318, list presets.
+//!
+//! Exit codes: 0 ok, 1 the run failed (divergence, a validation statistic out of range, a write
+//! error), 2 bad input (unreadable or invalid scenario, unknown key, value out of range).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use dpcs::core::{Model, Observer, State};
+use dpcs::run::{build_model, run_model, RunError, RunReport};
+use dpcs::scenario::{
+    catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
+};
+use dpcs::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Double-pantograph–catenary simulation.
+#[derive(Parser)]
+#[command(name = "dpcs", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario file (.toml or .json) and print each pantograph's EN 50318 statistics.
+    Run {
+        /// Scenario file.
+        file: PathBuf,
+        /// Write an MCAP run log here (overrides the scenario's `recording.mcap`).
+        #[arg(long)]
+        mcap: Option<PathBuf>,
+        /// Print the report as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a validation case and print pass/fail per statistic.
+    Validate {
+        /// Which case.
+        case: ValidationCase,
+        /// Print the results as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the catenary and pantograph presets with their provenance.
+    Presets,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ValidationCase {
+    /// EN 50318:2002 reference case at 250 and 300 km/h.
+    En50318,
+}
+
+/// Exit code of bad input.
+const BAD_INPUT: u8 = 2;
+/// Exit code of a failed run.
+const RUN_FAILED: u8 = 1;
+
+/// A progress bar over the steps, drawn only when stderr is a terminal.
+struct Progress(ProgressBar);
+
+impl Progress {
+    fn new(steps: u64, label: &str) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(steps), ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} steps, eta {eta}")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar.set_message(label.to_string());
+        Self(bar)
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, _: &Model, state: &State) {
+        // Updating every step is cheap (indicatif rate-limits drawing), but not free.
+        if state.step.is_multiple_of(64) {
+            self.0.set_position(state.step);
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.0.finish_and_clear();
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let outcome = match cli.command {
+        Command::Run { file, mcap, json } => run(file, mcap, json),
+        Command::Validate { case, json } => validate(case, json),
+        Command::Presets => presets(),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, message)) => {
+            eprintln!("dpcs: {message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+type Failure = (u8, String);
+
+fn bad_input(e: impl std::fmt::Display) -> Failure {
+    (BAD_INPUT, e.to_string())
+}
+
+fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(bad_input)?;
+    let built = scenario
+        .build()
+        .map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
+    let model = build_model(&built).map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
+    let mut progress = Progress::new(model.n_steps(), &format!("{}", file.display()));
+    let report = run_model(&scenario, &built, &model, mcap.as_deref(), &mut progress);
+    drop(progress);
+    let report = report.map_err(|e| match e {
+        RunError::Config(_) => bad_input(e),
+        other => (RUN_FAILED, other.to_string()),
+    })?;
+    if json {
+        let text =
+            serde_json::to_string_pretty(&report).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!("{text}");
+    } else {
+        print_report(&report);
+    }
+    Ok(())
+}
+
+fn print_report(r: &RunReport) {
+    println!(
+        "{} at {} km/h: {} steps ({:.3} s simulated), {} DOFs, {:.2} s wall, {} unsettled steps",
+        r.catenary, r.speed_kmh, r.steps, r.sim_s, r.dofs, r.wall_s, r.unsettled_steps
+    );
+    println!(
+        "  {:<6} {:<12} {:>8} {:>7} {:>9} {:>9} {:>8} {:>8} {:>11} {:>8}",
+        "panto",
+        "name",
+        "mean N",
+        "σ N",
+        "mean+3σ",
+        "mean−3σ",
+        "max N",
+        "min N",
+        "uplift mm",
+        "loss %"
+    );
+    for p in &r.pantographs {
+        let m = &p.metrics;
+        println!(
+            "  {:<6} {:<12} {:>8.2} {:>7.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2} {:>11} {:>8.2}",
+            p.label,
+            p.name,
+            m.mean,
+            m.std,
+            m.stat_max,
+            m.stat_min,
+            m.max,
+            m.min,
+            m.uplift_max_mm
+                .map_or("-".to_string(), |u| format!("{u:.1}")),
+            m.loss_pct
+        );
+    }
+    if let Some(path) = &r.mcap {
+        println!("  run log: {}", path.display());
+    }
+}
+
+fn validate(case: ValidationCase, json: bool) -> Result<(), Failure> {
+    match case {
+        ValidationCase::En50318 => {
+            let catenary = en50318_catenary().map_err(|e| (RUN_FAILED, e.to_string()))?;
+            let mut cases = Vec::new();
+            for speed in EN50318_SPEEDS_KMH {
+                let mut progress = Progress::new(0, &format!("EN 50318 at {speed} km/h"));
+                let mut sized = SizedProgress(&mut progress, false);
+                let c = en50318_case(&catenary, speed, &mut sized)
+                    .map_err(|e| (RUN_FAILED, e.to_string()))?;
+                drop(progress);
+                if !json {
+                    print!("{}", en50318_table(&c));
+                }
+                cases.push(c);
+            }
+            let all = cases.iter().all(|c| c.pass.all());
+            if json {
+                let text = serde_json::to_string_pretty(&cases)
+                    .map_err(|e| (RUN_FAILED, e.to_string()))?;
+                println!("{text}");
+            }
+            if all {
+                Ok(())
+            } else {
+                Err((
+                    RUN_FAILED,
+                    "EN 50318: some statistics are outside the acceptance ranges".into(),
+                ))
+            }
+        }
+    }
+}
+
+/// Sets the bar's length from the model on the first call (the case builds its own model).
+struct SizedProgress<'a>(&'a mut Progress, bool);
+
+impl Observer for SizedProgress<'_> {
+    fn observe(&mut self, model: &Model, state: &State) {
+        if !self.1 {
+            self.0 .0.set_length(model.n_steps());
+            self.1 = true;
+        }
+        self.0.observe(model, state);
+    }
+}
+
+fn presets() -> Result<(), Failure> {
+    println!("Catenary presets (tags: [C] confirmed, [R] reproduced, [M] typical value recalled, [D] derived, [X] reconstructed):");
+    for name in CATENARY_PRESETS {
+        let p = catenary_preset(name).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!(
+            "  {name:<16} {} spans × {} m, contact wire {} N, messenger {} N — {}",
+            p.n_spans,
+            p.span_length,
+            p.contact_wire.tension,
+            p.messenger_wire.tension,
+            catenary_provenance(name)
+        );
+    }
+    println!("Pantograph presets:");
+    for name in PANTOGRAPH_PRESETS {
+        let p = pantograph_preset(name).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        let masses: Vec<String> = p.stages.iter().map(|s| format!("{}", s.mass)).collect();
+        println!(
+            "  {name:<16} {} stages, masses {} kg, static lift {} N — {}",
+            p.stages.len(),
+            masses.join(" / "),
+            p.static_lift,
+            pantograph_provenance(name)
+        );
+    }
+    Ok(())
+}
+
+/// One-line provenance of a catenary preset (the full account is in the preset's doc comment).
+fn catenary_provenance(name: &str) -> &'static str {
+    match name {
+        "wuhan_guangzhou" => "mostly typical values [M]; 20 spans and 150 m pantograph interval from the seed paper [C]; dropper layout reconstructed [X]",
+        "en50318_2002" => "EN 50318:2002 reference catenary, inputs recalled [M]; acceptance ranges [C]",
+        "benchmark_55m" => "after the 2015 pantograph–catenary benchmark [R]; spans, wire EA, damping [M]",
+        _ => "",
+    }
+}
+
+/// One-line provenance of a pantograph preset.
+fn pantograph_provenance(name: &str) -> &'static str {
+    match name {
+        "sss400plus" => "reconstructed [X]: head centred on the seed paper's robustness examples, frame from the DSA380 [C]",
+        "dsa380" => "confirmed [C]: SWJTU EMTP pantograph-arcing paper, Table II",
+        "en50318" => "EN 50318:2002 two-mass reference pantograph [R]; static force [M]",
+        _ => "",
+    }
+}

@@ -1,0 +1,611 @@
+//! Scenario files: one TOML or JSON document describing a run (catenary, pantographs, speed,
+//! passage, integrator, output and recording), compiled by [`Scenario::build`] into the
+//! simulator's [`SimConfig`] and the [`PassagePlan`] its statistics are taken over.
+//!
+//! Every section and field has a default, so an empty file is the default case (the
+//! Wuhan–Guangzhou catenary with two SSS400+ pantographs 150 m apart at 360 km/h). Unknown keys
+//! are errors naming the key and its line.
+//!
+//! ```
+//! use dpcs::scenario::Scenario;
+//! let s = Scenario::from_toml_str("speed_kmh = 300\n[catenary]\nn_spans = 12\n").unwrap();
+//! assert_eq!(s.speed_kmh, 300.0);
+//! let err = Scenario::from_toml_str("speed_kmh = 300\nsped = 1\n").unwrap_err();
+//! assert!(err.to_string().contains("sped") && err.to_string().contains("line 2"));
+//! ```
+//!
+//! Control sections (sensors, estimator, controller, uncertainty) are added with the closed loop.
+
+use std::path::{Path, PathBuf};
+
+use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::passage::PassagePlan;
+use dpcs_core::{
+    ActiveSetSolver, ConfigError, InitialCondition, Integrator, OutputPlan, PantographSetup,
+    SimConfig,
+};
+use serde::{Deserialize, Serialize};
+
+/// A run, as written in a scenario file. Field names carry their unit where they have one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Train speed [km/h]; default 360; > 0 and below the contact-wire wave speed.
+    pub speed_kmh: f64,
+    /// The catenary: a preset and overrides.
+    pub catenary: CatenarySection,
+    /// The pantographs, leading first; default two SSS400+ 150 m apart; at least one.
+    pub pantographs: Vec<PantographSection>,
+    /// Where the statistics are taken and how long the run lasts.
+    pub passage: PassageSection,
+    /// Time integration settings.
+    pub integrator: IntegratorSection,
+    /// In-memory output (what the metrics are computed from).
+    pub output: OutputSection,
+    /// MCAP run log.
+    pub recording: RecordingSection,
+}
+
+/// Catenary preset and overrides of its most-varied parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CatenarySection {
+    /// Preset name: `wuhan_guangzhou` (default), `en50318_2002` or `benchmark_55m`
+    /// (`dpcs presets` lists them with their provenance).
+    pub preset: String,
+    /// Number of spans; default: the preset's (20 / 10 / 10); ≥ 1.
+    pub n_spans: Option<usize>,
+    /// Largest finite-element length [m]; default: the preset's (0.5); in (0, span length].
+    pub element_length_m: Option<f64>,
+    /// Contact-wire tension [N]; default: the preset's (30 000 / 20 000 / 22 000); > 0.
+    pub contact_tension_n: Option<f64>,
+    /// Messenger-wire tension [N]; default: the preset's (21 000 / 16 000 / 16 000); > 0.
+    pub messenger_tension_n: Option<f64>,
+    /// Contact-wire pre-sag at mid-span [m]; default: the preset's; ≥ 0, < encumbrance.
+    pub presag_m: Option<f64>,
+    /// Rayleigh mass coefficient α [1/s]; default: the preset's (0.0125); ≥ 0.
+    pub rayleigh_alpha: Option<f64>,
+    /// Rayleigh stiffness coefficient β [s]; default: the preset's (1e-4); ≥ 0.
+    pub rayleigh_beta: Option<f64>,
+}
+
+impl Default for CatenarySection {
+    fn default() -> Self {
+        Self {
+            preset: "wuhan_guangzhou".into(),
+            n_spans: None,
+            element_length_m: None,
+            contact_tension_n: None,
+            messenger_tension_n: None,
+            presag_m: None,
+            rayleigh_alpha: None,
+            rayleigh_beta: None,
+        }
+    }
+}
+
+/// One pantograph: a preset or explicit parameters, and its place in the train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PantographSection {
+    /// Preset name: `sss400plus` (default), `dsa380` or `en50318`. Ignored when `params` is
+    /// given.
+    pub preset: String,
+    /// Explicit lumped parameters instead of the preset (`name`, `stages = [{mass, stiffness,
+    /// damping}, …]` head first, `static_lift`, `aero = {a, b, c}`, `aero_stage`).
+    pub params: Option<PantographParams>,
+    /// Distance behind the leading pantograph [m]; default 0 (the leader); ≥ 0.
+    pub offset_m: f64,
+    /// Static lift override [N]; default: the preset's (70 / 70 / 120); ≥ 0.
+    pub static_lift_n: Option<f64>,
+}
+
+impl Default for PantographSection {
+    fn default() -> Self {
+        Self {
+            preset: "sss400plus".into(),
+            params: None,
+            offset_m: 0.0,
+            static_lift_n: None,
+        }
+    }
+}
+
+/// The analysed section and the run length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PassageSection {
+    /// Spans in the middle of the catenary over which each pantograph's statistics are taken;
+    /// default 8; in [1, n_spans].
+    pub analysed_spans: usize,
+    /// Distance of the rearmost pantograph's start from the wire's start [m]; default: half a
+    /// span; ≥ 0.
+    pub start_margin_m: Option<f64>,
+    /// Distance the rearmost pantograph runs past the analysed section [m]; default 5; ≥ 0.
+    pub end_margin_m: f64,
+    /// Simulated time [s]; default: until the rearmost pantograph is `end_margin_m` past the
+    /// section; > 0. A shorter run truncates the analysed windows.
+    pub duration_s: Option<f64>,
+}
+
+impl Default for PassageSection {
+    fn default() -> Self {
+        Self {
+            analysed_spans: 8,
+            start_margin_m: None,
+            end_margin_m: 5.0,
+            duration_s: None,
+        }
+    }
+}
+
+/// Integration scheme of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// Hilber–Hughes–Taylor α with `hht_alpha`.
+    Hht,
+    /// Newmark average acceleration.
+    Newmark,
+}
+
+/// Active-set handling of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Low-rank (Woodbury) correction of one factor.
+    LowRank,
+    /// Refactoring on every active-set iteration (the reference twin).
+    Refactor,
+}
+
+/// Initial condition of a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Initial {
+    /// Static equilibrium with the pantographs in contact.
+    StaticEquilibrium,
+    /// Unloaded catenary and pantographs.
+    Undeformed,
+}
+
+/// Time integration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegratorSection {
+    /// Time step [s]; default 1e-3; > 0.
+    pub dt_s: f64,
+    /// `hht` (default) or `newmark`.
+    pub scheme: Scheme,
+    /// HHT α; default −0.05; in [−1/3, 0]; used with `scheme = "hht"` only.
+    pub hht_alpha: f64,
+    /// Penalty contact stiffness [N/m]; default 50 000; > 0.
+    pub contact_stiffness_n_m: f64,
+    /// `low_rank` (default) or `refactor`.
+    pub solver: Solver,
+    /// `static_equilibrium` (default) or `undeformed`.
+    pub initial: Initial,
+    /// A displacement beyond this [m] stops the run as diverged; default 5; > 0.
+    pub divergence_limit_m: f64,
+    /// Active-set iterations per step before a step is accepted as is; default 20; ≥ 1.
+    pub max_active_set_iterations: usize,
+}
+
+impl Default for IntegratorSection {
+    fn default() -> Self {
+        Self {
+            dt_s: 1.0e-3,
+            scheme: Scheme::Hht,
+            hht_alpha: -0.05,
+            contact_stiffness_n_m: 50_000.0,
+            solver: Solver::LowRank,
+            initial: Initial::StaticEquilibrium,
+            divergence_limit_m: 5.0,
+            max_active_set_iterations: 20,
+        }
+    }
+}
+
+/// In-memory output.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    /// Keep pantograph signals every `decimation` steps; default 1; ≥ 1. The EN 50318
+    /// statistics use this rate (keep 1/(dt·decimation) well above the 20 Hz filter).
+    pub decimation: usize,
+    /// Keep support uplift every `field_decimation` steps; default 1; ≥ 1.
+    pub field_decimation: usize,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self {
+            decimation: 1,
+            field_decimation: 1,
+        }
+    }
+}
+
+/// MCAP run log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordingSection {
+    /// Output file, relative to the working directory; default none (no recording). The
+    /// command line's `--mcap OUT` overrides it.
+    pub mcap: Option<PathBuf>,
+    /// Write every `decimation`-th step (1 = every step, 1 kHz at dt = 1 ms); default 1; ≥ 1.
+    pub decimation: usize,
+}
+
+impl Default for RecordingSection {
+    fn default() -> Self {
+        Self {
+            mcap: None,
+            decimation: 1,
+        }
+    }
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            speed_kmh: 360.0,
+            catenary: CatenarySection::default(),
+            pantographs: vec![
+                PantographSection::default(),
+                PantographSection {
+                    offset_m: 150.0,
+                    ..PantographSection::default()
+                },
+            ],
+            passage: PassageSection::default(),
+            integrator: IntegratorSection::default(),
+            output: OutputSection::default(),
+            recording: RecordingSection::default(),
+        }
+    }
+}
+
+/// A scenario that could not be read or built.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The document is not a valid scenario (syntax, unknown key, wrong type).
+    #[error("{}line {line}, column {column}: {message}", origin.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default())]
+    Parse {
+        /// The file, if read from one.
+        origin: Option<PathBuf>,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The offending key if the error is an unknown key.
+        key: Option<String>,
+        /// The parser's message.
+        message: String,
+    },
+    /// The file extension is neither `.toml` nor `.json`.
+    #[error("{0}: unknown scenario format (expected a .toml or .json file)")]
+    Format(PathBuf),
+    /// A value is out of range or inconsistent.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// The key named by a serde "unknown field `key`" message.
+fn unknown_key(message: &str) -> Option<String> {
+    let rest = message.split("unknown field `").nth(1)?;
+    Some(rest.split('`').next()?.to_string())
+}
+
+/// 1-based line and column of byte `offset` in `text`.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |i| before.len() - i - 1)
+        + 1;
+    (line, column)
+}
+
+impl Scenario {
+    /// Parses a TOML document.
+    pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| {
+            let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
+            let message = e.message().to_string();
+            ScenarioError::Parse {
+                origin: None,
+                line,
+                column,
+                key: unknown_key(&message),
+                message,
+            }
+        })
+    }
+
+    /// Parses a JSON document.
+    pub fn from_json_str(text: &str) -> Result<Self, ScenarioError> {
+        serde_json::from_str(text).map_err(|e| {
+            let full = e.to_string();
+            // serde_json appends " at line L column C"; the position is reported separately.
+            let message = full
+                .rsplit_once(" at line ")
+                .map_or(full.as_str(), |(m, _)| m)
+                .to_string();
+            ScenarioError::Parse {
+                origin: None,
+                line: e.line(),
+                column: e.column(),
+                key: unknown_key(&message),
+                message,
+            }
+        })
+    }
+
+    /// Reads a `.toml` or `.json` file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let parsed = match path.extension().and_then(|e| e.to_str()) {
+            Some("toml") => Self::from_toml_str(&text),
+            Some("json") => Self::from_json_str(&text),
+            _ => return Err(ScenarioError::Format(path.to_path_buf())),
+        };
+        parsed.map_err(|e| match e {
+            ScenarioError::Parse {
+                line,
+                column,
+                key,
+                message,
+                ..
+            } => ScenarioError::Parse {
+                origin: Some(path.to_path_buf()),
+                line,
+                column,
+                key,
+                message,
+            },
+            other => other,
+        })
+    }
+
+    /// The scenario as JSON (what run logs store as metadata).
+    pub fn to_json(&self) -> String {
+        // A Scenario holds only numbers, strings, options and vectors: serialisation cannot fail.
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
+    }
+
+    /// The catenary parameters: the preset with the overrides applied (not yet validated).
+    pub fn catenary_params(&self) -> Result<CatenaryParams, ConfigError> {
+        let c = &self.catenary;
+        let mut p = catenary_preset(&c.preset)?;
+        if let Some(n) = c.n_spans {
+            p.n_spans = n;
+        }
+        if let Some(h) = c.element_length_m {
+            p.mesh.element_length = h;
+        }
+        if let Some(t) = c.contact_tension_n {
+            p.contact_wire.tension = t;
+        }
+        if let Some(t) = c.messenger_tension_n {
+            p.messenger_wire.tension = t;
+        }
+        if let Some(s) = c.presag_m {
+            p.presag = s;
+        }
+        if let Some(a) = c.rayleigh_alpha {
+            p.rayleigh.alpha = a;
+        }
+        if let Some(b) = c.rayleigh_beta {
+            p.rayleigh.beta = b;
+        }
+        Ok(p)
+    }
+
+    /// The parameters of pantograph `index` (preset or explicit, with the lift override).
+    pub fn pantograph_params(&self, index: usize) -> Result<PantographParams, ConfigError> {
+        let field = format!("pantographs[{index}]");
+        let s = self.pantographs.get(index).ok_or_else(|| {
+            ConfigError::invalid(&field, format!("only {} given", self.pantographs.len()))
+        })?;
+        let mut p = match &s.params {
+            Some(p) => p.clone(),
+            None => pantograph_preset(&s.preset).map_err(|e| match e {
+                ConfigError::Invalid { reason, .. } => ConfigError::Invalid {
+                    field: format!("{field}.preset"),
+                    reason,
+                },
+                other => other,
+            })?,
+        };
+        if let Some(f) = s.static_lift_n {
+            p.static_lift = f;
+        }
+        p.validate(&field)?;
+        Ok(p)
+    }
+
+    /// Compiles the scenario: builds the catenary (shape-finding and assembly) and plans the
+    /// passage. Errors name the scenario field that is out of range.
+    pub fn build(&self) -> Result<BuiltScenario, ConfigError> {
+        dpcs_core::error::require_positive("speed_kmh", self.speed_kmh)?;
+        if self.pantographs.is_empty() {
+            return Err(ConfigError::invalid(
+                "pantographs",
+                "at least one is needed",
+            ));
+        }
+        let pantos = (0..self.pantographs.len())
+            .map(|i| self.pantograph_params(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let catenary = self
+            .catenary_params()?
+            .build()
+            .map_err(|e| prefix(e, "catenary"))?;
+        let span = catenary.params.span_length;
+        let n = catenary.params.n_spans;
+        let a = self.passage.analysed_spans;
+        if a == 0 || a > n {
+            return Err(ConfigError::out_of_range(
+                "passage.analysed_spans",
+                a as f64,
+                format!("in [1, {n}] (spans in the model)"),
+            ));
+        }
+        let first = (n - a) / 2;
+        let section = (first as f64 * span, (first + a) as f64 * span);
+        let offsets: Vec<f64> = self.pantographs.iter().map(|p| p.offset_m).collect();
+        for (i, o) in offsets.iter().enumerate() {
+            dpcs_core::error::require_non_negative(&format!("pantographs[{i}].offset_m"), *o)?;
+        }
+        if offsets[0] != 0.0 {
+            return Err(ConfigError::invalid(
+                "pantographs[0].offset_m",
+                "the first pantograph leads: its offset must be 0",
+            ));
+        }
+        let mut plan = PassagePlan::new(
+            catenary.mesh.contact_range(),
+            &offsets,
+            section,
+            self.speed_kmh / 3.6,
+            self.passage.start_margin_m.unwrap_or(span / 2.0),
+            self.passage.end_margin_m,
+        )
+        .map_err(|e| prefix(e, "passage"))?;
+        if let Some(d) = self.passage.duration_s {
+            dpcs_core::error::require_positive("passage.duration_s", d)?;
+            plan.duration = d;
+        }
+        let setups = pantos
+            .iter()
+            .zip(&plan.x0)
+            .map(|(params, &x0)| PantographSetup {
+                params: params.clone(),
+                x0,
+            })
+            .collect();
+        let ig = &self.integrator;
+        let mut config = SimConfig::for_catenary(&catenary, setups, self.speed_kmh, plan.duration);
+        config.dt = ig.dt_s;
+        config.integrator = match ig.scheme {
+            Scheme::Hht => Integrator::Hht {
+                alpha: ig.hht_alpha,
+            },
+            Scheme::Newmark => Integrator::Newmark,
+        };
+        config.contact_stiffness = ig.contact_stiffness_n_m;
+        config.solver = match ig.solver {
+            Solver::LowRank => ActiveSetSolver::LowRank,
+            Solver::Refactor => ActiveSetSolver::Refactor,
+        };
+        config.initial = match ig.initial {
+            Initial::StaticEquilibrium => InitialCondition::StaticEquilibrium,
+            Initial::Undeformed => InitialCondition::Undeformed,
+        };
+        config.divergence_limit = ig.divergence_limit_m;
+        config.max_active_set_iterations = ig.max_active_set_iterations;
+        config.output = OutputPlan {
+            decimation: self.output.decimation,
+            field_decimation: self.output.field_decimation,
+            supports: true,
+            droppers: false,
+        };
+        if self.recording.decimation == 0 {
+            return Err(ConfigError::out_of_range(
+                "recording.decimation",
+                0.0,
+                "≥ 1",
+            ));
+        }
+        Ok(BuiltScenario {
+            config,
+            plan,
+            catenary_name: catenary.params.name.clone(),
+            pantograph_names: pantos.into_iter().map(|p| p.name).collect(),
+        })
+    }
+}
+
+/// A compiled scenario: the simulator settings and the passage they were planned for.
+#[derive(Debug, Clone)]
+pub struct BuiltScenario {
+    /// Settings for [`dpcs_core::Model::build`].
+    pub config: SimConfig,
+    /// Start positions, duration and analysed windows.
+    pub plan: PassagePlan,
+    /// Name of the catenary (preset name).
+    pub catenary_name: String,
+    /// Names of the pantographs, in scenario order.
+    pub pantograph_names: Vec<String>,
+}
+
+/// Prefixes the failing field of `e` with a scenario section (`catenary`, `passage`).
+fn prefix(e: ConfigError, section: &str) -> ConfigError {
+    match e {
+        ConfigError::OutOfRange {
+            field,
+            value,
+            expected,
+        } => ConfigError::OutOfRange {
+            field: format!("{section}.{field}"),
+            value,
+            expected,
+        },
+        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
+            field: format!("{section}.{field}"),
+            reason,
+        },
+    }
+}
+
+/// Catenary preset names, in the order `dpcs presets` lists them.
+pub const CATENARY_PRESETS: [&str; 3] = ["wuhan_guangzhou", "en50318_2002", "benchmark_55m"];
+/// Pantograph preset names, in the order `dpcs presets` lists them.
+pub const PANTOGRAPH_PRESETS: [&str; 3] = ["sss400plus", "dsa380", "en50318"];
+
+/// The catenary preset called `name`.
+pub fn catenary_preset(name: &str) -> Result<CatenaryParams, ConfigError> {
+    match name {
+        "wuhan_guangzhou" => Ok(CatenaryParams::wuhan_guangzhou()),
+        "en50318_2002" => Ok(CatenaryParams::en50318_2002()),
+        "benchmark_55m" => Ok(CatenaryParams::benchmark_55m()),
+        _ => Err(ConfigError::invalid(
+            "catenary.preset",
+            format!(
+                "unknown preset `{name}` (expected one of {})",
+                CATENARY_PRESETS.join(", ")
+            ),
+        )),
+    }
+}
+
+/// The pantograph preset called `name`.
+pub fn pantograph_preset(name: &str) -> Result<PantographParams, ConfigError> {
+    match name {
+        "sss400plus" => Ok(PantographParams::sss400plus()),
+        "dsa380" => Ok(PantographParams::dsa380()),
+        "en50318" => Ok(PantographParams::en50318()),
+        _ => Err(ConfigError::invalid(
+            "pantographs[].preset",
+            format!(
+                "unknown preset `{name}` (expected one of {})",
+                PANTOGRAPH_PRESETS.join(", ")
+            ),
+        )),
+    }
+}

@@ -10,3 +10,7 @@ pub use dpcs_lmi as lmi;
 pub mod cases;
 pub mod closed_loop;
 pub mod design;
+pub mod run;
+pub mod run_log;
+pub mod scenario;
+pub mod validation;

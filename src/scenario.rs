@@ -452,10 +452,7 @@ impl Scenario {
         let pantos = (0..self.pantographs.len())
             .map(|i| self.pantograph_params(i))
             .collect::<Result<Vec<_>, _>>()?;
-        let catenary = self
-            .catenary_params()?
-            .build()
-            .map_err(|e| prefix(e, "catenary"))?;
+        let catenary = self.catenary_params()?.build().map_err(catenary_field)?;
         let span = catenary.params.span_length;
         let n = catenary.params.n_spans;
         let a = self.passage.analysed_spans;
@@ -552,6 +549,40 @@ pub struct BuiltScenario {
     pub catenary_name: String,
     /// Names of the pantographs, in scenario order.
     pub pantograph_names: Vec<String>,
+}
+
+/// Renames a catenary-parameter field to the scenario key that overrides it (`catenary.` +
+/// the parameter path otherwise).
+fn catenary_field(e: ConfigError) -> ConfigError {
+    let rename = |field: String| {
+        let f = field.strip_prefix("catenary.").unwrap_or(&field);
+        let key = match f {
+            "n_spans" => "n_spans",
+            "mesh.element_length" => "element_length_m",
+            "contact_wire.tension" => "contact_tension_n",
+            "messenger_wire.tension" => "messenger_tension_n",
+            "presag" => "presag_m",
+            "rayleigh.alpha" => "rayleigh_alpha",
+            "rayleigh.beta" => "rayleigh_beta",
+            other => other,
+        };
+        format!("catenary.{key}")
+    };
+    match e {
+        ConfigError::OutOfRange {
+            field,
+            value,
+            expected,
+        } => ConfigError::OutOfRange {
+            field: rename(field),
+            value,
+            expected,
+        },
+        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
+            field: rename(field),
+            reason,
+        },
+    }
 }
 
 /// Prefixes the failing field of `e` with a scenario section (`catenary`, `passage`).

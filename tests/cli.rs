@@ -1,0 +1,134 @@
+//! The `dpcs` binary: exit codes (0 ok, 1 run failed, 2 bad input), the JSON report, the run
+//! log it writes, the presets listing.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn dpcs() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dpcs"))
+}
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("dpcs-cli-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// One pantograph on 4 spans with 1 m elements: 1.3 s simulated.
+const SMALL: &str = "speed_kmh = 360\n[catenary]\nn_spans = 4\nelement_length_m = 1.0\n[[pantographs]]\n[passage]\nanalysed_spans = 2\n";
+
+#[test]
+fn run_prints_json_metrics_and_writes_the_log() {
+    let dir = temp_dir("run");
+    let file = dir.join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let mcap = dir.join("out.mcap");
+    let out = dpcs()
+        .arg("run")
+        .arg(&file)
+        .arg("--mcap")
+        .arg(&mcap)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["steps"], 1300);
+    assert_eq!(v["pantographs"].as_array().unwrap().len(), 1);
+    assert_eq!(v["pantographs"][0]["label"], "/lp");
+    // Mean contact force near the static lift plus aerodynamic uplift (70 N + DSA380 fit at
+    // 360 km/h ≈ 123 N + frame dynamics): a sanity range, not a reference value.
+    let mean = v["pantographs"][0]["metrics"]["mean"].as_f64().unwrap();
+    assert!((100.0..300.0).contains(&mean), "mean {mean}");
+    assert!(mcap.exists());
+    let bytes = std::fs::read(&mcap).unwrap();
+    let n = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .filter(|m| m.as_ref().unwrap().channel.topic == "/lp/contact_force")
+        .count();
+    assert_eq!(n, 1301);
+    // The table form succeeds too and names the pantograph.
+    let out = dpcs().arg("run").arg(&file).output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("/lp"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_input_exits_with_2_and_names_the_problem() {
+    let dir = temp_dir("bad");
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(&unknown, format!("{SMALL}wibble = 3\n")).unwrap();
+    let out = dpcs().arg("run").arg(&unknown).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("wibble") && err.contains("line 8"), "{err}");
+
+    let range = dir.join("range.toml");
+    std::fs::write(&range, SMALL.replace("speed_kmh = 360", "speed_kmh = -5")).unwrap();
+    let out = dpcs().arg("run").arg(&range).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("speed_kmh"));
+
+    let out = dpcs()
+        .arg("run")
+        .arg(dir.join("missing.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = dpcs().arg("frobnicate").output().unwrap();
+    assert_eq!(out.status.code(), Some(2)); // clap's usage error
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn diverging_run_exits_with_1_and_leaves_the_partial_log() {
+    let dir = temp_dir("div");
+    let file = dir.join("div.toml");
+    // A 1 µm divergence limit: the static deflection already exceeds it at the first step.
+    std::fs::write(
+        &file,
+        format!("{SMALL}[integrator]\ndivergence_limit_m = 1e-6\n"),
+    )
+    .unwrap();
+    let mcap = dir.join("div.mcap");
+    let out = dpcs()
+        .arg("run")
+        .arg(&file)
+        .arg("--mcap")
+        .arg(&mcap)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("diverged at step 1") && err.contains("div.partial.mcap"),
+        "{err}"
+    );
+    assert!(!mcap.exists());
+    let bytes = std::fs::read(dir.join("div.partial.mcap")).unwrap();
+    assert_eq!(mcap::MessageStream::new(&bytes).unwrap().count(), 3); // the initial sample
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn presets_lists_every_preset_with_provenance() {
+    let out = dpcs().arg("presets").output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for name in dpcs::scenario::CATENARY_PRESETS
+        .iter()
+        .chain(&dpcs::scenario::PANTOGRAPH_PRESETS)
+    {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(name))
+            .unwrap();
+        assert!(line.contains('['), "no provenance tag for {name}: {line}");
+    }
+}

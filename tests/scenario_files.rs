@@ -1,0 +1,174 @@
+//! Scenario files: the examples parse and build, defaults are the documented default case, bad
+//! input names the key (and its line) or the field.
+
+use dpcs::run::build_model;
+use dpcs::scenario::{Scenario, ScenarioError};
+use dpcs_core::pantograph::PantographParams;
+
+fn example(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/scenarios")
+        .join(name)
+}
+
+#[test]
+fn default_example_is_the_default_scenario_and_the_seed_case() {
+    let s = Scenario::from_file(example("default.toml")).unwrap();
+    assert_eq!(s, Scenario::default());
+    assert_eq!(Scenario::from_toml_str("").unwrap(), Scenario::default());
+    let b = s.build().unwrap();
+    // Seed set-up: 20 spans of 50 m, pantographs 150 m apart, middle 8 spans analysed.
+    assert_eq!(b.plan.section, (300.0, 700.0));
+    assert_eq!(b.plan.x0, vec![175.0, 25.0]);
+    assert_eq!(b.config.speed_kmh, 360.0);
+    assert!((b.config.speed() - 100.0).abs() < 1e-12);
+    // Rearmost from 25 m to 705 m at 100 m/s.
+    assert!((b.plan.duration - 6.8).abs() < 1e-12);
+    assert_eq!(b.pantograph_names, vec!["sss400plus", "sss400plus"]);
+}
+
+#[test]
+fn en50318_example_is_the_reference_case() {
+    let s = Scenario::from_file(example("en50318.toml")).unwrap();
+    let b = s.build().unwrap();
+    assert_eq!(b.plan.section, (240.0, 360.0));
+    assert_eq!(b.config.pantographs.len(), 1);
+    assert_eq!(b.config.pantographs[0].params, PantographParams::en50318());
+    assert_eq!(b.catenary_name, "en50318_2002");
+    build_model(&b).unwrap();
+}
+
+#[test]
+fn explicit_json_pantograph_builds_with_its_own_parameters() {
+    let s = Scenario::from_file(example("explicit_pantograph.json")).unwrap();
+    let b = s.build().unwrap();
+    let p = &b.config.pantographs[0].params;
+    assert_eq!(p.stages.len(), 2);
+    assert_eq!(p.stages[0].mass, 7.2);
+    assert_eq!(p.stages[1].damping, 90.0);
+    assert_eq!(b.config.mesh.span_length, 50.0);
+    assert_eq!(b.plan.section, (150.0, 350.0)); // 10 spans, middle 4
+}
+
+#[test]
+fn json_round_trip_preserves_the_scenario() {
+    let mut s = Scenario::default();
+    s.catenary.n_spans = Some(7);
+    s.pantographs[1].static_lift_n = Some(80.0);
+    s.passage.duration_s = Some(0.5);
+    assert_eq!(Scenario::from_json_str(&s.to_json()).unwrap(), s);
+    let toml_text = toml::to_string(&s).unwrap();
+    assert_eq!(Scenario::from_toml_str(&toml_text).unwrap(), s);
+}
+
+fn parse_error(e: ScenarioError) -> (usize, usize, Option<String>, String) {
+    match e {
+        ScenarioError::Parse {
+            line,
+            column,
+            key,
+            message,
+            ..
+        } => (line, column, key, message),
+        other => panic!("expected a parse error, got {other}"),
+    }
+}
+
+#[test]
+fn unknown_toml_key_is_named_with_its_line() {
+    let text = "speed_kmh = 300\n\n[catenary]\npreset = \"wuhan_guangzhou\"\nn_span = 12\n";
+    let (line, column, key, message) = parse_error(Scenario::from_toml_str(text).unwrap_err());
+    assert_eq!((line, column), (5, 1));
+    assert_eq!(key.as_deref(), Some("n_span"));
+    assert!(message.contains("n_spans"), "{message}"); // the expected keys are listed
+                                                       // In an array of tables, and at the top level.
+    let text = "[[pantographs]]\npreset = \"dsa380\"\n\n[[pantographs]]\noffset = 150\n";
+    let (line, _, key, _) = parse_error(Scenario::from_toml_str(text).unwrap_err());
+    assert_eq!((line, key.as_deref()), (5, Some("offset")));
+    let (line, _, key, _) = parse_error(Scenario::from_toml_str("speed = 3\n").unwrap_err());
+    assert_eq!((line, key.as_deref()), (1, Some("speed")));
+    // Inside explicit pantograph parameters (a dpcs-core type).
+    let text = "[[pantographs]]\n[pantographs.params]\nname = \"x\"\nstatic_lift = 70\naero_stage = 0\nstages = [{ mass = 1, stiffness = 1, damping = 1, spring = 2 }]\naero = { a = 0, b = 0, c = 0 }\n";
+    let (line, _, key, _) = parse_error(Scenario::from_toml_str(text).unwrap_err());
+    assert_eq!((line, key.as_deref()), (6, Some("spring")));
+}
+
+#[test]
+fn unknown_json_key_is_named_with_its_line() {
+    let text = "{\n  \"speed_kmh\": 300,\n  \"integrator\": {\n    \"dt\": 0.001\n  }\n}\n";
+    let (line, _, key, message) = parse_error(Scenario::from_json_str(text).unwrap_err());
+    assert_eq!(line, 4);
+    assert_eq!(key.as_deref(), Some("dt"));
+    assert!(message.contains("dt_s"), "{message}");
+}
+
+#[test]
+fn file_errors_carry_the_path() {
+    let dir = std::env::temp_dir().join(format!("dpcs-scen-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "speed_kmh = 300\nbogus = 1\n").unwrap();
+    let msg = Scenario::from_file(&path).unwrap_err().to_string();
+    assert!(
+        msg.contains("bad.toml") && msg.contains("line 2") && msg.contains("bogus"),
+        "{msg}"
+    );
+    let other = dir.join("s.yaml");
+    std::fs::write(&other, "").unwrap();
+    assert!(matches!(
+        Scenario::from_file(&other),
+        Err(ScenarioError::Format(_))
+    ));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn field_of(e: dpcs_core::ConfigError) -> String {
+    match e {
+        dpcs_core::ConfigError::OutOfRange { field, .. }
+        | dpcs_core::ConfigError::Invalid { field, .. } => field,
+    }
+}
+
+#[test]
+fn out_of_range_values_name_the_scenario_field() {
+    let with = |f: &dyn Fn(&mut Scenario)| {
+        let mut s = Scenario::default();
+        s.catenary.n_spans = Some(6);
+        s.passage.analysed_spans = 2;
+        s.pantographs.truncate(1);
+        f(&mut s);
+        s
+    };
+    let build_err = |s: Scenario| field_of(s.build().unwrap_err());
+    assert_eq!(build_err(with(&|s| s.speed_kmh = -3.0)), "speed_kmh");
+    assert_eq!(
+        build_err(with(&|s| s.passage.analysed_spans = 7)),
+        "passage.analysed_spans"
+    );
+    assert_eq!(
+        build_err(with(&|s| s.catenary.preset = "nope".into())),
+        "catenary.preset"
+    );
+    assert_eq!(
+        build_err(with(&|s| s.pantographs[0].preset = "nope".into())),
+        "pantographs[0].preset"
+    );
+    assert_eq!(
+        build_err(with(&|s| s.catenary.contact_tension_n = Some(-1.0))),
+        "catenary.contact_tension_n"
+    );
+    assert_eq!(build_err(with(&|s| s.pantographs.clear())), "pantographs");
+    assert_eq!(
+        build_err(with(&|s| s.recording.decimation = 0)),
+        "recording.decimation"
+    );
+    let model_err = |s: Scenario| field_of(build_model(&s.build().unwrap()).unwrap_err());
+    assert_eq!(
+        model_err(with(&|s| s.integrator.dt_s = 0.0)),
+        "integrator.dt_s"
+    );
+    assert_eq!(
+        model_err(with(&|s| s.integrator.contact_stiffness_n_m = -1.0)),
+        "integrator.contact_stiffness_n_m"
+    );
+}

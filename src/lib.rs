@@ -7,6 +7,9 @@
 pub use dpcs_core as core;
 pub use dpcs_lmi as lmi;
 
+pub mod cases;
+pub mod closed_loop;
+pub mod design;
 pub mod run;
 pub mod run_log;
 pub mod scenario;

@@ -13,4 +13,5 @@ pub mod design;
 pub mod run;
 pub mod run_log;
 pub mod scenario;
+pub mod scenario_control;
 pub mod validation;

@@ -151,6 +151,13 @@ pub fn run_model(
     mcap: Option<&Path>,
     progress: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
+    if scenario.control.is_some() {
+        return Err(ConfigError::invalid(
+            "control",
+            "closed-loop runs are not wired into scenario runs yet (`dpcs design` designs the controller); remove [control] to run the passive case",
+        )
+        .into());
+    }
     let mcap = mcap.or(scenario.recording.mcap.as_deref());
     let mut log = match mcap {
         Some(path) => Some(RunLog::create(

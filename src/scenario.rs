@@ -14,7 +14,8 @@
 //! assert!(err.to_string().contains("sped") && err.to_string().contains("line 2"));
 //! ```
 //!
-//! Control sections (sensors, estimator, controller, uncertainty) are added with the closed loop.
+//! The optional `[control]` section ([`crate::scenario_control::ControlSection`]) holds the
+//! controller design settings; closed-loop runs of it are not wired in yet.
 
 use std::path::{Path, PathBuf};
 
@@ -45,6 +46,8 @@ pub struct Scenario {
     pub output: OutputSection,
     /// MCAP run log.
     pub recording: RecordingSection,
+    /// Controller design (`dpcs design`); default none (passive pantographs).
+    pub control: Option<crate::scenario_control::ControlSection>,
 }
 
 /// Catenary preset and overrides of its most-varied parameters.
@@ -263,6 +266,7 @@ impl Default for Scenario {
             integrator: IntegratorSection::default(),
             output: OutputSection::default(),
             recording: RecordingSection::default(),
+            control: None,
         }
     }
 }

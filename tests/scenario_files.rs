@@ -172,3 +172,28 @@ fn out_of_range_values_name_the_scenario_field() {
         "integrator.contact_stiffness_n_m"
     );
 }
+
+#[test]
+fn controlled_example_parses_its_control_section() {
+    use dpcs::scenario_control::ControllerKind;
+    use dpcs_lmi::synth::Controller;
+    let s = Scenario::from_file(example("controlled.toml")).unwrap();
+    let c = s.control.as_ref().unwrap();
+    assert_eq!(c.controller, ControllerKind::III);
+    assert_eq!(
+        c.controller(),
+        Controller::IntervalDelay { h1: 0.0, h2: 0.03 }
+    );
+    assert_eq!(c.settings().u_max, 100.0);
+    s.build().unwrap();
+    let (line, _, key, _) = parse_error(
+        Scenario::from_toml_str("[control]\ncontroller = \"II\"\ndelay = 0.03\n").unwrap_err(),
+    );
+    assert_eq!((line, key.as_deref()), (3, Some("delay")));
+    // A controlled scenario is not silently run passive.
+    let err = dpcs::run::run_quiet(&s, None).unwrap_err();
+    assert!(
+        err.is_bad_input() && err.to_string().contains("control"),
+        "{err}"
+    );
+}

@@ -8,10 +8,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use dpcs::core::{Model, Observer, State};
+use dpcs::design::DesignError;
 use dpcs::run::{build_model, run_model, RunError, RunReport};
 use dpcs::scenario::{
     catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
+use dpcs::scenario_control::design_scenario;
 use dpcs::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -41,6 +43,14 @@ enum Command {
         /// Which case.
         case: ValidationCase,
         /// Print the results as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Design the scenario's controller ([control] section): print K and γ per pantograph.
+    Design {
+        /// Scenario file.
+        file: PathBuf,
+        /// Print the designs as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -95,6 +105,7 @@ fn main() -> ExitCode {
     let outcome = match cli.command {
         Command::Run { file, mcap, json } => run(file, mcap, json),
         Command::Validate { case, json } => validate(case, json),
+        Command::Design { file, json } => design(file, json),
         Command::Presets => presets(),
     };
     match outcome {
@@ -220,6 +231,36 @@ impl Observer for SizedProgress<'_> {
         }
         self.0.observe(model, state);
     }
+}
+
+fn design(file: PathBuf, json: bool) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(bad_input)?;
+    let designs = design_scenario(&scenario).map_err(|e| match e {
+        DesignError::Config(_) => bad_input(format!("{}: {e}", file.display())),
+        other => (RUN_FAILED, other.to_string()),
+    })?;
+    if json {
+        let text =
+            serde_json::to_string_pretty(&designs).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    for d in &designs {
+        let k: Vec<String> = d.design.gain.iter().map(|g| format!("{g:.4e}")).collect();
+        println!(
+            "{} ({}): controller {}, γ = {:.4}, solved in {:.2} s",
+            d.label,
+            d.name,
+            d.design.controller.label(),
+            d.design.gamma,
+            d.design.solve_s
+        );
+        println!(
+            "  K = [{}]  (x = [y1, y1', y2, y2', y3, y3', ξ], SI)",
+            k.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn presets() -> Result<(), Failure> {

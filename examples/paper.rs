@@ -16,6 +16,7 @@
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
+//!
 //! Passages run on two threads.
 
 use std::sync::Mutex;

@@ -402,8 +402,8 @@ impl ClosedLoop {
                 l.errors.n += 1;
             }
             let mut u = l.gain[6] * l.xi;
-            for i in 0..6 {
-                u += l.gain[i] * xh[i];
+            for (g, x) in l.gain.iter().zip(xh) {
+                u += g * x;
             }
             let sat = l.actuator.command(state.time, u);
             l.u_max_abs = l.u_max_abs.max(sat.abs());

@@ -175,6 +175,8 @@ pub struct Design {
     pub gain: [f64; 7],
     /// Guaranteed H∞ level γ.
     pub gamma: f64,
+    /// Descriptor scalar ε of the design (II, III).
+    pub eps: Option<f64>,
     /// Synthesis wall time [s].
     pub solve_s: f64,
 }
@@ -222,6 +224,26 @@ impl Designer {
         &self.cache
     }
 
+    /// ε search: Controller III on [0, h] reuses the ε of a cached Controller II at h (errata 8:
+    /// the constant delay τ = h is III's binding case, γ_III = γ_II), which cuts III's synthesis
+    /// from minutes to one bisection; otherwise the grid of the settings.
+    fn eps_search(&self, controller: Controller, key: Option<[f64; 3]>) -> EpsSearch {
+        if let Controller::IntervalDelay { h1, h2 } = controller {
+            if h1 == 0.0 {
+                let twin = self.cache.iter().find(|d| {
+                    d.controller == Controller::ConstantDelay { h: h2 } && d.uncertainty == key
+                });
+                if let Some(e) = twin.and_then(|d| d.eps) {
+                    return EpsSearch::Fixed(e);
+                }
+            }
+        }
+        EpsSearch::Grid {
+            values: self.settings.eps_grid.clone(),
+            refine: self.settings.eps_refine,
+        }
+    }
+
     /// The gain for `controller`, robust to the relative collector box `uncertainty` if given
     /// (`None`: nominal collector, 2 stiffness vertices). Cached.
     pub fn design(
@@ -260,10 +282,7 @@ impl Designer {
                 disturbance: 10.0,
                 time: 0.01,
             },
-            eps: EpsSearch::Grid {
-                values: self.settings.eps_grid.clone(),
-                refine: self.settings.eps_refine,
-            },
+            eps: self.eps_search(controller, key),
             rel_tol: 1e-3,
             // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back
             // AlmostSolved and the bisection never starts.
@@ -294,6 +313,7 @@ impl Designer {
             uncertainty: key,
             gain,
             gamma,
+            eps: s.eps,
             solve_s: s.stats.wall_time_s,
         };
         self.cache.push(d.clone());

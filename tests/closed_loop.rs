@@ -111,3 +111,58 @@ fn zero_gain_loop_reproduces_the_passive_run() {
         assert!(e.n > 100 && e.rmse()[0] < 1e-3, "{:?}", e.rmse());
     }
 }
+
+/// Case-2 and case-3 style conditions on the short passage: II beats I under a fixed 30 ms delay,
+/// III beats I under a random 0–30 ms delay, on both pantographs.
+#[test]
+#[ignore = "slow: the LMI syntheses of II and III take 40–400 s on the shared 2-core machine; the paper example shows the same comparison on the full line"]
+fn delay_aware_controllers_beat_controller_i() {
+    let cat = short_catenary();
+    let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05).unwrap();
+    let k_mean = com.k_mean;
+    let mut d = Designer::new(
+        PantographParams::sss400plus(),
+        com,
+        DesignSettings::default(),
+    )
+    .unwrap();
+    let i = d.design(Controller::NoDelay, None).unwrap();
+    let ii = d
+        .design(Controller::ConstantDelay { h: 0.03 }, None)
+        .unwrap();
+    let iii = d
+        .design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)
+        .unwrap();
+    for (delay, proposed) in [
+        (DelayModel::Constant { tau: 0.03 }, &ii),
+        (
+            DelayModel::Interval {
+                min: 0.0,
+                max: 0.03,
+            },
+            &iii,
+        ),
+    ] {
+        let run = |des: &dpcs::design::Design| {
+            let ctl = PassageControl {
+                gain: des.gain,
+                controller: des.controller,
+                settings: LoopSettings {
+                    delay,
+                    model_stiffness: k_mean,
+                    ..Default::default()
+                },
+            };
+            run_passage(&cat, &passage(360.0, Some(ctl))).unwrap()
+        };
+        let (a, b) = (run(&i), run(proposed));
+        for p in 0..2 {
+            assert!(
+                b.force[p].std < a.force[p].std,
+                "{delay:?} pantograph {p}: {} vs I {}",
+                b.force[p].std,
+                a.force[p].std
+            );
+        }
+    }
+}

@@ -1,21 +1,31 @@
 """dpcs: double-pantograph–catenary simulation and active pantograph control.
 
 The numerical work happens in Rust (the extension module ``dpcs._dpcs``); this package gives it
-a Python surface: metrics on numpy arrays today, simulation, estimators and controller design as
-they land.
+a Python surface: scenarios (:class:`Scenario`, :class:`Catenary`, :class:`Pantograph`),
+simulation (:class:`Simulation`, :func:`run_many`), estimators (:class:`KalmanFilter`,
+:class:`RobustEstimator`), metrics on numpy arrays, and figures in :mod:`dpcs.plot`
+(matplotlib optional).
 """
 
 from __future__ import annotations
 
 from ._dpcs import __version__, build_info
+from .config import Catenary, Pantograph, Scenario
 from .errors import (
+    DivergedError,
     DpcsError,
     InputError,
     InvalidError,
     NonFiniteError,
+    NotPositiveDefiniteError,
+    OffTheWireError,
     OutOfRangeError,
+    SimulationError,
+    SolverError,
     TooShortError,
 )
+from .design import ControllerDesign, design_controller
+from .estimation import KalmanFilter, RobustEstimator
 from .metrics import (
     BoxplotStats,
     ContactForceStats,
@@ -33,10 +43,26 @@ from .metrics import (
     sd_reduction_pct,
     sd_reduction_pct_of_series,
 )
+from .simulation import Simulation, SimulationResult, run_many
 
 __all__ = [
     "__version__",
     "build_info",
+    "Catenary",
+    "Pantograph",
+    "Scenario",
+    "Simulation",
+    "SimulationResult",
+    "run_many",
+    "KalmanFilter",
+    "RobustEstimator",
+    "SimulationError",
+    "DivergedError",
+    "OffTheWireError",
+    "NotPositiveDefiniteError",
+    "SolverError",
+    "ControllerDesign",
+    "design_controller",
     "DpcsError",
     "InputError",
     "InvalidError",

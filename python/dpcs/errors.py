@@ -15,6 +15,11 @@ __all__ = [
     "InvalidError",
     "TooShortError",
     "NonFiniteError",
+    "SimulationError",
+    "DivergedError",
+    "OffTheWireError",
+    "NotPositiveDefiniteError",
+    "SolverError",
 ]
 
 
@@ -53,3 +58,37 @@ class NonFiniteError(InputError):
 
     index: int
     value: float
+
+
+class SimulationError(DpcsError):
+    """A run or estimator step that could not be completed (not an input fault)."""
+
+
+class DivergedError(SimulationError):
+    """The solution exceeded the divergence limit or became non-finite (attributes ``step``,
+    ``time``, ``place``, ``value``, ``limit``)."""
+
+    step: int
+    time: float
+    place: str
+    value: float
+    limit: float
+
+
+class OffTheWireError(SimulationError):
+    """A pantograph ran off the contact wire (attributes ``pantograph``, ``x``, ``time``)."""
+
+    pantograph: int
+    x: float
+    time: float
+
+
+class NotPositiveDefiniteError(SimulationError):
+    """A matrix lost positive definiteness (attribute ``step``; ``time`` for the simulator,
+    ``what`` for estimators)."""
+
+    step: int
+
+
+class SolverError(DpcsError):
+    """The SDP solver refused the problem data (before iterating)."""

@@ -229,7 +229,7 @@ def test_stub_matches_the_extension_module() -> None:
     """Stale-stub check: _dpcs.pyi declares exactly the extension's public names."""
     stub = Path(dpcs.__file__).with_name("_dpcs.pyi")
     tree = ast.parse(stub.read_text())
-    declared = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    declared = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
     declared |= {
         n.target.id for n in tree.body if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
     }

@@ -1,0 +1,190 @@
+"""Running scenarios: :class:`Simulation` (whole run or step by step) and :func:`run_many`.
+
+Stepping happens in Rust with the GIL released, in chunks of 200 steps; between chunks the
+progress callback runs and Ctrl-C is honoured (``KeyboardInterrupt``; the simulation stays
+where it stopped and ``run()`` continues it).
+
+Batches: :func:`run_many` runs scenarios on Rust threads in this process. For sweeps that also
+need Python work per run, or more isolation, use processes — a :class:`Scenario` pickles as
+its JSON::
+
+    from concurrent.futures import ProcessPoolExecutor
+    def sd_of(s):                      # module-level, so it pickles
+        return [m.std for m in dpcs.Simulation(s).run().metrics]
+    with ProcessPoolExecutor() as pool:
+        sds = list(pool.map(sd_of, scenarios))
+
+Beyond one machine the same function works unchanged as a Ray task (``ray.remote(sd_of)``) or
+with Dask (``client.map(sd_of, scenarios)``); ship the scenarios (small JSON) and return the
+metrics rather than whole records, which are large (samples × pantographs × stages).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _dpcs
+from .config import Scenario
+from .metrics import En50318Metrics
+
+__all__ = ["Simulation", "SimulationResult", "run_many"]
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """The record of a run (arrays are float64 copies; pantograph index 0 leads).
+
+    Shapes: ``time`` (n,); ``x``, ``contact_force``, ``control_force`` (pantographs, n);
+    ``displacement``, ``velocity`` (pantographs, stages, n), stage 0 = head; ``field_time`` (m,);
+    ``support_x`` (supports,); ``uplift`` (supports, m) contact-wire uplift at each support [m];
+    ``dropper_force`` (droppers, m) if recorded. ``metrics`` holds the EN 50318 metrics of each
+    pantograph over its own passage of the analysed section (empty for an unfinished run).
+    """
+
+    time: Array
+    x: Array
+    contact_force: Array
+    control_force: Array
+    displacement: Array
+    velocity: Array
+    field_time: Array
+    support_x: Array
+    uplift: Array
+    dropper_force: Array
+    steps: int
+    unsettled_steps: int
+    wall_s: float
+    section: Tuple[float, float]
+    windows: List[Tuple[float, float]]
+    metrics: List[En50318Metrics] = field(default_factory=list)
+
+    @property
+    def n_pantographs(self) -> int:
+        """Pantographs on the train."""
+        return int(self.contact_force.shape[0])
+
+    @property
+    def sample_rate_hz(self) -> float:
+        """Sample rate of the pantograph signals [Hz]."""
+        return float(1.0 / (self.time[1] - self.time[0])) if self.time.size > 1 else float("nan")
+
+    def window(self, pantograph: int) -> slice:
+        """Samples of ``pantograph``'s passage over the analysed section."""
+        ta, tb = self.windows[pantograph]
+        a = int(np.searchsorted(self.time, ta - 1e-12, side="left"))
+        b = int(np.searchsorted(self.time, tb + 1e-12, side="right"))
+        return slice(a, max(a, b))
+
+
+def _result(sim: "_dpcs.Simulation", finished: bool) -> SimulationResult:
+    a = sim.arrays()
+    section, windows = sim.passage()
+    metrics = (
+        [En50318Metrics(**m) for m in json.loads(sim.metrics_json())] if finished else []
+    )
+    return SimulationResult(
+        time=a["time"],
+        x=a["x"],
+        contact_force=a["contact_force"],
+        control_force=a["actuator_force"],
+        displacement=a["displacement"],
+        velocity=a["velocity"],
+        field_time=a["field_time"],
+        support_x=a["support_x"],
+        uplift=a["support_uplift"],
+        dropper_force=a["dropper_force"],
+        steps=int(a["steps"]),
+        unsettled_steps=int(a["unsettled_steps"]),
+        wall_s=float(a["wall_s"]),
+        section=tuple(section),  # type: ignore[arg-type]
+        windows=[tuple(w) for w in windows],  # type: ignore[misc]
+        metrics=metrics,
+    )
+
+
+class Simulation:
+    """A compiled scenario: the catenary is shape-found and the model built on construction."""
+
+    def __init__(self, scenario: Optional[Scenario] = None) -> None:
+        self.scenario = Scenario() if scenario is None else scenario
+        self._sim = _dpcs.Simulation(self.scenario.to_json())
+
+    @classmethod
+    def _wrap(cls, sim: "_dpcs.Simulation", scenario: Scenario) -> "Simulation":
+        obj = object.__new__(cls)
+        obj.scenario = scenario
+        obj._sim = sim
+        return obj
+
+    def run(self, progress: Optional[Callable[[int, int], object]] = None) -> SimulationResult:
+        """Runs to the end of the passage; ``progress(done_steps, total_steps)`` is called about
+        every 200 steps. Returns the whole record with the metrics."""
+        self._sim.run(progress)
+        return self.result()
+
+    def step(self, n: int = 1, actuator_forces: Optional[Sequence[float]] = None) -> float:
+        """Takes ``n`` steps (passive, or with ``actuator_forces`` [N], one per pantograph, held
+        over the ``n`` steps); returns the time [s]."""
+        forces = None if actuator_forces is None else [float(f) for f in actuator_forces]
+        return self._sim.step(int(n), forces)
+
+    def result(self) -> SimulationResult:
+        """The record so far (metrics only once the run is complete)."""
+        return _result(self._sim, self.done)
+
+    @property
+    def done(self) -> bool:
+        """Whether the passage is complete."""
+        return self._sim.step_index >= self._sim.n_steps
+
+    @property
+    def time(self) -> float:
+        """Current time [s]."""
+        return self._sim.time
+
+    @property
+    def step_index(self) -> int:
+        """Steps taken."""
+        return self._sim.step_index
+
+    @property
+    def n_steps(self) -> int:
+        """Steps of the whole passage."""
+        return self._sim.n_steps
+
+    @property
+    def n_dof(self) -> int:
+        """Unknowns of the model."""
+        return self._sim.n_dof
+
+    @property
+    def build_s(self) -> float:
+        """Seconds spent shape-finding the catenary and building the model."""
+        return self._sim.build_s
+
+    @property
+    def contact_force(self) -> Array:
+        """Current contact force of each pantograph [N]."""
+        return self._sim.contact_force
+
+    def __repr__(self) -> str:
+        return (
+            f"Simulation(step {self.step_index}/{self.n_steps}, t = {self.time:.3f} s, "
+            f"{self.n_dof} DOFs, speed_kmh={self.scenario.speed_kmh})"
+        )
+
+
+def run_many(
+    scenarios: Sequence[Scenario], *, threads: Optional[int] = None
+) -> List[SimulationResult]:
+    """Runs every scenario to the end on Rust threads (default: one per core) with the GIL
+    released; results in input order. Ctrl-C cancels the whole batch."""
+    sims = _dpcs.run_many([s.to_json() for s in scenarios], threads)
+    return [_result(s, True) for s in sims]

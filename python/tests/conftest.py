@@ -1,0 +1,27 @@
+"""Shared fixtures: one short passage run once per session (the heavy part of the suite)."""
+
+from __future__ import annotations
+
+import pytest
+
+import dpcs
+
+
+def short_scenario(**changes: object) -> dpcs.Scenario:
+    """The default set-up on a 12-span catenary, the middle 4 analysed, at 360 km/h (3.8 s
+    simulated)."""
+    base = dict(catenary=dpcs.Catenary(n_spans=12), analysed_spans=4, speed_kmh=360.0)
+    base.update(changes)
+    return dpcs.Scenario(**base)  # type: ignore[arg-type]
+
+
+@pytest.fixture(scope="session")
+def short_sim() -> dpcs.Simulation:
+    sim = dpcs.Simulation(short_scenario())
+    sim.run()
+    return sim
+
+
+@pytest.fixture(scope="session")
+def short_result(short_sim: dpcs.Simulation) -> dpcs.SimulationResult:
+    return short_sim.result()

@@ -1,0 +1,197 @@
+"""Simulation from Python: shapes and dtypes, the Rust example's numbers, step-by-step use,
+run_many, Ctrl-C, the GIL, errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dpcs
+from conftest import short_scenario
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_result_shapes_and_dtypes(short_sim: dpcs.Simulation, short_result: dpcs.SimulationResult) -> None:
+    r = short_result
+    n = sim_steps = short_sim.n_steps
+    assert r.steps == sim_steps and r.time.shape == (n + 1,)
+    stages = len(dpcs.Pantograph().stages)
+    for name, shape in [
+        ("x", (2, n + 1)),
+        ("contact_force", (2, n + 1)),
+        ("control_force", (2, n + 1)),
+        ("displacement", (2, stages, n + 1)),
+        ("velocity", (2, stages, n + 1)),
+        ("field_time", (n + 1,)),
+        ("support_x", (13,)),
+        ("uplift", (13, n + 1)),
+        ("dropper_force", (0, n + 1)),
+    ]:
+        a = getattr(r, name)
+        assert a.dtype == np.float64, name
+        assert a.shape == shape, (name, a.shape)
+        assert a.flags.c_contiguous, name
+    # Time on the 1 ms grid; the pantographs move at 100 m/s, 150 m apart.
+    np.testing.assert_allclose(np.diff(r.time), 1e-3, rtol=1e-9)
+    np.testing.assert_allclose(r.x[0] - r.x[1], 150.0, atol=1e-9)
+    np.testing.assert_allclose(np.diff(r.x[0]), 0.1, rtol=1e-9)
+    assert np.all(r.control_force == 0.0)
+    assert len(r.metrics) == 2 and r.sample_rate_hz == pytest.approx(1000.0)
+
+
+def test_metrics_agree_with_the_python_metrics_on_the_arrays(short_result: dpcs.SimulationResult) -> None:
+    """Second path: the Rust passage metrics vs dpcs.en50318_stats/max_uplift on the arrays."""
+    r = short_result
+    for p, m in enumerate(r.metrics):
+        w = r.window(p)
+        s = dpcs.en50318_stats(r.contact_force[p], 1000.0, window=(w.start, w.stop))
+        for k in ("mean", "std", "stat_max", "stat_min", "max", "min", "loss_pct"):
+            assert getattr(m, k) == pytest.approx(getattr(s, k), rel=1e-12, abs=1e-12), k
+        inside = (r.support_x >= r.section[0] - 1e-9) & (r.support_x <= r.section[1] + 1e-9)
+        fw = slice(w.start, w.stop)  # field signals share the grid at field_decimation 1
+        u = dpcs.max_uplift(r.uplift[inside, fw])
+        assert m.uplift_max_mm == pytest.approx(u.uplift_max_mm, rel=1e-12)
+    # Physically sensible: mean near the static + aerodynamic uplift (SSS400+, 360 km/h).
+    assert 100.0 < r.metrics[0].mean < 250.0
+
+
+def _example_binary() -> Path:
+    target = Path(os.environ.get("CARGO_TARGET_DIR", REPO / "target"))
+    return target / "release" / "examples" / "double_pantograph"
+
+
+def test_same_numbers_as_the_rust_example() -> None:
+    """The compiled `double_pantograph` example (built by `cargo test --release`, which
+    scripts/test.sh runs first) on its default set-up with 16 spans at 360 km/h, against
+    Scenario(catenary=Catenary(n_spans=16)) run from Python: every metric to 1e-12 relative."""
+    exe = _example_binary()
+    if not exe.exists():
+        pytest.skip(f"{exe} not built (cargo build --release --example double_pantograph)")
+    ours_run = dpcs.Simulation(dpcs.Scenario(catenary=dpcs.Catenary(n_spans=16))).run()
+    out = subprocess.run(
+        [str(exe), "--json", "--speeds", "360", "--spans", "16"],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    run = json.loads(out.stdout)["runs"][0]
+    assert run["steps"] == ours_run.steps
+    for p, key in enumerate(("lp", "tp")):
+        ours = ours_run.metrics[p].to_dict()
+        for k, v in run[key].items():
+            assert ours[k] == pytest.approx(v, rel=1e-12, abs=1e-12), (key, k)
+
+
+def test_step_by_step_equals_run(short_result: dpcs.SimulationResult) -> None:
+    sim = dpcs.Simulation(short_scenario())
+    t = 0.0
+    for _ in range(7):
+        t = sim.step(37)
+    assert sim.step_index == 259 and t == pytest.approx(0.259)
+    np.testing.assert_array_equal(sim.contact_force, short_result.contact_force[:, 259])
+    r = sim.result()
+    assert r.metrics == [] and r.time.shape == (260,)
+    np.testing.assert_array_equal(r.contact_force, short_result.contact_force[:, :260])
+    np.testing.assert_array_equal(r.displacement, short_result.displacement[:, :, :260])
+    sim.run()
+    np.testing.assert_array_equal(sim.result().contact_force, short_result.contact_force)
+    assert sim.result().metrics == short_result.metrics
+
+
+def test_actuator_forces_step_by_step() -> None:
+    sim = dpcs.Simulation(short_scenario())
+    sim.step(100, actuator_forces=[20.0, -10.0])
+    r = sim.result()
+    np.testing.assert_array_equal(r.control_force[:, 1:], [[20.0] * 100, [-10.0] * 100])
+    passive = dpcs.Simulation(short_scenario())
+    passive.step(100)
+    # 20 N more push on the leading pantograph raises its contact force (statics: +20 N).
+    assert sim.contact_force[0] > passive.contact_force[0] + 5.0
+    with pytest.raises(dpcs.InvalidError, match="2 pantographs"):
+        sim.step(1, actuator_forces=[1.0])
+    with pytest.raises(dpcs.NonFiniteError, match="not finite"):
+        sim.step(1, actuator_forces=[1.0, float("nan")])
+
+
+def test_progress_callback() -> None:
+    seen: list[tuple[int, int]] = []
+    sim = dpcs.Simulation(short_scenario())
+    sim.step(sim.n_steps - 450)
+    sim.run(progress=lambda done, total: seen.append((done, total)))
+    total = sim.n_steps
+    assert [d for d, _ in seen] == [total - 250, total - 50, total]
+    assert all(t == total for _, t in seen)
+
+
+def test_run_many_equals_single_runs(short_result: dpcs.SimulationResult) -> None:
+    scenarios = [short_scenario(), short_scenario(speed_kmh=300.0)]
+    results = dpcs.run_many(scenarios, threads=2)
+    np.testing.assert_array_equal(results[0].contact_force, short_result.contact_force)
+    assert results[0].metrics == short_result.metrics
+    assert results[1].metrics == dpcs.Simulation(scenarios[1]).run().metrics
+    assert results[1].steps > results[0].steps  # slower train, longer passage
+
+
+def test_run_many_reports_errors() -> None:
+    with pytest.raises(dpcs.OutOfRangeError, match="analysed_spans"):
+        dpcs.run_many([short_scenario(), short_scenario(analysed_spans=50)])
+    with pytest.raises(dpcs.InvalidError, match="section"):
+        dpcs.run_many([short_scenario(analysed_spans=12)])
+
+
+def _interrupt_after(seconds: float) -> threading.Timer:
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_interrupts_a_run_which_can_continue(short_result: dpcs.SimulationResult) -> None:
+    sim = dpcs.Simulation(short_scenario())
+    timer = _interrupt_after(0.2)
+    with pytest.raises(KeyboardInterrupt):
+        sim.run()
+    timer.join()
+    assert 0 < sim.step_index < sim.n_steps
+    sim.run()
+    np.testing.assert_array_equal(sim.result().contact_force, short_result.contact_force)
+
+
+def test_ctrl_c_interrupts_run_many() -> None:
+    timer = _interrupt_after(0.5)
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        dpcs.run_many([short_scenario()] * 4, threads=2)
+    timer.join()
+    assert time.perf_counter() - t0 < 0.5 + 2.0  # cancelled, not four whole runs
+
+
+def test_gil_released_during_run() -> None:
+    sim = dpcs.Simulation(short_scenario())
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    th = threading.Thread(target=count)
+    th.start()
+    t0 = time.perf_counter()
+    sim.run()
+    elapsed = time.perf_counter() - t0
+    stop.set()
+    th.join()
+    # A thread blocked on the GIL would tick about once per 200-step chunk at most.
+    assert ticks > 0.1 * elapsed / 0.0011, (ticks, elapsed)

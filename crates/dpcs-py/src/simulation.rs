@@ -194,13 +194,12 @@ pub(crate) fn run_many(
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, n.max(1));
     let next = AtomicUsize::new(0);
-    let finished = AtomicUsize::new(0);
     let cancel = AtomicBool::new(false);
     let slots: Vec<Mutex<Option<Result<Runner, Failure>>>> =
         (0..n).map(|_| Mutex::new(None)).collect();
     let work = || loop {
         let i = next.fetch_add(1, Ordering::Relaxed);
-        if i >= n {
+        if i >= n || cancel.load(Ordering::Relaxed) {
             break;
         }
         let out = Runner::new(parsed[i].clone()).and_then(|mut r| {
@@ -210,17 +209,15 @@ pub(crate) fn run_many(
         if let Ok(mut slot) = slots[i].lock() {
             *slot = Some(out);
         }
-        finished.fetch_add(1, Ordering::Release);
     };
     let interrupted = std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(work);
-        }
-        // The calling thread waits without the GIL and looks for Ctrl-C every 50 ms.
+        let workers: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
+        // The calling thread waits without the GIL and looks for Ctrl-C every 50 ms. (A worker
+        // that panicked counts as finished; the scope re-raises its panic.)
         loop {
             let done = py.detach(|| {
                 std::thread::sleep(std::time::Duration::from_millis(50));
-                finished.load(Ordering::Acquire) == n
+                workers.iter().all(|w| w.is_finished())
             });
             if let Err(e) = py.check_signals() {
                 cancel.store(true, Ordering::Relaxed);

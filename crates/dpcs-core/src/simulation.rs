@@ -101,7 +101,8 @@ pub struct SimResult {
 }
 
 impl SimResult {
-    fn new(model: &Model) -> Self {
+    /// An empty result sized for `model`'s run (what the runners fill).
+    pub fn new(model: &Model) -> Self {
         let plan = model.config.output;
         let n = model.n_steps as usize;
         let ns = n / plan.decimation + 2;
@@ -140,7 +141,8 @@ impl SimResult {
         }
     }
 
-    fn record(&mut self, model: &Model, state: &State) {
+    /// Appends the decimated samples of `state` (used by every runner, so all record alike).
+    pub fn record(&mut self, model: &Model, state: &State) {
         let plan = model.config.output;
         if state.step.is_multiple_of(plan.decimation as u64) {
             self.time.push(state.time);

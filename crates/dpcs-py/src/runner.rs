@@ -29,8 +29,8 @@ impl Runner {
         let build_s = t0.elapsed().as_secs_f64();
         let state = State::new(&model);
         let ws = Workspace::new(&model);
-        let mut result = empty_result(&model);
-        record(&model, &state, &mut result);
+        let mut result = SimResult::new(&model);
+        result.record(&model, &state);
         Ok(Self {
             forces: vec![0.0; model.n_pantographs()],
             scenario,
@@ -79,7 +79,7 @@ impl Runner {
 
     fn step_recorded(&mut self) -> Result<(), StepError> {
         step(&self.model, &mut self.state, &mut self.ws, &self.forces)?;
-        record(&self.model, &self.state, &mut self.result);
+        self.result.record(&self.model, &self.state);
         self.result.steps = self.state.step;
         self.result.unsettled_steps = self.state.unsettled_steps;
         Ok(())
@@ -109,63 +109,6 @@ impl Runner {
 }
 
 /// An empty record with one trace per pantograph and one series per recorded support/dropper.
-fn empty_result(model: &Model) -> SimResult {
-    let plan = model.config().output;
-    let mesh = model.mesh();
-    SimResult {
-        pantographs: model
-            .config()
-            .pantographs
-            .iter()
-            .map(|p| dpcs::core::PantographTrace {
-                displacement: vec![Vec::new(); p.params.n_stages()],
-                velocity: vec![Vec::new(); p.params.n_stages()],
-                ..Default::default()
-            })
-            .collect(),
-        support_x: mesh.supports.iter().map(|s| s.x).collect(),
-        support_uplift: if plan.supports {
-            vec![Vec::new(); mesh.supports.len()]
-        } else {
-            Vec::new()
-        },
-        dropper_force: if plan.droppers {
-            vec![Vec::new(); mesh.droppers.len()]
-        } else {
-            Vec::new()
-        },
-        ..Default::default()
-    }
-}
-
-/// Appends the decimated samples of `state` (what `dpcs_core::simulate` records; a test checks
-/// the two records are equal).
-fn record(model: &Model, state: &State, res: &mut SimResult) {
-    let plan = model.config().output;
-    if state.step.is_multiple_of(plan.decimation as u64) {
-        res.time.push(state.time);
-        for (p, tr) in res.pantographs.iter_mut().enumerate() {
-            tr.x.push(state.contacts[p].x);
-            tr.contact_force.push(state.contacts[p].force);
-            tr.actuator.push(state.actuator[p]);
-            for (k, (d, v)) in tr.displacement.iter_mut().zip(&mut tr.velocity).enumerate() {
-                let dof = model.pantograph_dof(p, k);
-                d.push(state.q[dof]);
-                v.push(state.qd[dof]);
-            }
-        }
-    }
-    if state.step.is_multiple_of(plan.field_decimation as u64) {
-        res.field_time.push(state.time);
-        for (s, u) in model.mesh().supports.iter().zip(&mut res.support_uplift) {
-            u.push(s.dof_contact.map_or(0.0, |d| state.q[d]));
-        }
-        for (f, t) in res.dropper_force.iter_mut().zip(&state.dropper_tension) {
-            f.push(*t);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -191,6 +191,34 @@ impl EstimationErrorStats {
     }
 }
 
+/// What one pantograph's loop measured, estimated and did at its latest control instant
+/// ([`ClosedLoop::snapshot`]); deviation coordinates about the static start, SI units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LoopSnapshot {
+    /// The control instant [s] (NaN before the first).
+    pub time: f64,
+    /// Measured stage states `[y1, y1', y2, y2', y3, y3']` (noisy; drawn even when lost).
+    pub y: [f64; 6],
+    /// Whether each state channel reached the estimator.
+    pub arrived: [bool; 6],
+    /// Measured contact-force deviation `F − F_r` [N] (noisy; drawn even when lost).
+    pub force_y: f64,
+    /// Whether the force reading reached the controller.
+    pub force_arrived: bool,
+    /// State estimate x̂ after this instant's update.
+    pub estimate: [f64; 6],
+    /// Integral state ξ [N·s].
+    pub xi: f64,
+    /// Controller output `u0 + K [x̂; ξ]` before saturation [N].
+    pub command: f64,
+    /// The command after saturation `|u| ≤ u_max` [N].
+    pub command_saturated: f64,
+    /// Delay drawn for this command [s].
+    pub delay: f64,
+    /// Actuator force acting over the latest plant step [N] (a delayed, saturated command).
+    pub applied: f64,
+}
+
 struct PantographLoop {
     gain: [f64; 7],
     fr: f64,
@@ -206,6 +234,12 @@ struct PantographLoop {
     started: bool,
     y: [f64; 6],
     arrived: [bool; 6],
+    force_y: f64,
+    force_arrived: bool,
+    command: f64,
+    command_saturated: f64,
+    applied: f64,
+    sampled_at: f64,
     u_max_abs: f64,
     errors: EstimationErrorStats,
     window: (f64, f64),
@@ -346,6 +380,35 @@ impl ClosedLoop {
         }
     }
 
+    /// What pantograph `p`'s loop measured, estimated and commanded at its latest control
+    /// instant, and the force its actuator applied over the latest plant step (`None` for an
+    /// unknown `p`).
+    pub fn snapshot(&self, p: usize) -> Option<LoopSnapshot> {
+        let l = self.loops.get(p)?;
+        let mut estimate = [0.0; 6];
+        for (e, x) in estimate.iter_mut().zip(l.estimator.estimate()) {
+            *e = *x;
+        }
+        Some(LoopSnapshot {
+            time: l.sampled_at,
+            y: l.y,
+            arrived: l.arrived,
+            force_y: l.force_y,
+            force_arrived: l.force_arrived,
+            estimate,
+            xi: l.xi,
+            command: l.command,
+            command_saturated: l.command_saturated,
+            delay: l.actuator.last_delay(),
+            applied: l.applied,
+        })
+    }
+
+    /// Number of pantograph loops.
+    pub fn n_pantographs(&self) -> usize {
+        self.loops.len()
+    }
+
     /// Estimation-error sums per pantograph over its window.
     pub fn estimation_errors(&self) -> Vec<EstimationErrorStats> {
         self.loops.iter().map(|l| l.errors).collect()
@@ -407,6 +470,11 @@ impl ClosedLoop {
             }
             let sat = l.actuator.command(state.time, u);
             l.u_max_abs = l.u_max_abs.max(sat.abs());
+            l.force_y = yf[0];
+            l.force_arrived = af[0];
+            l.command = u;
+            l.command_saturated = sat;
+            l.sampled_at = state.time;
         }
         Ok(())
     }
@@ -485,6 +553,12 @@ fn build_loop(
         started: false,
         y: [0.0; 6],
         arrived: [false; 6],
+        force_y: 0.0,
+        force_arrived: false,
+        command: 0.0,
+        command_saturated: 0.0,
+        applied: 0.0,
+        sampled_at: f64::NAN,
         u_max_abs: 0.0,
         errors: EstimationErrorStats::default(),
         window: (f64::NEG_INFINITY, f64::INFINITY),
@@ -511,6 +585,7 @@ impl Actuation for ClosedLoop {
             let u = l.actuator.applied(state.time + model.dt() - 1e-12);
             l.applied_sum += u;
             l.applied_n += 1;
+            l.applied = u;
             *f = u;
         }
         self.busy_s += t0.elapsed().as_secs_f64();

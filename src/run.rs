@@ -1,19 +1,24 @@
-//! Running a [`Scenario`]: build, simulate (optionally logging to MCAP and reporting progress),
-//! and compute each pantograph's EN 50318 statistics over its own passage.
+//! Running a [`Scenario`]: build, simulate — passive, or in closed loop when the scenario has a
+//! `[control]` section ([`closed_loop_for`]) — optionally logging to MCAP and reporting
+//! progress, and compute each pantograph's EN 50318 statistics over its own passage.
 
+use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
 use dpcs_core::metrics::{En50318Metrics, MetricsError};
 use dpcs_core::passage::passage_metrics;
 use dpcs_core::record::{PantographMetrics, RecordError, RunMetrics};
 use dpcs_core::{
-    simulate_observed, ConfigError, Model, NoObserver, Observer, Passive, SimResult, State,
-    StepError,
+    simulate_observed, Actuation, ConfigError, Model, NoObserver, Observer, Passive, SimResult,
+    State, StepError,
 };
 use serde::Serialize;
 
+use crate::closed_loop::{ClosedLoop, LoopError};
+use crate::design::{Design, DesignError};
 use crate::run_log::{pantograph_prefix, RunLog};
 use crate::scenario::{BuiltScenario, Scenario};
+use crate::scenario_control::closed_loop_for;
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -36,12 +41,39 @@ pub enum RunError {
     /// The statistics could not be computed (e.g. a run too short for its analysed window).
     #[error("metrics: {0}")]
     Metrics(#[from] MetricsError),
+    /// The controller design of the `[control]` section failed.
+    #[error("control design: {0}")]
+    Design(#[from] DesignError),
+    /// The closed loop could not be built (delay outside the design range with
+    /// `delay_policy = "reject"`) or failed during the run (estimator). `log` is the partial
+    /// run log, if one was being written.
+    #[error("closed loop: {source}{}", log.as_ref().map(|p| format!(" (partial run log: {})", p.display())).unwrap_or_default())]
+    Loop {
+        /// What failed, when and where.
+        source: LoopError,
+        /// The readable partial MCAP file.
+        log: Option<PathBuf>,
+    },
+}
+
+impl From<LoopError> for RunError {
+    fn from(source: LoopError) -> Self {
+        RunError::Loop { source, log: None }
+    }
 }
 
 impl RunError {
     /// True if the failure is the input's fault (exit code 2), false if the run failed (1).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, RunError::Config(_))
+        matches!(
+            self,
+            RunError::Config(_)
+                | RunError::Design(DesignError::Config(_))
+                | RunError::Loop {
+                    source: LoopError::Config(_) | LoopError::DelayOutsideDesign { .. },
+                    ..
+                }
+        )
     }
 }
 
@@ -54,6 +86,35 @@ pub struct PantographReport {
     pub name: String,
     /// EN 50318 statistics over its passage of the analysed section.
     pub metrics: En50318Metrics,
+}
+
+/// One pantograph's closed loop in a report.
+#[derive(Debug, Clone, Serialize)]
+pub struct PantographControlReport {
+    /// Topic prefix / label (`/lp`, `/tp`, …).
+    pub label: String,
+    /// The gain and what it was designed for (γ null for an explicit gain).
+    pub design: Design,
+    /// Largest |command| after saturation [N].
+    pub u_max_abs_n: f64,
+    /// Commands that hit the force bound.
+    pub saturated_commands: u64,
+    /// Commands issued.
+    pub commands: u64,
+    /// Estimation RMSE over the pantograph's analysed window, `[y1, y1', y2, y2', y3, y3']`
+    /// [m, m/s].
+    pub estimation_rmse: [f64; 6],
+}
+
+/// The closed loop of a controlled run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControlReport {
+    /// Per pantograph, leading first.
+    pub pantographs: Vec<PantographControlReport>,
+    /// Wall time inside the loop (sensing, estimation, control) [s].
+    pub loop_wall_s: f64,
+    /// Warnings (actuator delay outside a design range).
+    pub warnings: Vec<String>,
 }
 
 /// The outcome of a run.
@@ -75,6 +136,8 @@ pub struct RunReport {
     pub wall_s: f64,
     /// Per pantograph, leading first.
     pub pantographs: Vec<PantographReport>,
+    /// The closed loop, for a scenario with `[control]` (else none).
+    pub control: Option<ControlReport>,
     /// The finished run log, if one was written.
     pub mcap: Option<PathBuf>,
     /// The in-memory signals (not serialised).
@@ -121,17 +184,37 @@ pub fn build_model(built: &BuiltScenario) -> Result<Model, ConfigError> {
     Model::build(&built.config).map_err(rename_field)
 }
 
-/// Two observers in turn.
-struct Both<'a>(&'a mut dyn Observer, &'a mut dyn Observer);
+/// The run log (if any) and the progress report, in turn.
+struct LogAndProgress<'a> {
+    log: Option<&'a RefCell<RunLog>>,
+    progress: &'a mut dyn Observer,
+}
 
-impl Observer for Both<'_> {
+impl Observer for LogAndProgress<'_> {
     fn observe(&mut self, model: &Model, state: &State) {
-        self.0.observe(model, state);
-        self.1.observe(model, state);
+        if let Some(l) = self.log {
+            l.borrow_mut().observe(model, state);
+        }
+        self.progress.observe(model, state);
     }
 }
 
-/// Runs `scenario` (passive pantographs), logging to `mcap` if given (else to the scenario's
+/// The closed loop, with its topics logged right after it acts on each state.
+struct LoggedLoop<'a> {
+    closed_loop: &'a mut ClosedLoop,
+    log: Option<&'a RefCell<RunLog>>,
+}
+
+impl Actuation for LoggedLoop<'_> {
+    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+        self.closed_loop.actuate(model, state, forces);
+        if let Some(l) = self.log {
+            l.borrow_mut().observe_loop(state, self.closed_loop);
+        }
+    }
+}
+
+/// Runs `scenario` (passive, or in closed loop with a `[control]` section), logging to `mcap` if given (else to the scenario's
 /// `recording.mcap`, if set) and calling `progress` after every step.
 pub fn run_scenario(
     scenario: &Scenario,
@@ -151,27 +234,46 @@ pub fn run_model(
     mcap: Option<&Path>,
     progress: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
-    if scenario.control.is_some() {
-        return Err(ConfigError::invalid(
-            "control",
-            "closed-loop runs are not wired into scenario runs yet (`dpcs design` designs the controller); remove [control] to run the passive case",
-        )
-        .into());
+    let mut control = closed_loop_for(scenario, model)?;
+    if let Some(c) = control.as_mut() {
+        for (p, w) in built.plan.windows.iter().enumerate() {
+            c.closed_loop.set_error_window(p, *w);
+        }
     }
     let mcap = mcap.or(scenario.recording.mcap.as_deref());
-    let mut log = match mcap {
-        Some(path) => Some(RunLog::create(
-            path,
-            &scenario.to_json(),
-            model,
-            scenario.recording.decimation,
-        )?),
+    let log = match mcap {
+        Some(path) => {
+            let mut l = RunLog::create(
+                path,
+                &scenario.to_json(),
+                model,
+                scenario.recording.decimation,
+            )?;
+            if let Some(c) = &control {
+                l.add_loop_channels(&c.reference_force)?;
+            }
+            Some(RefCell::new(l))
+        }
         None => None,
     };
-    let outcome = match log.as_mut() {
-        Some(l) => simulate_observed(model, &mut Passive, &mut Both(l, progress)),
-        None => simulate_observed(model, &mut Passive, progress),
+    let outcome = {
+        let mut observer = LogAndProgress {
+            log: log.as_ref(),
+            progress,
+        };
+        match control.as_mut() {
+            None => simulate_observed(model, &mut Passive, &mut observer),
+            Some(c) => simulate_observed(
+                model,
+                &mut LoggedLoop {
+                    closed_loop: &mut c.closed_loop,
+                    log: log.as_ref(),
+                },
+                &mut observer,
+            ),
+        }
     };
+    let log = log.map(RefCell::into_inner);
     let result = match outcome {
         Ok(r) => r,
         Err(source) => {
@@ -182,6 +284,13 @@ pub fn run_model(
             return Err(RunError::Step { source, log });
         }
     };
+    if let Some(Err(source)) = control.as_ref().map(|c| c.closed_loop.check()) {
+        let log = match log {
+            Some(l) => Some(l.abort(&format!("closed loop: {source}"))?),
+            None => None,
+        };
+        return Err(RunError::Loop { source, log });
+    }
     let metrics = match passage_metrics(model, &built.plan, &result) {
         Ok(m) => m,
         Err(e) => {
@@ -200,6 +309,29 @@ pub fn run_model(
             metrics: *m,
         })
         .collect();
+    let control = control.map(|c| {
+        let cl = &c.closed_loop;
+        let u = cl.u_max_abs();
+        let sat = cl.saturation_counts();
+        let est = cl.estimation_errors();
+        ControlReport {
+            pantographs: c
+                .designs
+                .into_iter()
+                .enumerate()
+                .map(|(p, d)| PantographControlReport {
+                    label: d.label,
+                    design: d.design,
+                    u_max_abs_n: u[p],
+                    saturated_commands: sat[p].0,
+                    commands: sat[p].1,
+                    estimation_rmse: est[p].rmse(),
+                })
+                .collect(),
+            loop_wall_s: cl.busy_s(),
+            warnings: cl.warnings().to_vec(),
+        }
+    });
     let sim_s = result.steps as f64 * model.dt();
     let path = match log {
         Some(l) => {
@@ -228,6 +360,7 @@ pub fn run_model(
         dofs: model.n_dof(),
         wall_s: result.wall_s,
         pantographs,
+        control,
         mcap: path,
         result,
     })

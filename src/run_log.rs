@@ -7,16 +7,113 @@
 //! once at the end ([`RunLog::finish`]). Samples are taken at steps `0, d, 2d, …` (the initial
 //! state included), so a run of `n` steps has `n / d + 1` messages per signal topic.
 //!
+//! A controlled run ([`RunLog::add_loop_channels`]) adds per pantograph `<prefix>/estimate`
+//! ([`Estimate`]: `[x̂; ξ]`), `<prefix>/measurement` ([`LoopMeasurement`], with the arrival
+//! flags) and `<prefix>/control` ([`LoopControl`]: command, saturated, applied, delay), written
+//! by [`RunLog::observe_loop`] when the loop acts, before each step `k = 0, d, 2d, … < n`:
+//! `⌈n / d⌉` messages each, stamped with the time of the state the loop read.
+//!
 //! The recorder completes its file whatever happens: [`RunLog::finish`] gives it the requested
 //! name, [`RunLog::abort`] (or dropping the log) leaves a readable `*.partial.mcap`.
 
 use std::path::{Path, PathBuf};
 
 use dpcs_core::record::{
-    CatenaryUplift, ChannelId, ContactForce, PantographState, RecordError, Recorder, RunMetrics,
-    LEADING_PREFIX, TRAILING_PREFIX, UPLIFT_TOPIC,
+    CatenaryUplift, ChannelId, ContactForce, Estimate, PantographState, RecordError, RecordMessage,
+    Recorder, RunMetrics, LEADING_PREFIX, TRAILING_PREFIX, UPLIFT_TOPIC,
 };
 use dpcs_core::{Model, Observer, State};
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+
+use crate::closed_loop::ClosedLoop;
+
+/// `<prefix>/measurement`: what the loop's sensors read (deviation coordinates about the static
+/// start, noisy, drawn even when the packet was lost).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoopMeasurement {
+    /// Measured `[y1, y1', y2, y2', y3, y3']` (head first) [m, m/s].
+    pub y: [f64; 6],
+    /// Whether each state channel reached the estimator (η_k = 1).
+    pub arrived: [bool; 6],
+    /// Measured contact force [N] (the loop uses it less its reference force `F_r`).
+    pub force_n: f64,
+    /// Whether the force reading reached the controller.
+    pub force_arrived: bool,
+}
+
+fn schema(title: &str, properties: Value) -> Value {
+    let required: Vec<String> = properties
+        .as_object()
+        .map(|m| m.keys().cloned().collect())
+        .unwrap_or_default();
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+fn number(description: &str) -> Value {
+    json!({ "type": "number", "description": description })
+}
+
+fn array(item: &str, description: &str) -> Value {
+    json!({ "type": "array", "items": { "type": item }, "minItems": 6, "maxItems": 6,
+            "description": description })
+}
+
+impl RecordMessage for LoopMeasurement {
+    const SCHEMA_NAME: &'static str = "dpcs.LoopMeasurement";
+    fn json_schema() -> Value {
+        schema(
+            Self::SCHEMA_NAME,
+            json!({
+                "y": array("number", "measured [y1, y1', y2, y2', y3, y3'] about the static start, head first [m, m/s]"),
+                "arrived": array("boolean", "whether each state channel reached the estimator"),
+                "force_n": number("measured contact force [N]"),
+                "force_arrived": { "type": "boolean", "description": "whether the force reading reached the controller" },
+            }),
+        )
+    }
+}
+
+/// `<prefix>/control`: the controller's command and the actuator's force.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoopControl {
+    /// Controller output before saturation [N].
+    pub command_n: f64,
+    /// The command after saturation `|u| ≤ u_max` [N].
+    pub saturated_n: f64,
+    /// Actuator force acting over the step from this time (a delayed, saturated command) [N].
+    pub applied_n: f64,
+    /// Delay drawn for the latest command [s].
+    pub delay_s: f64,
+}
+
+impl RecordMessage for LoopControl {
+    const SCHEMA_NAME: &'static str = "dpcs.LoopControl";
+    fn json_schema() -> Value {
+        schema(
+            Self::SCHEMA_NAME,
+            json!({
+                "command_n": number("controller output before saturation [N]"),
+                "saturated_n": number("command after saturation [N]"),
+                "applied_n": number("actuator force over the step from this time, delayed and saturated [N]"),
+                "delay_s": number("delay drawn for the latest command [s]"),
+            }),
+        )
+    }
+}
+
+struct LoopTopics {
+    estimate: ChannelId,
+    measurement: ChannelId,
+    control: ChannelId,
+    reference_force: f64,
+}
 
 /// Topic prefix of pantograph `index` (leading first): `/lp`, `/tp`, `/p2`, `/p3`, …
 pub fn pantograph_prefix(index: usize) -> String {
@@ -37,10 +134,12 @@ pub struct RunLog {
     recorder: Recorder,
     pantographs: Vec<PantographTopics>,
     uplift: ChannelId,
+    loops: Vec<LoopTopics>,
     decimation: u64,
     /// Reused message buffers (no allocation per step).
     state_msg: PantographState,
     uplift_msg: CatenaryUplift,
+    estimate_msg: Estimate,
     /// The first write error; writing stops after it.
     error: Option<RecordError>,
 }
@@ -71,6 +170,7 @@ impl RunLog {
             recorder,
             pantographs,
             uplift,
+            loops: Vec::new(),
             decimation: decimation.max(1) as u64,
             state_msg: PantographState {
                 displacement_m: Vec::new(),
@@ -79,8 +179,76 @@ impl RunLog {
             uplift_msg: CatenaryUplift {
                 uplift_m: Vec::with_capacity(model.mesh().supports.len()),
             },
+            estimate_msg: Estimate {
+                state: Vec::with_capacity(7),
+            },
             error: None,
         })
+    }
+
+    /// Registers the closed-loop topics of every pantograph; `reference_force[p]` is pantograph
+    /// `p`'s `F_r` [N] (the loop measures `F − F_r`; the log stores `F`).
+    pub fn add_loop_channels(&mut self, reference_force: &[f64]) -> Result<(), RecordError> {
+        for (p, fr) in reference_force.iter().enumerate() {
+            let prefix = pantograph_prefix(p);
+            self.loops.push(LoopTopics {
+                estimate: self
+                    .recorder
+                    .channel_for::<Estimate>(&format!("{prefix}/estimate"))?,
+                measurement: self
+                    .recorder
+                    .channel_for::<LoopMeasurement>(&format!("{prefix}/measurement"))?,
+                control: self
+                    .recorder
+                    .channel_for::<LoopControl>(&format!("{prefix}/control"))?,
+                reference_force: *fr,
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes the loop topics for `state` (the state the loop just acted on) every
+    /// `decimation` steps.
+    pub fn observe_loop(&mut self, state: &State, closed_loop: &ClosedLoop) {
+        if self.error.is_none() && state.step.is_multiple_of(self.decimation) {
+            if let Err(e) = self.write_loop(state.time, closed_loop) {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    fn write_loop(&mut self, t: f64, closed_loop: &ClosedLoop) -> Result<(), RecordError> {
+        for (p, topics) in self.loops.iter().enumerate() {
+            let Some(s) = closed_loop.snapshot(p) else {
+                continue;
+            };
+            self.estimate_msg.state.clear();
+            self.estimate_msg.state.extend_from_slice(&s.estimate);
+            self.estimate_msg.state.push(s.xi);
+            self.recorder
+                .write(topics.estimate, t, &self.estimate_msg)?;
+            self.recorder.write(
+                topics.measurement,
+                t,
+                &LoopMeasurement {
+                    y: s.y,
+                    arrived: s.arrived,
+                    force_n: topics.reference_force + s.force_y,
+                    force_arrived: s.force_arrived,
+                },
+            )?;
+            self.recorder.write(
+                topics.control,
+                t,
+                &LoopControl {
+                    command_n: s.command,
+                    saturated_n: s.command_saturated,
+                    applied_n: s.applied,
+                    delay_s: s.delay,
+                },
+            )?;
+        }
+        Ok(())
     }
 
     fn write_sample(&mut self, model: &Model, state: &State) -> Result<(), RecordError> {

@@ -14,8 +14,9 @@
 //! assert!(err.to_string().contains("sped") && err.to_string().contains("line 2"));
 //! ```
 //!
-//! The optional `[control]` section ([`crate::scenario_control::ControlSection`]) holds the
-//! controller design settings; closed-loop runs of it are not wired in yet.
+//! The optional `[control]` section ([`crate::scenario_control::ControlSection`]) makes the
+//! pantographs active: controller design, actuator delay and force bound, sensors, estimator,
+//! control rate and the design's uncertainty box; `dpcs run` then runs the closed loop.
 
 use std::path::{Path, PathBuf};
 
@@ -46,7 +47,7 @@ pub struct Scenario {
     pub output: OutputSection,
     /// MCAP run log.
     pub recording: RecordingSection,
-    /// Controller design (`dpcs design`); default none (passive pantographs).
+    /// Active control (design and closed loop); default none (passive pantographs).
     pub control: Option<crate::scenario_control::ControlSection>,
 }
 

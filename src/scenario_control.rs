@@ -1,27 +1,240 @@
-//! The `[control]` section of a scenario and the controller design it asks for (`dpcs design`):
-//! the control-oriented model of the scenario's catenary and a certified H∞ gain per pantograph,
-//! through [`crate::design::Designer`].
+//! The `[control]` section of a scenario: the controller design it asks for (`dpcs design`) and
+//! the closed loop a controlled run uses ([`closed_loop_for`]): sensors, estimator, actuator
+//! delay, force bound, control rate, design weights and the collector uncertainty box.
 //!
-//! Closed-loop runs of a controlled scenario are not wired into [`crate::run`] yet: a scenario
-//! with this section is rejected by `dpcs run` rather than run passively.
+//! ```toml
+//! [control]
+//! controller = "III"            # I (no delay), II (known delay), III (unknown delay in a range)
+//! u_max_n = 100.0               # actuator force bound
+//! control_period_ms = 1.0       # control and estimator rate
+//! [control.delay]               # the actuator's delay in the run
+//! kind = "random"               # none | fixed (`ms`) | random (`min_ms`..`max_ms` per command)
+//! min_ms = 0.0
+//! max_ms = 30.0
+//! [control.sensors]
+//! arrival_probability = 0.9
+//! [control.estimator]
+//! kind = "robust"               # robust (λ = `lambda`) | kalman
+//! ```
+//!
+//! Every key has a default: the library's ([`LoopSettings::default`],
+//! [`DesignSettings::default`]), except where a default follows from the scenario (the design
+//! delay from the actuator delay, the estimator's catenary stiffness from the control-oriented
+//! model of the scenario's catenary) — each field's doc says which.
 
+use dpcs_core::actuator::DelayModel;
 use dpcs_core::control_model::{OutputWeights, UncertaintyBox};
+use dpcs_core::error::{require_non_negative, require_positive};
+use dpcs_core::{ConfigError, Model};
 use dpcs_lmi::synth::Controller;
 use serde::{Deserialize, Serialize};
 
+use crate::closed_loop::{
+    ClosedLoop, DelayPolicy, EstimatorKind, LoopError, LoopSettings, PantographLoopSpec,
+};
 use crate::design::{ControlOrientedModel, Design, DesignError, DesignSettings, Designer};
+use crate::run::RunError;
 use crate::run_log::pantograph_prefix;
 use crate::scenario::Scenario;
 
 /// Controller kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum ControllerKind {
-    /// Controller I: no input delay.
+    /// Controller I: designed for no input delay.
     I,
-    /// Controller II: known constant delay `delay_s`.
+    /// Controller II: designed for a known constant delay.
     II,
-    /// Controller III: unknown delay in `[delay_min_s, delay_s]`.
+    /// Controller III: designed for an unknown delay in a range.
     III,
+}
+
+/// Kind of the actuator delay in a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DelayKind {
+    /// No delay.
+    None,
+    /// A constant delay `ms`.
+    Fixed,
+    /// A delay drawn uniformly in `[min_ms, max_ms]` for every command (seeded by the sensors'
+    /// seed).
+    Random,
+}
+
+/// The actuator delay of a controlled run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DelaySection {
+    /// `none`, `fixed` (default) or `random`.
+    pub kind: DelayKind,
+    /// Fixed delay [ms]; default 30; ≥ 0; only with `kind = "fixed"`.
+    pub ms: Option<f64>,
+    /// Smallest random delay [ms]; default 0; ≥ 0; only with `kind = "random"`.
+    pub min_ms: Option<f64>,
+    /// Largest random delay [ms]; default 30; ≥ `min_ms`; only with `kind = "random"`.
+    pub max_ms: Option<f64>,
+}
+
+impl Default for DelaySection {
+    fn default() -> Self {
+        Self {
+            kind: DelayKind::Fixed,
+            ms: None,
+            min_ms: None,
+            max_ms: None,
+        }
+    }
+}
+
+/// Library default delay [ms] (the constant 30 ms of [`LoopSettings::default`]).
+const DEFAULT_DELAY_MS: f64 = 30.0;
+
+impl DelaySection {
+    /// The delay model (SI) this section describes; errors name `control.delay.*`.
+    pub fn model(&self) -> Result<DelayModel, ConfigError> {
+        let only = |key: &str, given: Option<f64>, kind: &str| match given {
+            Some(_) => Err(ConfigError::invalid(
+                format!("control.delay.{key}"),
+                format!("only used with kind = \"{kind}\""),
+            )),
+            None => Ok(()),
+        };
+        match self.kind {
+            DelayKind::None => {
+                only("ms", self.ms, "fixed")?;
+                only("min_ms", self.min_ms, "random")?;
+                only("max_ms", self.max_ms, "random")?;
+                Ok(DelayModel::None)
+            }
+            DelayKind::Fixed => {
+                only("min_ms", self.min_ms, "random")?;
+                only("max_ms", self.max_ms, "random")?;
+                let ms = self.ms.unwrap_or(DEFAULT_DELAY_MS);
+                require_non_negative("control.delay.ms", ms)?;
+                Ok(DelayModel::Constant { tau: ms * 1e-3 })
+            }
+            DelayKind::Random => {
+                only("ms", self.ms, "fixed")?;
+                let lo = self.min_ms.unwrap_or(0.0);
+                let hi = self.max_ms.unwrap_or(DEFAULT_DELAY_MS);
+                require_non_negative("control.delay.min_ms", lo)?;
+                require_non_negative("control.delay.max_ms", hi)?;
+                if hi < lo {
+                    return Err(ConfigError::out_of_range(
+                        "control.delay.max_ms",
+                        hi,
+                        format!("≥ control.delay.min_ms = {lo}"),
+                    ));
+                }
+                Ok(DelayModel::Interval {
+                    min: lo * 1e-3,
+                    max: hi * 1e-3,
+                })
+            }
+        }
+    }
+}
+
+/// The sensors of each pantograph: its six stage states (one packet) and its contact force
+/// (another packet), both noisy and lost at random.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Noise standard deviation of the stage displacements, head first [m]; default 0.5 mm
+    /// each; > 0.
+    pub displacement_noise_m: [f64; 3],
+    /// Noise standard deviation of the stage velocities, head first [m/s]; default 0.02 each;
+    /// > 0.
+    pub velocity_noise_m_s: [f64; 3],
+    /// Noise standard deviation of the contact-force reading [N]; default 2; > 0.
+    pub force_noise_n: f64,
+    /// Probability γ̄ that a packet reaches the estimator; default 0.9; in (0, 1].
+    pub arrival_probability: f64,
+    /// Seed of the noise, the packet losses and the random delays (pantograph `p` uses
+    /// `seed + 10 p`); default 1.
+    pub seed: u64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        let d = LoopSettings::default();
+        let n = d.state_noise_std;
+        Self {
+            displacement_noise_m: [n[0], n[2], n[4]],
+            velocity_noise_m_s: [n[1], n[3], n[5]],
+            force_noise_n: d.force_noise_std,
+            arrival_probability: d.arrival_probability,
+            seed: d.seed,
+        }
+    }
+}
+
+/// Estimator kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EstimatorChoice {
+    /// Sensitivity-penalised robust estimator with penalty `lambda`.
+    Robust,
+    /// Kalman filter with intermittent observations.
+    Kalman,
+}
+
+/// The state estimator of each pantograph.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimatorSection {
+    /// `robust` (default) or `kalman`.
+    pub kind: EstimatorChoice,
+    /// Penalty λ of the robust estimator; default 1; ≥ 0; only with `kind = "robust"`.
+    pub lambda: Option<f64>,
+    /// Catenary stiffness the estimator's model assumes [N/m]; default: the mean stiffness of
+    /// the control-oriented model of the scenario's catenary (the value the seed's design uses;
+    /// the library's bare default of 4000 N/m is only a placeholder for it); > 0.
+    pub model_stiffness_n_m: Option<f64>,
+}
+
+impl Default for EstimatorSection {
+    fn default() -> Self {
+        Self {
+            kind: EstimatorChoice::Robust,
+            lambda: None,
+            model_stiffness_n_m: None,
+        }
+    }
+}
+
+impl EstimatorSection {
+    /// The estimator this section asks for; errors name `control.estimator.*`.
+    pub fn kind(&self) -> Result<EstimatorKind, ConfigError> {
+        match self.kind {
+            EstimatorChoice::Kalman => match self.lambda {
+                Some(_) => Err(ConfigError::invalid(
+                    "control.estimator.lambda",
+                    "only used with kind = \"robust\"",
+                )),
+                None => Ok(EstimatorKind::Kalman),
+            },
+            EstimatorChoice::Robust => {
+                let lambda = match (self.lambda, LoopSettings::default().estimator) {
+                    (Some(l), _) => l,
+                    (None, EstimatorKind::Robust { lambda }) => lambda,
+                    (None, EstimatorKind::Kalman) => 1.0,
+                };
+                require_non_negative("control.estimator.lambda", lambda)?;
+                Ok(EstimatorKind::Robust { lambda })
+            }
+        }
+    }
+}
+
+/// What a run does when the actuator delay lies outside the controller's design range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DelayPolicySetting {
+    /// Run and report a warning (the seed runs Controller I against delayed actuators).
+    Warn,
+    /// Refuse the run.
+    Reject,
 }
 
 /// Relative half-widths of the collector (m1, c1, k1) box a design is robust to.
@@ -46,19 +259,24 @@ impl Default for UncertaintySection {
     }
 }
 
-/// Controller design settings.
+/// Active control of every pantograph: design and closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlSection {
     /// `"I"`, `"II"` or `"III"`; default `"III"`.
     pub controller: ControllerKind,
-    /// Design delay [s]: the delay of II, the upper bound of III (ignored by I); default 0.03;
-    /// > 0 for II and III.
-    pub delay_s: f64,
-    /// Lower delay bound of III [s]; default 0; in [0, delay_s].
-    pub delay_min_s: f64,
-    /// Actuator force bound [N]; default 100; > 0.
+    /// Design delay [ms]: the delay of II, the upper bound of III (ignored by I); default: the
+    /// actuator delay (`fixed`: `ms`; `random`: `max_ms`; `none`: 0); > 0 for II and III.
+    pub design_delay_ms: Option<f64>,
+    /// Lower design-delay bound of III [ms]; default: `random`'s `min_ms`, else 0; in
+    /// [0, design_delay_ms]; only with `controller = "III"`.
+    pub design_delay_min_ms: Option<f64>,
+    /// Actuator force bound [N] (design and run); default 100; > 0.
     pub u_max_n: f64,
+    /// Control and estimator period [ms]; default 1; > 0. The command is held in between.
+    pub control_period_ms: f64,
+    /// A delay outside the design range: `warn` (default) or `reject`.
+    pub delay_policy: DelayPolicySetting,
     /// Weight of the contact-force deviation; default 1; ≥ 0.
     pub q_force: f64,
     /// Weight of the integral state ξ; default 30; ≥ 0.
@@ -67,44 +285,105 @@ pub struct ControlSection {
     pub q_input: f64,
     /// ρ of the energy-to-peak force bound (scaled units); default 1000; > 0.
     pub rho: f64,
-    /// Central spans sampled for the control-oriented stiffness model; default 2; in [1, n_spans].
+    /// Central spans sampled for the control-oriented stiffness model; default 2; in
+    /// [1, n_spans].
     pub com_spans: usize,
     /// Relative widening of the stiffness polytope on each side; default 0.05; in [0, 0.5).
     pub com_margin: f64,
-    /// Collector uncertainty box; default none (nominal collector).
+    /// An explicit gain `K` (7 entries, SI, `u = K [y1, y1', y2, y2', y3, y3', ξ]`) for every
+    /// pantograph instead of the LMI design; default none (designed). `controller` and the
+    /// design delay then only state what it was designed for (the delay-range check).
+    pub gain: Option<[f64; 7]>,
+    /// The actuator delay in the run; default fixed 30 ms.
+    pub delay: DelaySection,
+    /// Sensors (noise, packet loss, seed).
+    pub sensors: SensorSection,
+    /// State estimator.
+    pub estimator: EstimatorSection,
+    /// Collector uncertainty box of the design; default none (nominal collector).
     pub uncertainty: Option<UncertaintySection>,
 }
 
 impl Default for ControlSection {
     fn default() -> Self {
         let d = DesignSettings::default();
+        let l = LoopSettings::default();
         Self {
             controller: ControllerKind::III,
-            delay_s: 0.03,
-            delay_min_s: 0.0,
+            design_delay_ms: None,
+            design_delay_min_ms: None,
             u_max_n: d.u_max,
+            control_period_ms: l.control_period * 1e3,
+            delay_policy: DelayPolicySetting::Warn,
             q_force: d.weights.q_force,
             q_integral: d.weights.q_integral,
             q_input: d.weights.q_input,
             rho: d.rho,
             com_spans: 2,
             com_margin: 0.05,
+            gain: None,
+            delay: DelaySection::default(),
+            sensors: SensorSection::default(),
+            estimator: EstimatorSection::default(),
             uncertainty: None,
         }
     }
 }
 
 impl ControlSection {
-    /// The controller this section asks for.
-    pub fn controller(&self) -> Controller {
+    /// The controller this section designs (or says its explicit gain was designed as).
+    pub fn controller(&self) -> Result<Controller, ConfigError> {
+        let (lo, hi) = self.delay.model()?.range();
+        let h2 = self.design_delay_ms.map_or(hi, |ms| ms * 1e-3);
+        let h1 = match (self.design_delay_min_ms, self.delay.kind) {
+            (Some(ms), _) => ms * 1e-3,
+            (None, DelayKind::Random) => lo,
+            (None, _) => 0.0,
+        };
         match self.controller {
-            ControllerKind::I => Controller::NoDelay,
-            ControllerKind::II => Controller::ConstantDelay { h: self.delay_s },
-            ControllerKind::III => Controller::IntervalDelay {
-                h1: self.delay_min_s,
-                h2: self.delay_s,
-            },
+            ControllerKind::I => Ok(Controller::NoDelay),
+            ControllerKind::II => {
+                if self.design_delay_min_ms.is_some() {
+                    return Err(ConfigError::invalid(
+                        "control.design_delay_min_ms",
+                        "only used with controller = \"III\"",
+                    ));
+                }
+                require_positive("control.design_delay_ms", h2 * 1e3)?;
+                Ok(Controller::ConstantDelay { h: h2 })
+            }
+            ControllerKind::III => {
+                require_positive("control.design_delay_ms", h2 * 1e3)?;
+                if !(h1.is_finite() && (0.0..=h2).contains(&h1)) {
+                    return Err(ConfigError::out_of_range(
+                        "control.design_delay_min_ms",
+                        h1 * 1e3,
+                        format!("in [0, control.design_delay_ms = {}]", h2 * 1e3),
+                    ));
+                }
+                Ok(Controller::IntervalDelay { h1, h2 })
+            }
         }
+    }
+
+    /// Checks every key of the section (errors name `control.*` keys).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.controller()?;
+        require_non_negative("control.q_force", self.q_force)?;
+        require_non_negative("control.q_integral", self.q_integral)?;
+        require_positive("control.q_input", self.q_input)?;
+        require_positive("control.rho", self.rho)?;
+        if let Some(gain) = self.gain {
+            if gain.iter().any(|g| !g.is_finite()) {
+                return Err(ConfigError::invalid(
+                    "control.gain",
+                    "all entries must be finite",
+                ));
+            }
+        }
+        self.uncertainty_box()?;
+        // Any positive stiffness stands in for the catenary's here.
+        self.loop_settings(1.0).map(|_| ())
     }
 
     /// The design settings this section asks for.
@@ -120,6 +399,80 @@ impl ControlSection {
             ..DesignSettings::default()
         }
     }
+
+    /// The loop settings of a run, with the estimator's stiffness `k_mean` [N/m] unless
+    /// `estimator.model_stiffness_n_m` overrides it. Errors name `control.*` keys.
+    pub fn loop_settings(&self, k_mean: f64) -> Result<LoopSettings, ConfigError> {
+        require_positive("control.u_max_n", self.u_max_n)?;
+        require_positive("control.control_period_ms", self.control_period_ms)?;
+        let s = &self.sensors;
+        for (i, v) in s.displacement_noise_m.iter().enumerate() {
+            require_positive(&format!("control.sensors.displacement_noise_m[{i}]"), *v)?;
+        }
+        for (i, v) in s.velocity_noise_m_s.iter().enumerate() {
+            require_positive(&format!("control.sensors.velocity_noise_m_s[{i}]"), *v)?;
+        }
+        require_positive("control.sensors.force_noise_n", s.force_noise_n)?;
+        let p = s.arrival_probability;
+        if !(p.is_finite() && p > 0.0 && p <= 1.0) {
+            return Err(ConfigError::out_of_range(
+                "control.sensors.arrival_probability",
+                p,
+                "in (0, 1]",
+            ));
+        }
+        let k = self.estimator.model_stiffness_n_m.unwrap_or(k_mean);
+        require_positive("control.estimator.model_stiffness_n_m", k)?;
+        let (d, v) = (s.displacement_noise_m, s.velocity_noise_m_s);
+        Ok(LoopSettings {
+            control_period: self.control_period_ms * 1e-3,
+            delay: self.delay.model()?,
+            u_max: self.u_max_n,
+            estimator: self.estimator.kind()?,
+            state_noise_std: [d[0], v[0], d[1], v[1], d[2], v[2]],
+            force_noise_std: s.force_noise_n,
+            arrival_probability: p,
+            model_stiffness: k,
+            delay_policy: match self.delay_policy {
+                DelayPolicySetting::Warn => DelayPolicy::Warn,
+                DelayPolicySetting::Reject => DelayPolicy::Reject,
+            },
+            seed: s.seed,
+        })
+    }
+
+    fn uncertainty_box(&self) -> Result<Option<UncertaintyBox>, ConfigError> {
+        let Some(u) = self.uncertainty else {
+            return Ok(None);
+        };
+        let b = UncertaintyBox {
+            m1: u.m1,
+            c1: u.c1,
+            k1: u.k1,
+        };
+        b.validate()
+            .map_err(|e| with_field(e, |f| f.replace("uncertainty.", "control.uncertainty.")))?;
+        Ok(Some(b))
+    }
+}
+
+/// `e` with its field name mapped by `f` (library names → scenario keys).
+fn with_field(e: ConfigError, f: impl Fn(&str) -> String) -> ConfigError {
+    match e {
+        ConfigError::OutOfRange {
+            field,
+            value,
+            expected,
+        } => ConfigError::OutOfRange {
+            field: f(&field),
+            value,
+            expected,
+        },
+        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
+            field: f(&field),
+            reason,
+        },
+    }
 }
 
 /// One pantograph's design.
@@ -129,37 +482,60 @@ pub struct PantographDesign {
     pub label: String,
     /// Pantograph name.
     pub name: String,
-    /// The certified gain and γ.
+    /// The certified gain and γ (γ is NaN and `solve_s` 0 for an explicit `gain`).
     pub design: Design,
 }
 
-/// Designs the scenario's controller for each of its pantographs on the control-oriented model
-/// of its catenary (identical pantographs share one synthesis). Errors if the scenario has no
-/// `[control]` section.
-pub fn design_scenario(scenario: &Scenario) -> Result<Vec<PantographDesign>, DesignError> {
-    let control = scenario.control.as_ref().ok_or_else(|| {
-        dpcs_core::ConfigError::invalid("control", "the scenario has no [control] section")
-    })?;
+fn control_section(scenario: &Scenario) -> Result<&ControlSection, ConfigError> {
+    scenario
+        .control
+        .as_ref()
+        .ok_or_else(|| ConfigError::invalid("control", "the scenario has no [control] section"))
+}
+
+/// The control-oriented model of the scenario's catenary (`control.com_spans`,
+/// `control.com_margin`). Errors if the scenario has no `[control]` section.
+pub fn scenario_com(scenario: &Scenario) -> Result<ControlOrientedModel, DesignError> {
+    let control = control_section(scenario)?;
     let catenary = scenario.catenary_params()?.build()?;
-    let com =
-        ControlOrientedModel::from_catenary(&catenary, control.com_spans, control.com_margin)?;
-    let uncertainty = control.uncertainty.map(|u| UncertaintyBox {
-        m1: u.m1,
-        c1: u.c1,
-        k1: u.k1,
-    });
-    if let Some(u) = &uncertainty {
-        u.validate()?;
-    }
+    ControlOrientedModel::from_catenary(&catenary, control.com_spans, control.com_margin).map_err(
+        |e| match e {
+            DesignError::Config(c) => DesignError::Config(with_field(c, |f| {
+                f.replace("com.spans", "control.com_spans")
+                    .replace("com.margin", "control.com_margin")
+            })),
+            other => other,
+        },
+    )
+}
+
+/// Designs (or, with `control.gain`, takes) the scenario's controller for each of its
+/// pantographs on `com` (identical pantographs share one synthesis).
+pub fn design_with(
+    scenario: &Scenario,
+    com: &ControlOrientedModel,
+) -> Result<Vec<PantographDesign>, DesignError> {
+    let control = control_section(scenario)?;
+    control.validate()?;
+    let controller = control.controller()?;
+    let uncertainty = control.uncertainty_box()?;
     let mut out: Vec<PantographDesign> = Vec::new();
     let mut done: Vec<(dpcs_core::pantograph::PantographParams, Design)> = Vec::new();
     for i in 0..scenario.pantographs.len() {
         let params = scenario.pantograph_params(i)?;
-        let design = match done.iter().find(|(p, _)| *p == params) {
-            Some((_, d)) => d.clone(),
-            None => {
+        let design = match (control.gain, done.iter().find(|(p, _)| *p == params)) {
+            (Some(gain), _) => Design {
+                controller,
+                uncertainty: uncertainty.map(|u| [u.m1, u.c1, u.k1]),
+                gain,
+                gamma: f64::NAN,
+                eps: None,
+                solve_s: 0.0,
+            },
+            (None, Some((_, d))) => d.clone(),
+            (None, None) => {
                 let mut designer = Designer::new(params.clone(), com.clone(), control.settings())?;
-                let d = designer.design(control.controller(), uncertainty)?;
+                let d = designer.design(controller, uncertainty)?;
                 done.push((params.clone(), d.clone()));
                 d
             }
@@ -171,4 +547,79 @@ pub fn design_scenario(scenario: &Scenario) -> Result<Vec<PantographDesign>, Des
         });
     }
     Ok(out)
+}
+
+/// Designs the scenario's controller for each of its pantographs on the control-oriented model
+/// of its catenary (identical pantographs share one synthesis). Errors if the scenario has no
+/// `[control]` section.
+pub fn design_scenario(scenario: &Scenario) -> Result<Vec<PantographDesign>, DesignError> {
+    let com = scenario_com(scenario)?;
+    design_with(scenario, &com)
+}
+
+/// The closed loop of a controlled scenario, with what it was built from.
+#[derive(Debug)]
+pub struct ScenarioLoop {
+    /// The loop, ready for [`dpcs_core::simulate_with`] (error windows set to each
+    /// pantograph's analysed window).
+    pub closed_loop: ClosedLoop,
+    /// Per pantograph: the gain and γ.
+    pub designs: Vec<PantographDesign>,
+    /// The loop settings (SI).
+    pub settings: LoopSettings,
+    /// Reference contact force per pantograph, `F_l + F_aero(v)` [N].
+    pub reference_force: Vec<f64>,
+}
+
+/// The closed loop `scenario`'s `[control]` section asks for, on `model` (built from the same
+/// scenario): designs the gains ([`design_with`], seconds to a minute for II/III) unless
+/// `control.gain` is given, and wires sensors, estimator and actuator. `Ok(None)` when the
+/// scenario has no `[control]` section (passive pantographs).
+///
+/// Errors: bad `control.*` values ([`RunError::Config`], naming the key), a failed design
+/// ([`RunError::Design`]), a delay outside the design range with `delay_policy = "reject"`
+/// ([`RunError::Loop`]).
+pub fn closed_loop_for(
+    scenario: &Scenario,
+    model: &Model,
+) -> Result<Option<ScenarioLoop>, RunError> {
+    let Some(control) = scenario.control.as_ref() else {
+        return Ok(None);
+    };
+    // Cheap checks first: a bad loop setting should not cost a design.
+    control.validate()?;
+    let com = scenario_com(scenario)?;
+    let settings = control.loop_settings(com.k_mean)?;
+    let designs = design_with(scenario, &com)?;
+    let mut specs = Vec::with_capacity(designs.len());
+    let mut reference_force = Vec::with_capacity(designs.len());
+    for (i, d) in designs.iter().enumerate() {
+        let nominal = scenario.pantograph_params(i)?;
+        let fr = nominal.static_lift + nominal.aero.force(scenario.speed_kmh);
+        reference_force.push(fr);
+        specs.push(PantographLoopSpec {
+            nominal,
+            gain: d.design.gain,
+            controller: d.design.controller,
+            reference_force: fr,
+        });
+    }
+    let closed_loop = ClosedLoop::new(model, specs, &settings).map_err(|e| match e {
+        LoopError::Config(c) => RunError::Config(with_field(c, loop_field)),
+        other => RunError::from(other),
+    })?;
+    Ok(Some(ScenarioLoop {
+        closed_loop,
+        designs,
+        settings,
+        reference_force,
+    }))
+}
+
+/// `loop.specs[p].…` → `pantographs[p]`; other `loop.*` names stay (they were checked above).
+fn loop_field(f: &str) -> String {
+    match f.strip_prefix("loop.specs") {
+        Some(rest) => format!("pantographs{}]", rest.split(']').next().unwrap_or("[")),
+        None => f.to_string(),
+    }
 }

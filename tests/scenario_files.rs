@@ -175,25 +175,161 @@ fn out_of_range_values_name_the_scenario_field() {
 
 #[test]
 fn controlled_example_parses_its_control_section() {
-    use dpcs::scenario_control::ControllerKind;
+    use dpcs::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
+    use dpcs::scenario_control::{ControlSection, ControllerKind};
+    use dpcs_core::actuator::DelayModel;
     use dpcs_lmi::synth::Controller;
     let s = Scenario::from_file(example("controlled.toml")).unwrap();
     let c = s.control.as_ref().unwrap();
     assert_eq!(c.controller, ControllerKind::III);
+    // The design range follows the actuator's random delay, [0, 30] ms.
     assert_eq!(
-        c.controller(),
+        c.controller().unwrap(),
         Controller::IntervalDelay { h1: 0.0, h2: 0.03 }
     );
     assert_eq!(c.settings().u_max, 100.0);
+    let l = c.loop_settings(5000.0).unwrap();
+    assert_eq!(
+        l.delay,
+        DelayModel::Interval {
+            min: 0.0,
+            max: 0.03
+        }
+    );
+    assert_eq!(l.estimator, EstimatorKind::Robust { lambda: 1.0 });
+    assert_eq!(l.model_stiffness, 5000.0);
+    assert_eq!(l.delay_policy, DelayPolicy::Warn);
     s.build().unwrap();
-    let (line, _, key, _) = parse_error(
-        Scenario::from_toml_str("[control]\ncontroller = \"II\"\ndelay = 0.03\n").unwrap_err(),
+    // Apart from the delay kind, the example shows the library defaults.
+    let d = LoopSettings::default();
+    let defaults = ControlSection::default()
+        .loop_settings(d.model_stiffness)
+        .unwrap();
+    assert_eq!(defaults, d);
+    assert_eq!(
+        LoopSettings {
+            delay: d.delay,
+            model_stiffness: d.model_stiffness,
+            ..l
+        },
+        d
     );
-    assert_eq!((line, key.as_deref()), (3, Some("delay")));
-    // A controlled scenario is not silently run passive.
-    let err = dpcs::run::run_quiet(&s, None).unwrap_err();
-    assert!(
-        err.is_bad_input() && err.to_string().contains("control"),
-        "{err}"
+    // An empty [control] section is the default one.
+    let empty = Scenario::from_toml_str("[control]\n").unwrap();
+    assert_eq!(empty.control.as_ref(), Some(&ControlSection::default()));
+    assert_eq!(
+        empty.control.unwrap().controller().unwrap(),
+        Controller::IntervalDelay { h1: 0.0, h2: 0.03 }
     );
+}
+
+#[test]
+fn control_keys_are_checked_with_their_line() {
+    for (text, line, key) in [
+        (
+            "[control]\ncontroller = \"II\"\ndelay_s = 0.03\n",
+            3,
+            "delay_s",
+        ),
+        ("[control]\n[control.sensors]\nnoise = 1\n", 3, "noise"),
+        (
+            "[control.estimator]\nkind = \"kalman\"\n\nlamda = 2\n",
+            4,
+            "lamda",
+        ),
+        ("[control.delay]\nkind = \"random\"\nmax = 30\n", 3, "max"),
+        ("[control.uncertainty]\nm2 = 0.1\n", 2, "m2"),
+    ] {
+        let (l, _, k, m) = parse_error(Scenario::from_toml_str(text).unwrap_err());
+        assert_eq!((l, k.as_deref()), (line, Some(key)), "{text}: {m}");
+    }
+    // A bad kind names the allowed ones.
+    let (l, _, _, m) =
+        parse_error(Scenario::from_toml_str("[control.delay]\nkind = \"uniform\"\n").unwrap_err());
+    assert_eq!(l, 2);
+    assert!(m.contains("random"), "{m}");
+}
+
+#[test]
+fn bad_control_values_name_the_key() {
+    use dpcs::scenario_control::{ControlSection, DelayKind, EstimatorChoice};
+    let err = |f: &dyn Fn(&mut ControlSection)| {
+        let mut c = ControlSection::default();
+        f(&mut c);
+        field_of(c.validate().unwrap_err())
+    };
+    assert_eq!(err(&|c| c.u_max_n = 0.0), "control.u_max_n");
+    assert_eq!(
+        err(&|c| c.control_period_ms = -1.0),
+        "control.control_period_ms"
+    );
+    assert_eq!(err(&|c| c.q_input = 0.0), "control.q_input");
+    assert_eq!(err(&|c| c.rho = f64::NAN), "control.rho");
+    assert_eq!(err(&|c| c.delay.ms = Some(-5.0)), "control.delay.ms");
+    assert_eq!(err(&|c| c.delay.min_ms = Some(1.0)), "control.delay.min_ms");
+    assert_eq!(
+        err(&|c| {
+            c.delay.kind = DelayKind::Random;
+            c.delay.min_ms = Some(20.0);
+            c.delay.max_ms = Some(10.0);
+        }),
+        "control.delay.max_ms"
+    );
+    assert_eq!(
+        err(&|c| {
+            c.estimator.kind = EstimatorChoice::Kalman;
+            c.estimator.lambda = Some(1.0);
+        }),
+        "control.estimator.lambda"
+    );
+    assert_eq!(
+        err(&|c| c.estimator.lambda = Some(-1.0)),
+        "control.estimator.lambda"
+    );
+    assert_eq!(
+        err(&|c| c.estimator.model_stiffness_n_m = Some(0.0)),
+        "control.estimator.model_stiffness_n_m"
+    );
+    assert_eq!(
+        err(&|c| c.sensors.arrival_probability = 0.0),
+        "control.sensors.arrival_probability"
+    );
+    assert_eq!(
+        err(&|c| c.sensors.velocity_noise_m_s[2] = 0.0),
+        "control.sensors.velocity_noise_m_s[2]"
+    );
+    assert_eq!(
+        err(&|c| c.sensors.force_noise_n = -2.0),
+        "control.sensors.force_noise_n"
+    );
+    assert_eq!(
+        err(&|c| c.design_delay_min_ms = Some(40.0)),
+        "control.design_delay_min_ms"
+    );
+    assert_eq!(
+        err(&|c| {
+            c.delay.kind = DelayKind::None;
+        }),
+        "control.design_delay_ms"
+    );
+    assert_eq!(
+        err(
+            &|c| c.uncertainty = Some(dpcs::scenario_control::UncertaintySection {
+                m1: 1.5,
+                ..Default::default()
+            })
+        ),
+        "control.uncertainty.m1"
+    );
+    assert_eq!(err(&|c| c.gain = Some([f64::INFINITY; 7])), "control.gain");
+    // The control-oriented model's span count is checked against the catenary.
+    let mut s = Scenario::default();
+    s.control = Some(ControlSection {
+        com_spans: 99,
+        ..ControlSection::default()
+    });
+    match dpcs::scenario_control::scenario_com(&s).unwrap_err() {
+        dpcs::design::DesignError::Config(e) => assert_eq!(field_of(e), "control.com_spans"),
+        other => panic!("{other}"),
+    }
 }

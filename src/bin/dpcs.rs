@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use dpcs::core::{Model, Observer, State};
 use dpcs::design::DesignError;
-use dpcs::run::{build_model, run_model, RunError, RunReport};
+use dpcs::run::{build_model, run_model, RunReport};
 use dpcs::scenario::{
     catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
@@ -132,9 +132,12 @@ fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> 
     let mut progress = Progress::new(model.n_steps(), &format!("{}", file.display()));
     let report = run_model(&scenario, &built, &model, mcap.as_deref(), &mut progress);
     drop(progress);
-    let report = report.map_err(|e| match e {
-        RunError::Config(_) => bad_input(e),
-        other => (RUN_FAILED, other.to_string()),
+    let report = report.map_err(|e| {
+        if e.is_bad_input() {
+            bad_input(format!("{}: {e}", file.display()))
+        } else {
+            (RUN_FAILED, e.to_string())
+        }
     })?;
     if json {
         let text =
@@ -180,6 +183,25 @@ fn print_report(r: &RunReport) {
                 .map_or("-".to_string(), |u| format!("{u:.1}")),
             m.loss_pct
         );
+    }
+    if let Some(c) = &r.control {
+        for p in &c.pantographs {
+            let rmse = p.estimation_rmse;
+            println!(
+                "  {:<6} controller {}, γ = {}, |u|max {:.1} N, {} of {} commands saturated, estimation RMSE y1 {:.2e} m, y1' {:.2e} m/s",
+                p.label,
+                p.design.controller.label(),
+                if p.design.gamma.is_finite() { format!("{:.4}", p.design.gamma) } else { "- (explicit gain)".into() },
+                p.u_max_abs_n,
+                p.saturated_commands,
+                p.commands,
+                rmse[0],
+                rmse[1]
+            );
+        }
+        for w in &c.warnings {
+            println!("  warning: {w}");
+        }
     }
     if let Some(path) = &r.mcap {
         println!("  run log: {}", path.display());

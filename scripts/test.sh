@@ -8,6 +8,8 @@ cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
 cargo test --workspace --release
 if [ -d python/tests ]; then
+  # The run-log read-back tests drive the release binary.
+  cargo build --release --bin dpcs
   python3 -m pip install -q --disable-pip-version-check --force-reinstall --no-deps .
   python3 -m pytest -q python/tests
 fi

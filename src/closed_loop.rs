@@ -197,11 +197,12 @@ impl EstimationErrorStats {
 pub struct LoopSnapshot {
     /// The control instant [s] (NaN before the first).
     pub time: f64,
-    /// Measured stage states `[y1, y1', y2, y2', y3, y3']` (noisy; drawn even when lost).
+    /// Measured stage states `[y1, y1', y2, y2', y3, y3']`: `η·x + v` (a lost channel carries
+    /// its noise only).
     pub y: [f64; 6],
     /// Whether each state channel reached the estimator.
     pub arrived: [bool; 6],
-    /// Measured contact-force deviation `F − F_r` [N] (noisy; drawn even when lost).
+    /// Measured contact-force deviation `η·(F − F_r) + v` [N] (noise only when lost).
     pub force_y: f64,
     /// Whether the force reading reached the controller.
     pub force_arrived: bool,

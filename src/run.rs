@@ -95,6 +95,8 @@ pub struct PantographControlReport {
     pub label: String,
     /// The gain and what it was designed for (γ null for an explicit gain).
     pub design: Design,
+    /// Reference contact force `F_r = F_l + F_aero(v)` the loop regulates to [N].
+    pub reference_force_n: f64,
     /// Largest |command| after saturation [N].
     pub u_max_abs_n: f64,
     /// Commands that hit the force bound.
@@ -322,6 +324,7 @@ pub fn run_model(
                 .map(|(p, d)| PantographControlReport {
                     label: d.label,
                     design: d.design,
+                    reference_force_n: c.reference_force[p],
                     u_max_abs_n: u[p],
                     saturated_commands: sat[p].0,
                     commands: sat[p].1,

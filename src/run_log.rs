@@ -28,15 +28,17 @@ use serde_json::{json, Value};
 
 use crate::closed_loop::ClosedLoop;
 
-/// `<prefix>/measurement`: what the loop's sensors read (deviation coordinates about the static
-/// start, noisy, drawn even when the packet was lost).
+/// `<prefix>/measurement`: what the loop's sensors read, in the intermittent-observation form
+/// `y = η·x + v` (deviation coordinates about the static start; a lost channel, η = 0, carries
+/// its noise `v` only).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LoopMeasurement {
     /// Measured `[y1, y1', y2, y2', y3, y3']` (head first) [m, m/s].
     pub y: [f64; 6],
     /// Whether each state channel reached the estimator (η_k = 1).
     pub arrived: [bool; 6],
-    /// Measured contact force [N] (the loop uses it less its reference force `F_r`).
+    /// Measured contact force `F_r + η·(F − F_r) + v` [N] (`F_r` + noise when lost; the loop
+    /// uses it less its reference force `F_r`).
     pub force_n: f64,
     /// Whether the force reading reached the controller.
     pub force_arrived: bool,
@@ -71,9 +73,9 @@ impl RecordMessage for LoopMeasurement {
         schema(
             Self::SCHEMA_NAME,
             json!({
-                "y": array("number", "measured [y1, y1', y2, y2', y3, y3'] about the static start, head first [m, m/s]"),
+                "y": array("number", "measured eta*x + v, x = [y1, y1', y2, y2', y3, y3'] about the static start, head first [m, m/s]; noise only where not arrived"),
                 "arrived": array("boolean", "whether each state channel reached the estimator"),
-                "force_n": number("measured contact force [N]"),
+                "force_n": number("measured contact force F_r + eta*(F - F_r) + v [N]"),
                 "force_arrived": { "type": "boolean", "description": "whether the force reading reached the controller" },
             }),
         )

@@ -132,6 +132,10 @@ fn controlled_run_log_holds_the_loop_topics() {
         assert_eq!(topic("state").len(), n + 1);
         let tr = &res.pantographs[p];
         let x0: PantographState = parse(&topic("state")[0].1);
+        let fr = {
+            let params = scenario.pantograph_params(p).unwrap();
+            params.static_lift + params.aero.force(scenario.speed_kmh)
+        };
         let gain = control.pantographs[p].design.gain;
         let (mut noise, mut force_noise) = (vec![Vec::new(); 6], Vec::new());
         let (mut arrived, mut force_arrived) = (0usize, 0usize);
@@ -160,14 +164,17 @@ fn controlled_run_log_holds_the_loop_topics() {
                 "{prefix} step {k}: K·x = {u}, command {}",
                 ctl.command_n
             );
-            // The measurement is the true deviation from the static start plus noise.
+            // The measurement is η·(true deviation from the static start) + noise.
             for s in 0..3 {
-                noise[2 * s].push(y.y[2 * s] - (state.displacement_m[s] - x0.displacement_m[s]));
+                let eta = y.arrived[2 * s] as u8 as f64;
+                noise[2 * s]
+                    .push(y.y[2 * s] - eta * (state.displacement_m[s] - x0.displacement_m[s]));
                 noise[2 * s + 1]
-                    .push(y.y[2 * s + 1] - (state.velocity_m_s[s] - x0.velocity_m_s[s]));
+                    .push(y.y[2 * s + 1] - eta * (state.velocity_m_s[s] - x0.velocity_m_s[s]));
             }
             let f: ContactForce = parse(&topic("contact_force")[k].1);
-            force_noise.push(y.force_n - f.force_n);
+            let eta = y.force_arrived as u8 as f64;
+            force_noise.push(y.force_n - fr - eta * (f.force_n - fr));
             // One arrival draw per packet: the six state channels arrive together.
             assert!(y.arrived.iter().all(|a| *a == y.arrived[0]));
             arrived += y.arrived[0] as usize;

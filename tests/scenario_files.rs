@@ -323,11 +323,13 @@ fn bad_control_values_name_the_key() {
     );
     assert_eq!(err(&|c| c.gain = Some([f64::INFINITY; 7])), "control.gain");
     // The control-oriented model's span count is checked against the catenary.
-    let mut s = Scenario::default();
-    s.control = Some(ControlSection {
-        com_spans: 99,
-        ..ControlSection::default()
-    });
+    let s = Scenario {
+        control: Some(ControlSection {
+            com_spans: 99,
+            ..ControlSection::default()
+        }),
+        ..Scenario::default()
+    };
     match dpcs::scenario_control::scenario_com(&s).unwrap_err() {
         dpcs::design::DesignError::Config(e) => assert_eq!(field_of(e), "control.com_spans"),
         other => panic!("{other}"),

@@ -25,6 +25,7 @@
 use dpcs_core::actuator::DelayModel;
 use dpcs_core::control_model::{OutputWeights, UncertaintyBox};
 use dpcs_core::error::{require_non_negative, require_positive};
+use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{ConfigError, Model};
 use dpcs_lmi::synth::Controller;
 use serde::{Deserialize, Serialize};
@@ -35,7 +36,7 @@ use crate::closed_loop::{
 use crate::design::{ControlOrientedModel, Design, DesignError, DesignSettings, Designer};
 use crate::run::RunError;
 use crate::run_log::pantograph_prefix;
-use crate::scenario::Scenario;
+use crate::scenario::{pantograph_preset, Scenario};
 
 /// Controller kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -302,6 +303,13 @@ pub struct ControlSection {
     pub estimator: EstimatorSection,
     /// Collector uncertainty box of the design; default none (nominal collector).
     pub uncertainty: Option<UncertaintySection>,
+    /// Preset name of the pantograph the design and the estimator assume (`sss400plus`,
+    /// `dsa380`, `en50318`); default: each pantograph as simulated. With `[[pantographs]]
+    /// params = …` describing a perturbed plant this runs a model mismatch (the seed's
+    /// uncertainty cases). At most one of `nominal_preset` and `nominal_params`.
+    pub nominal_preset: Option<String>,
+    /// Explicit parameters of the assumed pantograph (as `[[pantographs]] params`); default none.
+    pub nominal_params: Option<PantographParams>,
 }
 
 impl Default for ControlSection {
@@ -326,11 +334,44 @@ impl Default for ControlSection {
             sensors: SensorSection::default(),
             estimator: EstimatorSection::default(),
             uncertainty: None,
+            nominal_preset: None,
+            nominal_params: None,
         }
     }
 }
 
 impl ControlSection {
+    /// The pantograph the controller and estimator of pantograph `index` assume: the nominal
+    /// override, else the simulated one.
+    pub fn nominal(
+        &self,
+        scenario: &Scenario,
+        index: usize,
+    ) -> Result<PantographParams, ConfigError> {
+        match self.nominal_override()? {
+            Some(p) => Ok(p),
+            None => scenario.pantograph_params(index),
+        }
+    }
+
+    /// `nominal_preset` or `nominal_params`, checked.
+    fn nominal_override(&self) -> Result<Option<PantographParams>, ConfigError> {
+        match (&self.nominal_preset, &self.nominal_params) {
+            (Some(_), Some(_)) => Err(ConfigError::invalid(
+                "control.nominal_params",
+                "give either nominal_preset or nominal_params, not both",
+            )),
+            (Some(name), None) => pantograph_preset(name)
+                .map(Some)
+                .map_err(|e| with_field(e, |_| "control.nominal_preset".to_string())),
+            (None, Some(p)) => {
+                p.validate("control.nominal_params")?;
+                Ok(Some(p.clone()))
+            }
+            (None, None) => Ok(None),
+        }
+    }
+
     /// The controller this section designs (or says its explicit gain was designed as).
     pub fn controller(&self) -> Result<Controller, ConfigError> {
         let (lo, hi) = self.delay.model()?.range();
@@ -382,6 +423,7 @@ impl ControlSection {
             }
         }
         self.uncertainty_box()?;
+        self.nominal_override()?;
         // Any positive stiffness stands in for the catenary's here.
         self.loop_settings(1.0).map(|_| ())
     }
@@ -520,9 +562,9 @@ pub fn design_with(
     let controller = control.controller()?;
     let uncertainty = control.uncertainty_box()?;
     let mut out: Vec<PantographDesign> = Vec::new();
-    let mut done: Vec<(dpcs_core::pantograph::PantographParams, Design)> = Vec::new();
+    let mut done: Vec<(PantographParams, Design)> = Vec::new();
     for i in 0..scenario.pantographs.len() {
-        let params = scenario.pantograph_params(i)?;
+        let params = control.nominal(scenario, i)?;
         let design = match (control.gain, done.iter().find(|(p, _)| *p == params)) {
             (Some(gain), _) => Design {
                 controller,
@@ -594,7 +636,7 @@ pub fn closed_loop_for(
     let mut specs = Vec::with_capacity(designs.len());
     let mut reference_force = Vec::with_capacity(designs.len());
     for (i, d) in designs.iter().enumerate() {
-        let nominal = scenario.pantograph_params(i)?;
+        let nominal = control.nominal(scenario, i)?;
         let fr = nominal.static_lift + nominal.aero.force(scenario.speed_kmh);
         reference_force.push(fr);
         specs.push(PantographLoopSpec {

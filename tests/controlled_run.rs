@@ -343,3 +343,45 @@ fn diverging_controlled_run_leaves_a_readable_partial_log_and_an_error() {
     assert!(!msgs.contains_key("/run/metrics"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_nominal_override_is_what_the_loop_assumes() {
+    // The plant's head 10 % heavier than the SSS400+ the controller and estimator assume.
+    let mut s = controlled(1);
+    let mut plant = dpcs_core::pantograph::PantographParams::sss400plus();
+    plant.stages[0].mass *= 1.1;
+    for p in &mut s.pantographs {
+        p.params = Some(plant.clone());
+    }
+    let c = s.control.as_mut().unwrap();
+    c.nominal_preset = Some("sss400plus".into());
+    c.gain = Some([0.0; 7]);
+    let model = build_model(&s.build().unwrap()).unwrap();
+    assert_eq!(
+        model.config().pantographs[0].params.stages[0].mass,
+        plant.stages[0].mass
+    );
+    let c = s.control.as_ref().unwrap();
+    assert_eq!(
+        c.nominal(&s, 1).unwrap(),
+        dpcs_core::pantograph::PantographParams::sss400plus()
+    );
+    closed_loop_for(&s, &model).unwrap().unwrap();
+    // Both overrides at once, or an unknown preset, are bad input naming the key.
+    let field = |e: RunError| match e {
+        RunError::Config(dpcs_core::ConfigError::Invalid { field, .. }) => field,
+        other => panic!("{other}"),
+    };
+    let mut both = s.clone();
+    both.control.as_mut().unwrap().nominal_params = Some(plant);
+    assert_eq!(
+        field(closed_loop_for(&both, &model).unwrap_err()),
+        "control.nominal_params"
+    );
+    let mut unknown = s.clone();
+    unknown.control.as_mut().unwrap().nominal_preset = Some("sss500".into());
+    assert_eq!(
+        field(closed_loop_for(&unknown, &model).unwrap_err()),
+        "control.nominal_preset"
+    );
+}

@@ -148,9 +148,12 @@ def test_metrics_message_equals_the_report(controlled_run) -> None:
 
 
 def test_loop_values_are_consistent(controlled_run) -> None:
-    report, messages, _ = controlled_run
-    sensors = tomllib.loads(CONTROLLED)["control"]["sensors"]
-    u_max = 100.0
+    report, messages, metadata = controlled_run
+    # The scenario as run (defaults filled in), from the log itself.
+    control = json.loads(metadata["dpcs.scenario"]["json"])["control"]
+    sensors = control["sensors"]
+    assert sensors == {**tomllib.loads(CONTROLLED)["control"]["sensors"], "seed": 1}
+    u_max = control["u_max_n"]
     for p, prefix in enumerate(("/lp", "/tp")):
         gain = report["control"]["pantographs"][p]["design"]["gain"]
         fr = report["control"]["pantographs"][p]["reference_force_n"]

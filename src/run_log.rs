@@ -11,7 +11,8 @@
 //! ([`Estimate`]: `[x̂; ξ]`), `<prefix>/measurement` ([`LoopMeasurement`], with the arrival
 //! flags) and `<prefix>/control` ([`LoopControl`]: command, saturated, applied, delay), written
 //! by [`RunLog::observe_loop`] when the loop acts, before each step `k = 0, d, 2d, … < n`:
-//! `⌈n / d⌉` messages each, stamped with the time of the state the loop read.
+//! `⌈n / d⌉` messages each, stamped with the time of the state the loop read (between control
+//! instants, when `control_period_ms` exceeds the time step, the latest instant's values, held).
 //!
 //! The recorder completes its file whatever happens: [`RunLog::finish`] gives it the requested
 //! name, [`RunLog::abort`] (or dropping the log) leaves a readable `*.partial.mcap`.

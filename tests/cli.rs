@@ -132,3 +132,43 @@ fn presets_lists_every_preset_with_provenance() {
         assert!(line.contains('['), "no provenance tag for {name}: {line}");
     }
 }
+
+#[test]
+fn controlled_run_reports_the_loop_and_bad_control_values_exit_2() {
+    let dir = temp_dir("control");
+    let file = dir.join("controlled.toml");
+    let controlled =
+        format!("{SMALL}[control]\ncontroller = \"I\"\n[control.delay]\nkind = \"none\"\n");
+    std::fs::write(&file, &controlled).unwrap();
+    let mcap = dir.join("out.mcap");
+    let out = dpcs()
+        .args(["run", file.to_str().unwrap(), "--json", "--mcap"])
+        .arg(&mcap)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let c = &v["control"]["pantographs"][0];
+    assert_eq!(c["label"], "/lp");
+    assert_eq!(c["design"]["gain"].as_array().unwrap().len(), 7);
+    assert_eq!(c["commands"], 1300);
+    let bytes = std::fs::read(&mcap).unwrap();
+    let n = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .filter(|m| m.as_ref().unwrap().channel.topic == "/lp/control")
+        .count();
+    assert_eq!(n, 1300);
+
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, format!("{controlled}ms = -1\n")).unwrap();
+    let out = dpcs().arg("run").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("control.delay.ms"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

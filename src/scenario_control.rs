@@ -284,7 +284,8 @@ pub struct ControlSection {
     pub q_integral: f64,
     /// Weight of the actuator force; default 0.1; > 0.
     pub q_input: f64,
-    /// ρ of the energy-to-peak force bound (scaled units); default 1000; > 0.
+    /// ρ of the energy-to-peak force bound (scaled units); default: the library's
+    /// ([`DesignSettings::default`]); > 0.
     pub rho: f64,
     /// Central spans sampled for the control-oriented stiffness model; default 2; in
     /// [1, n_spans].

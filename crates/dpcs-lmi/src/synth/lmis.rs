@@ -4,8 +4,12 @@
 //! Every vertex LMI is strict (margin), the positivity constraints are `⪰ δ I`, and the
 //! control-force constraint and the reciprocally-convex coupling `[R̄ S̄12; * R̄] ⪰ 0` are
 //! non-strict (they are active at the optimum, errata 4).
+//!
+//! The delay LMIs here use Jensen's inequality; [`super::wirtinger`] holds the Wirtinger-based
+//! forms, selected by [`super::DelayBound`].
 
 use super::plant::PolytopicPlant;
+use super::DelayBound;
 use crate::error::LmiError;
 use crate::expr::{Expr, SymBlocks};
 use crate::problem::{Problem, Variable};
@@ -43,17 +47,48 @@ pub(crate) struct Built {
     pub problem: Problem,
     /// X (symmetric for Controller I, full otherwise); K = Y X⁻¹.
     pub x: Variable,
-    pub y: Variable,
+    /// Y, absent when the gain is fixed (analysis of a given K).
+    pub y: Option<Variable>,
     /// γ² when it is a variable.
     pub g: Option<Variable>,
 }
 
-fn c(m: &DMatrix<f64>) -> Expr {
+/// What to build: the structure, how γ enters, ε, the force bound and the delay bound.
+pub(crate) struct BuildSpec<'a> {
+    pub structure: Structure,
+    pub gamma: GammaSpec,
+    pub eps: f64,
+    pub bound: &'a Option<ForceBound>,
+    pub delta_pos: f64,
+    pub delay_bound: DelayBound,
+    /// A fixed gain K (LMI units): `Y = K X` is then affine in X and the LMI certifies that K.
+    pub gain: Option<&'a DMatrix<f64>>,
+}
+
+pub(super) fn c(m: &DMatrix<f64>) -> Expr {
     Expr::constant(m.clone())
 }
 
+/// `Y` as a variable (synthesis) or `K X` for a fixed gain (analysis).
+pub(super) fn gain_expr(
+    p: &mut Problem,
+    x: &Expr,
+    gain: Option<&DMatrix<f64>>,
+    nu: usize,
+    n: usize,
+) -> (Option<Variable>, Expr) {
+    match gain {
+        Some(k) => (None, x.left_mul(k)),
+        None => {
+            let yv = p.full("Y", nu, n);
+            let y = yv.expr();
+            (Some(yv), y)
+        }
+    }
+}
+
 /// `−γ² I` as an expression (constant or in the variable g).
-fn minus_gamma_sq(gamma: &GammaSpec, g: &Option<Variable>, nw: usize) -> Expr {
+pub(super) fn minus_gamma_sq(gamma: &GammaSpec, g: &Option<Variable>, nw: usize) -> Expr {
     match (gamma, g) {
         (GammaSpec::Fixed(v), _) => Expr::identity(nw).scale(-v * v),
         (GammaSpec::Variable, Some(g)) => {
@@ -63,7 +98,7 @@ fn minus_gamma_sq(gamma: &GammaSpec, g: &Option<Variable>, nw: usize) -> Expr {
     }
 }
 
-fn force_constraints(
+pub(super) fn force_constraints(
     p: &mut Problem,
     bound: &Option<ForceBound>,
     y: &Expr,
@@ -90,20 +125,30 @@ fn force_constraints(
     Ok(())
 }
 
-fn positive(p: &mut Problem, name: &str, v: &Variable, delta: f64) -> Result<(), LmiError> {
+pub(super) fn positive(
+    p: &mut Problem,
+    name: &str,
+    v: &Variable,
+    delta: f64,
+) -> Result<(), LmiError> {
     let n = v.kind.shape().0;
     p.positive_semidefinite(name, &(v.expr() - Expr::identity(n).scale(delta)))
 }
 
 /// Builds the LMI problem of the requested structure.
-pub(crate) fn build(
-    plant: &PolytopicPlant,
-    structure: Structure,
-    gamma: GammaSpec,
-    eps: f64,
-    bound: &Option<ForceBound>,
-    delta_pos: f64,
-) -> Result<Built, LmiError> {
+pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, LmiError> {
+    if spec.delay_bound == DelayBound::Wirtinger && spec.structure != Structure::NoDelay {
+        return super::wirtinger::build(plant, spec);
+    }
+    let BuildSpec {
+        structure,
+        gamma,
+        eps,
+        bound,
+        delta_pos,
+        gain,
+        ..
+    } = *spec;
     let n = plant.n_states();
     let nu = plant.n_inputs();
     let nw = plant.n_disturbances();
@@ -121,9 +166,8 @@ pub(crate) fn build(
     match structure {
         Structure::NoDelay => {
             let xv = p.symmetric("X", n);
-            let yv = p.full("Y", nu, n);
             let x = xv.expr();
-            let y = yv.expr();
+            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
             for j in 0..plant.n_vertices() {
                 let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
                 let mut s = SymBlocks::new(&[n, nw, nz]);
@@ -153,8 +197,8 @@ pub(crate) fn build(
             let pv = p.symmetric("P", n);
             let qv = p.symmetric("Q", n);
             let rv = p.symmetric("R", n);
-            let yv = p.full("Y", nu, n);
-            let (x, pb, qb, rb, y) = (xv.expr(), pv.expr(), qv.expr(), rv.expr(), yv.expr());
+            let (x, pb, qb, rb) = (xv.expr(), pv.expr(), qv.expr(), rv.expr());
+            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
             let b2y = y.left_mul(b2);
             for j in 0..plant.n_vertices() {
                 let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
@@ -194,15 +238,8 @@ pub(crate) fn build(
             let sv = p.symmetric("S", n);
             let rv = p.symmetric("R", n);
             let s12v = p.full("S12", n, n);
-            let yv = p.full("Y", nu, n);
-            let (x, pb, sb, rb, s12, y) = (
-                xv.expr(),
-                pv.expr(),
-                sv.expr(),
-                rv.expr(),
-                s12v.expr(),
-                yv.expr(),
-            );
+            let (x, pb, sb, rb, s12) = (xv.expr(), pv.expr(), sv.expr(), rv.expr(), s12v.expr());
+            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
             let b2y = y.left_mul(b2);
             for j in 0..plant.n_vertices() {
                 let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
@@ -251,8 +288,7 @@ pub(crate) fn build(
             let r0v = p.symmetric("R0", n);
             let r1v = p.symmetric("R1", n);
             let s12v = p.full("S12", n, n);
-            let yv = p.full("Y", nu, n);
-            let (x, pb, s0, s1, r0, r1, s12, y) = (
+            let (x, pb, s0, s1, r0, r1, s12) = (
                 xv.expr(),
                 pv.expr(),
                 s0v.expr(),
@@ -260,8 +296,8 @@ pub(crate) fn build(
                 r0v.expr(),
                 r1v.expr(),
                 s12v.expr(),
-                yv.expr(),
             );
+            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
             let b2y = y.left_mul(b2);
             for j in 0..plant.n_vertices() {
                 let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);

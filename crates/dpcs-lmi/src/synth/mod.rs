@@ -14,6 +14,10 @@
 //! * Controller II ([`Controller::ConstantDelay`]): §C.2, descriptor + Jensen, `P3 = ε P2`.
 //! * Controller III ([`Controller::IntervalDelay`]): §D.4 for `h1 = 0`, §D.3 for `h1 > 0`, with the
 //!   reciprocally convex coupling and the force bound.
+//! * [`DelayBound::Wirtinger`] replaces Jensen's inequality in II and III by the Wirtinger-based
+//!   one with a state-integral-augmented functional (derivation in the `wirtinger` module source):
+//!   less conservative, never worse at a fixed ε, larger LMIs.
+//! * [`certify`] runs the same γ search for a given gain (analysis: `Y = K X`).
 //!
 //! γ is minimised by geometric bisection over margin-maximisation problems at fixed γ (errata 3):
 //! a γ is *feasible* only when Clarabel reports `Solved`, the margin `t*` is positive and every
@@ -23,6 +27,7 @@
 mod lmis;
 mod plant;
 mod verify;
+mod wirtinger;
 
 pub use plant::{PolytopicPlant, Scaling};
 pub use verify::{verify, FrequencyPeak, Verification, VerifySettings};
@@ -30,7 +35,7 @@ pub use verify::{verify, FrequencyPeak, Verification, VerifySettings};
 use crate::error::{require_positive, LmiError};
 use crate::solve::{LmiCheck, SolveSettings, SolveStatus};
 use crate::Margin;
-use lmis::{build, Built, ForceBound, GammaSpec, Structure};
+use lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
 use nalgebra::DMatrix;
 use std::time::Instant;
 
@@ -123,6 +128,24 @@ pub enum EpsSearch {
     },
 }
 
+/// The integral inequality that bounds `−h ∫ ẋ'Rẋ` in the delay LMIs of Controllers II and III.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum DelayBound {
+    /// Jensen's inequality with `V = x'Px + …` (§C.2, §D.3, §D.4).
+    #[default]
+    Jensen,
+    /// The Wirtinger-based inequality (Seuret & Gouaisbaut 2013) with the functional augmented by
+    /// the integrals of the state: contains Jensen as a special case, about 1.2–1.4× more LMI rows,
+    /// two LMIs per vertex for III (τ at both ends of its interval). These larger SDPs end
+    /// `AlmostSolved` more often at Clarabel's 1e-8 tolerances, so a fixed-γ solve without a
+    /// verdict is retried once with the gap and feasibility tolerances relaxed to 1e-7; a
+    /// certificate still needs a positive margin and every LMI passing the eigenvalue check.
+    Wirtinger,
+}
+
+/// Solver tolerance of the one retry of an undecided Wirtinger solve.
+const WIRTINGER_RETRY_TOL: f64 = 1e-7;
+
 /// How γ is minimised at a fixed ε.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum GammaMethod {
@@ -143,6 +166,8 @@ pub struct SynthesisSettings {
     pub eps: EpsSearch,
     /// γ minimisation method; default bisection.
     pub method: GammaMethod,
+    /// Integral inequality of the delay LMIs (II, III); default Jensen.
+    pub delay_bound: DelayBound,
     /// Largest γ tried (physical units); default 1e4; > gamma_min.
     pub gamma_max: f64,
     /// Smallest γ considered (physical units); default 1e-4; > 0 (raised to σ_max(D11) if lower).
@@ -173,6 +198,7 @@ impl Default for SynthesisSettings {
                 refine: 4,
             },
             method: GammaMethod::Bisection,
+            delay_bound: DelayBound::Jensen,
             gamma_max: 1e4,
             gamma_min: 1e-4,
             rel_tol: 1e-5,
@@ -338,6 +364,8 @@ struct Search<'a> {
     structure: Structure,
     bound: Option<ForceBound>,
     settings: &'a SynthesisSettings,
+    /// The gain being certified (LMI units), or `None` to design one.
+    fixed_gain: Option<DMatrix<f64>>,
     gamma_lo: f64,
     gamma_hi: f64,
     stats: SearchStats,
@@ -348,12 +376,27 @@ struct Search<'a> {
 
 impl Search<'_> {
     fn gain(&self, built: &Built, point: &crate::Point) -> Option<DMatrix<f64>> {
+        let Some(yv) = &built.y else {
+            return self.fixed_gain.clone();
+        };
         let x = point.value(&built.x).ok()?;
-        let y = point.value(&built.y).ok()?;
+        let y = point.value(yv).ok()?;
         // K = Y X⁻¹  ⇔  X' K' = Y'
         let kt = x.transpose().lu().solve(&y.transpose())?;
         let k = kt.transpose();
         k.iter().all(|v| v.is_finite()).then_some(k)
+    }
+
+    fn spec(&self, gamma: GammaSpec, eps: f64) -> BuildSpec<'_> {
+        BuildSpec {
+            structure: self.structure,
+            gamma,
+            eps,
+            bound: &self.bound,
+            delta_pos: self.settings.delta_pos,
+            delay_bound: self.settings.delay_bound,
+            gain: self.fixed_gain.as_ref(),
+        }
     }
 
     fn record(&mut self, sol: &crate::Solution) {
@@ -362,21 +405,40 @@ impl Search<'_> {
         self.stats.solver_time_s += sol.stats.solve_time_s;
     }
 
-    /// Margin maximisation at fixed γ.
+    /// Margin maximisation at fixed γ. With the Wirtinger LMIs a solve without a verdict is
+    /// retried once at relaxed solver tolerances (see [`DelayBound::Wirtinger`]).
     fn evaluate(&mut self, gamma_s: f64, eps: f64) -> Result<Verdict, LmiError> {
-        let built = build(
-            &self.plant_s,
-            self.structure,
-            GammaSpec::Fixed(gamma_s),
-            eps,
-            &self.bound,
-            self.settings.delta_pos,
-        )?;
+        let verdict = self.evaluate_with(gamma_s, eps, &self.settings.solver)?;
+        let wirtinger = self.settings.delay_bound == DelayBound::Wirtinger
+            && self.structure != Structure::NoDelay;
+        if !(wirtinger && matches!(verdict, Verdict::Unknown)) {
+            return Ok(verdict);
+        }
+        let s = &self.settings.solver;
+        let relaxed = SolveSettings {
+            tol_gap_abs: s.tol_gap_abs.max(WIRTINGER_RETRY_TOL),
+            tol_gap_rel: s.tol_gap_rel.max(WIRTINGER_RETRY_TOL),
+            tol_feas: s.tol_feas.max(WIRTINGER_RETRY_TOL),
+            ..s.clone()
+        };
+        if relaxed == *s {
+            return Ok(verdict);
+        }
+        self.evaluate_with(gamma_s, eps, &relaxed)
+    }
+
+    fn evaluate_with(
+        &mut self,
+        gamma_s: f64,
+        eps: f64,
+        solver: &SolveSettings,
+    ) -> Result<Verdict, LmiError> {
+        let built = build(&self.plant_s, &self.spec(GammaSpec::Fixed(gamma_s), eps))?;
         let sol = built.problem.solve(
             Margin::Maximise {
                 cap: self.settings.margin_cap,
             },
-            &self.settings.solver,
+            solver,
         )?;
         self.record(&sol);
         let verdict = match (&sol.point, sol.margin) {
@@ -422,14 +484,7 @@ impl Search<'_> {
 
     /// Direct minimisation of γ² at fixed ε; `None` unless solved and certified.
     fn direct(&mut self, eps: f64) -> Result<Option<Certificate>, LmiError> {
-        let mut built = build(
-            &self.plant_s,
-            self.structure,
-            GammaSpec::Variable,
-            eps,
-            &self.bound,
-            self.settings.delta_pos,
-        )?;
+        let mut built = build(&self.plant_s, &self.spec(GammaSpec::Variable, eps))?;
         let Some(g) = built.g.clone() else {
             return Ok(None);
         };
@@ -645,6 +700,48 @@ pub fn synthesise(
     force: Option<&ForceLimit>,
     settings: &SynthesisSettings,
 ) -> Result<Synthesis, LmiError> {
+    search(plant, controller, force, settings, None)
+}
+
+/// Certifies a given gain `u = K x` (physical units, nu × n): the same LMIs and γ search as
+/// [`synthesise`] with `Y = K X` fixed, so the result is the smallest γ (over the ε tried) for which
+/// the LMIs prove `‖z‖₂ < γ‖w‖₂` (and, with `force`, `|u| ≤ u_max`) for this K. `gain` in the
+/// result is `K` itself. With `B1 = 0`, `C1 = 0` it is a pure delay-dependent stability test.
+///
+/// Errors as [`synthesise`], plus `gain` of the wrong shape or with non-finite entries.
+pub fn certify(
+    plant: &PolytopicPlant,
+    controller: Controller,
+    gain: &DMatrix<f64>,
+    force: Option<&ForceLimit>,
+    settings: &SynthesisSettings,
+) -> Result<Synthesis, LmiError> {
+    let shape = (plant.n_inputs(), plant.n_states());
+    if gain.shape() != shape {
+        return Err(LmiError::Shape {
+            context: "gain".into(),
+            detail: format!(
+                "is {:?}, expected {shape:?} (inputs × states)",
+                gain.shape()
+            ),
+        });
+    }
+    if gain.iter().any(|v| !v.is_finite()) {
+        return Err(LmiError::Shape {
+            context: "gain".into(),
+            detail: "has non-finite entries".into(),
+        });
+    }
+    search(plant, controller, force, settings, Some(gain))
+}
+
+fn search(
+    plant: &PolytopicPlant,
+    controller: Controller,
+    force: Option<&ForceLimit>,
+    settings: &SynthesisSettings,
+    gain: Option<&DMatrix<f64>>,
+) -> Result<Synthesis, LmiError> {
     let started = Instant::now();
     controller.validate()?;
     settings.validate()?;
@@ -682,11 +779,21 @@ pub fn synthesise(
     // γ > σ_max(D11) is necessary (the (w, z) corner of every LMI).
     let d11_norm = plant_s.d11().clone().singular_values().max();
     let sw = sc.disturbance;
+    let st = sc.state_or_ones(plant.n_states());
+    // K_s = K diag(state scales) / input scale, the inverse of the unscaling below.
+    let fixed_gain = gain.map(|k| {
+        let mut ks = k / sc.input;
+        for (j, tj) in st.iter().enumerate() {
+            ks.column_mut(j).scale_mut(*tj);
+        }
+        ks
+    });
     let mut search = Search {
         plant_s,
         structure,
         bound,
         settings,
+        fixed_gain,
         gamma_lo: (settings.gamma_min * sw).max(d11_norm),
         gamma_hi: settings.gamma_max * sw,
         stats: SearchStats::default(),
@@ -778,7 +885,6 @@ pub fn synthesise(
             stats,
         });
     };
-    let st = sc.state_or_ones(plant.n_states());
     let mut k = c.k_s.clone() * sc.input;
     for (j, tj) in st.iter().enumerate() {
         k.column_mut(j).unscale_mut(*tj);

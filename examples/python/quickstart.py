@@ -1,11 +1,15 @@
-"""dpcs quickstart: a double pantograph at 360 km/h on the Wuhan–Guangzhou catenary.
+"""dpcs quickstart: passive and controlled double pantograph at 360 km/h.
 
     pip install ".[plot]"            # from the repository root (builds the Rust extension)
-    python examples/python/quickstart.py [--spans 20] [--out quickstart_boxplot.png]
+    python examples/python/quickstart.py [--spans 20] [--controller III] [--out quickstart_boxplot.png]
 
-Runs the passive pantographs (SSS400+, 150 m apart, statistics over the middle 8 spans), prints
-the EN 50318 statistics of each and, when the closed loop is available in this build, the
-controlled run and the SD reduction; saves a boxplot of the contact forces.
+Two SSS400+ pantographs 150 m apart on the Wuhan–Guangzhou catenary (statistics over the middle
+8 spans, each pantograph over its own passage). The passive run, then the same scenario with a
+``control`` section: an LMI-designed H∞ controller per pantograph (III: robust to an unknown
+actuator delay in 0–30 ms, redrawn for every command), |u| ≤ 100 N, a robust estimator fed by
+noisy sensors with 10 % packet loss. Prints the EN 50318 statistics and the SD reduction of each
+pantograph and saves a boxplot of the contact forces. Controller III's design takes about a
+minute; ``--controller I`` (no delay in design or actuator) takes seconds.
 """
 
 from __future__ import annotations
@@ -15,39 +19,60 @@ import time
 
 import dpcs
 
+NAMES = ("leading ", "trailing")
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--spans", type=int, default=20, help="spans in the catenary model")
-    ap.add_argument("--out", default="quickstart_boxplot.png", help="boxplot PNG to write")
-    args = ap.parse_args()
 
-    scenario = dpcs.Scenario(catenary=dpcs.Catenary(n_spans=args.spans), speed_kmh=360.0)
-    print(scenario)
-    t0 = time.perf_counter()
-    sim = dpcs.Simulation(scenario)
-    print(f"built {sim.n_dof} DOFs in {sim.build_s:.2f} s; running {sim.n_steps} steps …")
-    passive = sim.run(progress=lambda done, total: print(f"\r  {100 * done / total:5.1f} %", end=""))
-    print(f"\rpassive run: {passive.wall_s:.2f} s stepping, {time.perf_counter() - t0:.2f} s total")
-    for name, m in zip(("leading ", "trailing"), passive.metrics):
+def report(label: str, result: dpcs.SimulationResult) -> None:
+    print(f"{label}: {result.steps} steps, {result.wall_s:.1f} s stepping")
+    for name, m in zip(NAMES, result.metrics):
         print(
             f"  {name}: mean {m.mean:6.1f} N, σ {m.std:5.2f} N, max {m.max:6.1f} N, "
             f"min {m.min:6.1f} N, uplift {m.uplift_max_mm:.1f} mm"
         )
 
-    runs = {"passive": passive}
-    closed_loop = getattr(dpcs, "ClosedLoop", None)
-    if closed_loop is None:
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--spans", type=int, default=20, help="spans in the catenary model")
+    ap.add_argument("--controller", choices=("I", "II", "III"), default="III")
+    ap.add_argument("--out", default="quickstart_boxplot.png", help="boxplot PNG to write")
+    args = ap.parse_args()
+
+    passive_scenario = dpcs.Scenario(catenary=dpcs.Catenary(n_spans=args.spans), speed_kmh=360)
+    if args.controller == "III":
+        control = dpcs.Control(controller="III", delay={"kind": "random", "min_ms": 0, "max_ms": 30})
+    elif args.controller == "II":
+        control = dpcs.Control(controller="II", delay={"kind": "fixed", "ms": 30})
+    else:
+        control = dpcs.Control(controller="I", delay={"kind": "none"})
+    active_scenario = passive_scenario.controlled(control)
+    print(active_scenario)
+
+    def progress(done: int, total: int) -> None:
+        print(f"\r  {100 * done / total:5.1f} %", end="", flush=True)
+
+    sim = dpcs.Simulation(passive_scenario)
+    print(f"built {sim.n_dof} DOFs in {sim.build_s:.2f} s")
+    passive = sim.run(progress)
+    print("\r", end="")
+    report("passive", passive)
+
+    t0 = time.perf_counter()
+    sim = dpcs.Simulation(active_scenario)  # designs the controller (GIL released)
+    print(f"controller {args.controller} designed and loop built in {time.perf_counter() - t0:.1f} s")
+    active = sim.run(progress)
+    print("\r", end="")
+    report(f"controlled ({args.controller})", active)
+    for p, (name, loop) in enumerate(zip(NAMES, active.control["pantographs"])):
+        eta = dpcs.sd_reduction_pct(passive.metrics[p].std, active.metrics[p].std)
+        gamma = loop["design"]["gamma"]
         print(
-            "controlled run: not available in this build (the closed loop is not merged into "
-            "the Python bindings yet); only the passive boxplot is drawn."
+            f"  {name}: SD reduction {eta:5.1f} %  (γ = {gamma if gamma is None else f'{gamma:.3g}'}, |u|max "
+            f"{loop['u_max_abs_n']:5.1f} N, {loop['saturated_commands']} of "
+            f"{loop['commands']} commands saturated)"
         )
-    else:  # pragma: no cover - exercised once the closed loop lands
-        active = dpcs.Simulation(scenario, control=closed_loop.default()).run()
-        runs["active"] = active
-        for p, name in enumerate(("leading ", "trailing")):
-            eta = dpcs.sd_reduction_pct(passive.metrics[p].std, active.metrics[p].std)
-            print(f"  {name}: σ {active.metrics[p].std:5.2f} N, SD reduction {eta:5.1f} %")
+    for w in active.control["warnings"]:
+        print(f"  warning: {w}")
 
     try:
         import matplotlib
@@ -57,7 +82,7 @@ def main() -> None:
     except ImportError:
         print('matplotlib not installed (pip install "dpcs[plot]"): no boxplot written')
         return
-    ax = plot.contact_force_boxplot(runs)
+    ax = plot.contact_force_boxplot({"passive": passive, f"controller {args.controller}": active})
     ax.set_title("Contact force at 360 km/h (each pantograph over the analysed spans)")
     ax.figure.tight_layout()
     ax.figure.savefig(args.out, dpi=120)

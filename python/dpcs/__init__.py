@@ -1,7 +1,9 @@
 """dpcs: double-pantograph–catenary simulation and active pantograph control.
 
 The numerical work happens in Rust (the extension module ``dpcs._dpcs``); this package gives it
-a Python surface: scenarios (:class:`Scenario`, :class:`Catenary`, :class:`Pantograph`),
+a Python surface: scenarios (:class:`Scenario` — the root package's scenario file schema —
+with its sections :class:`Catenary`, :class:`Pantograph`, :class:`Passage`, :class:`Integrator`,
+:class:`Output`, :class:`Recording`, :class:`Control`),
 simulation (:class:`Simulation`, :func:`run_many`), estimators (:class:`KalmanFilter`,
 :class:`RobustEstimator`), metrics on numpy arrays, and figures in :mod:`dpcs.plot`
 (matplotlib optional).
@@ -10,7 +12,18 @@ simulation (:class:`Simulation`, :func:`run_many`), estimators (:class:`KalmanFi
 from __future__ import annotations
 
 from ._dpcs import __version__, build_info
-from .config import Catenary, Pantograph, Scenario
+from .config import (
+    Catenary,
+    Control,
+    Integrator,
+    Output,
+    Pantograph,
+    Passage,
+    Recording,
+    Scenario,
+    catenary_presets,
+    pantograph_presets,
+)
 from .errors import (
     DivergedError,
     DpcsError,
@@ -20,6 +33,7 @@ from .errors import (
     NotPositiveDefiniteError,
     OffTheWireError,
     OutOfRangeError,
+    RecordError,
     SimulationError,
     SolverError,
     TooShortError,
@@ -49,8 +63,16 @@ __all__ = [
     "__version__",
     "build_info",
     "Catenary",
+    "Control",
+    "Integrator",
+    "Output",
     "Pantograph",
+    "Passage",
+    "Recording",
     "Scenario",
+    "catenary_presets",
+    "pantograph_presets",
+    "RecordError",
     "Simulation",
     "SimulationResult",
     "run_many",

@@ -1,27 +1,100 @@
-"""Scenario and parameter classes.
+"""Scenario classes: views of the root package's scenario file schema.
 
-Each class is a thin, immutable view of the JSON of a Rust serde struct (``Scenario``,
-``CatenaryParams``, ``PantographParams``): Rust fills the defaults, rejects unknown fields and
-validates values, so there is one schema, and ``to_json`` output is what the Rust side reads.
-Change a copy with :meth:`replace`; equality compares the JSON content; pickling rebuilds from
-the JSON.
+A :class:`Scenario` is the JSON of the Rust ``dpcs::scenario::Scenario`` — the same document
+``dpcs run FILE.json`` reads (``Scenario.from_file`` also reads the TOML form). Its sections
+have classes of their own: :class:`Catenary` (a preset and overrides), :class:`Pantograph` (a
+preset or explicit parameters, and its offset behind the leader), :class:`Passage`,
+:class:`Integrator`, :class:`Output`, :class:`Recording` and :class:`Control`.
+
+Rust is the one schema: it fills the defaults, rejects unknown keys and wrong types when an
+object is made, and checks the values when the scenario is compiled (:meth:`Scenario.validate`
+or :class:`~dpcs.Simulation`), naming the offending field (``ValueError`` subclasses from
+:mod:`dpcs.errors`). Objects are immutable; change a copy with :meth:`replace`. Equality compares
+the JSON content; pickling rebuilds from the JSON.
 """
 
 from __future__ import annotations
 
 import copy
 import json
-from typing import Any, Dict, Optional, Sequence, TypeVar, Union
+import os
+from typing import Any, Dict, List, Optional, Sequence, TypeVar, Union
 
 from . import _dpcs
+from .errors import InvalidError
 
-__all__ = ["Catenary", "Pantograph", "Scenario"]
+__all__ = [
+    "Catenary",
+    "Control",
+    "Integrator",
+    "Output",
+    "Passage",
+    "Pantograph",
+    "Recording",
+    "Scenario",
+    "catenary_presets",
+    "pantograph_presets",
+]
 
 _T = TypeVar("_T", bound="_JsonConfig")
 
 
+def catenary_presets() -> List[str]:
+    """Names of the catenary presets (``dpcs presets`` describes them)."""
+    return list(_dpcs.preset_names()[0])
+
+
+def pantograph_presets() -> List[str]:
+    """Names of the pantograph presets."""
+    return list(_dpcs.preset_names()[1])
+
+
+def _plain(value: Any) -> Any:
+    """The JSON form of a value that may hold config objects or paths."""
+    if isinstance(value, _JsonConfig):
+        return value.to_dict()
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return value
+
+
+def _normalise(kind: str, data: Dict[str, Any]) -> Dict[str, Any]:
+    return json.loads(_dpcs.normalise(kind, json.dumps(data)))
+
+
+def _locate(kind: str, data: Any) -> Optional[str]:
+    """The path of the value Rust refused (its type errors name no field): each key is tried
+    alone, descending into sections and the pantograph list."""
+    if not isinstance(data, dict):
+        return None
+    for key, value in data.items():
+        try:
+            _normalise(kind, {key: value})
+            continue
+        except InvalidError:
+            pass
+        inner: Optional[str] = None
+        if kind == "scenario" and key == "pantographs" and isinstance(value, list):
+            for i, p in enumerate(value):
+                try:
+                    _normalise("pantograph", p)
+                except InvalidError:
+                    sub = _locate("pantograph", p)
+                    inner = f"[{i}]" + (f".{sub}" if sub else "")
+                    break
+            return key + (inner or "")
+        if kind == "scenario" and key in _SECTION_KINDS:
+            inner = _locate(key, value)
+        return key + (f".{inner}" if inner else "")
+    return None
+
+
 class _JsonConfig:
-    """Common machinery: a validated dict, read-only attribute access, JSON, pickle."""
+    """Common machinery: a normalised dict, read-only attribute access, JSON, pickle."""
 
     _kind: str = ""
     __slots__ = ("_data",)
@@ -30,8 +103,21 @@ class _JsonConfig:
     @classmethod
     def _from_data(cls: type[_T], data: Dict[str, Any]) -> _T:
         obj = object.__new__(cls)
-        normalised = _dpcs.normalise(cls._kind, json.dumps(data))
-        object.__setattr__(obj, "_data", json.loads(normalised))
+        plain = _plain(data)
+        try:
+            normalised = _normalise(cls._kind, plain)
+        except InvalidError as e:
+            if getattr(e, "field", None) != "scenario":
+                raise
+            where = _locate(cls._kind, plain)
+            if where is None:
+                raise
+            prefix = "" if cls._kind == "scenario" else f"{cls._kind}."
+            err = InvalidError(f"{prefix}{where}: {e.reason}")  # type: ignore[attr-defined]
+            err.field = f"{prefix}{where}"
+            err.reason = e.reason  # type: ignore[attr-defined]
+            raise err from None
+        object.__setattr__(obj, "_data", normalised)
         return obj
 
     @classmethod
@@ -53,12 +139,12 @@ class _JsonConfig:
         return copy.deepcopy(self._data)
 
     def replace(self: _T, **changes: Any) -> _T:
-        """A validated copy with top-level fields changed (nested values as dicts or objects)."""
+        """A copy with fields changed (section values as objects or dicts)."""
         data = self.to_dict()
         for key, value in changes.items():
             if key not in data:
                 raise TypeError(f"{type(self).__name__} has no field {key!r}")
-            data[key] = value.to_dict() if isinstance(value, _JsonConfig) else value
+            data[key] = _plain(value)
         return type(self)._from_data(data)
 
     def __getattr__(self, name: str) -> Any:
@@ -84,100 +170,208 @@ class _JsonConfig:
     def __reduce__(self) -> Any:
         return (type(self).from_json, (self.to_json(),))
 
+    def _changed(self, skip: Sequence[str] = ()) -> str:
+        """``key=value`` for every field that differs from the section's default."""
+        default = _normalise(self._kind, {})
+        return ", ".join(
+            f"{k}={v!r}"
+            for k, v in self._data.items()
+            if k not in skip and v != default.get(k)
+        )
 
-class Catenary(_JsonConfig):
-    """Catenary parameters (``dpcs_core::catenary::CatenaryParams``), from a preset.
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._changed()})"
 
-    Presets: ``wuhan_guangzhou`` (default: 20 spans of 50 m, stitched, 350 km/h line),
-    ``en50318_2002`` (the reference model of the standard), ``benchmark_55m``. Keyword arguments
-    change top-level fields, e.g. ``Catenary(n_spans=10)``.
+
+class _Section(_JsonConfig):
+    """A scenario section given by keyword (``None`` keeps a field's default)."""
+
+    __slots__ = ()
+
+    def __init__(self, **fields: Any) -> None:
+        data = {k: v for k, v in fields.items() if v is not None}
+        object.__setattr__(self, "_data", type(self)._from_data(data)._data)
+
+
+class Catenary(_Section):
+    """The ``catenary`` section: a preset and overrides of its most-varied parameters.
+
+    Presets (:func:`catenary_presets`): ``wuhan_guangzhou`` (default: 20 spans of 50 m),
+    ``en50318_2002`` (the standard's reference model), ``benchmark_55m``. Overrides, ``None``
+    keeping the preset's value: ``n_spans``, ``element_length_m``, ``contact_tension_n``,
+    ``messenger_tension_n``, ``presag_m``, ``rayleigh_alpha`` [1/s], ``rayleigh_beta`` [s].
+    :meth:`params` gives the full parameter set.
     """
 
     _kind = "catenary"
     __slots__ = ()
 
-    def __init__(self, preset: str = "wuhan_guangzhou", **changes: Any) -> None:
-        base = type(self).from_json(_dpcs.catenary_preset(preset))
-        object.__setattr__(self, "_data", base.replace(**changes)._data if changes else base._data)
-
-    @classmethod
-    def wuhan_guangzhou(cls, **changes: Any) -> "Catenary":
-        """The Wuhan–Guangzhou preset."""
-        return cls("wuhan_guangzhou", **changes)
-
-    @classmethod
-    def en50318_2002(cls, **changes: Any) -> "Catenary":
-        """The EN 50318:2002 reference catenary."""
-        return cls("en50318_2002", **changes)
-
-    @classmethod
-    def benchmark_55m(cls, **changes: Any) -> "Catenary":
-        """The 55 m-span benchmark catenary."""
-        return cls("benchmark_55m", **changes)
-
-    def __repr__(self) -> str:
-        d = self._data
-        return (
-            f"Catenary({d['name']!r}, n_spans={d['n_spans']}, span_length={d['span_length']}, "
-            f"element_length={d['mesh']['element_length']})"
+    def __init__(
+        self,
+        preset: str = "wuhan_guangzhou",
+        *,
+        n_spans: Optional[int] = None,
+        element_length_m: Optional[float] = None,
+        contact_tension_n: Optional[float] = None,
+        messenger_tension_n: Optional[float] = None,
+        presag_m: Optional[float] = None,
+        rayleigh_alpha: Optional[float] = None,
+        rayleigh_beta: Optional[float] = None,
+    ) -> None:
+        super().__init__(
+            preset=preset,
+            n_spans=n_spans,
+            element_length_m=element_length_m,
+            contact_tension_n=contact_tension_n,
+            messenger_tension_n=messenger_tension_n,
+            presag_m=presag_m,
+            rayleigh_alpha=rayleigh_alpha,
+            rayleigh_beta=rayleigh_beta,
         )
 
+    @classmethod
+    def wuhan_guangzhou(cls, **overrides: Any) -> "Catenary":
+        """The Wuhan–Guangzhou preset."""
+        return cls("wuhan_guangzhou", **overrides)
 
-class Pantograph(_JsonConfig):
-    """Pantograph parameters (``dpcs_core::pantograph::PantographParams``), from a preset.
+    @classmethod
+    def en50318_2002(cls, **overrides: Any) -> "Catenary":
+        """The EN 50318:2002 reference catenary."""
+        return cls("en50318_2002", **overrides)
 
-    Presets: ``sss400plus`` (default), ``dsa380``, ``en50318``.
-    """
+    @classmethod
+    def benchmark_55m(cls, **overrides: Any) -> "Catenary":
+        """The 55 m-span benchmark catenary."""
+        return cls("benchmark_55m", **overrides)
+
+    def params(self) -> Dict[str, Any]:
+        """The full catenary parameters (``CatenaryParams``): the preset with the overrides."""
+        return json.loads(_dpcs.catenary_params(self.to_json()))
+
+    def __repr__(self) -> str:
+        rest = self._changed(skip=("preset",))
+        return f"Catenary({self._data['preset']!r}{', ' + rest if rest else ''})"
+
+
+class Pantograph(_Section):
+    """One entry of ``pantographs``: a preset (:func:`pantograph_presets`: ``sss400plus``
+    (default), ``dsa380``, ``en50318``) or explicit ``params`` (a ``PantographParams`` dict, as
+    :meth:`params` returns), its distance ``offset_m`` behind the leading pantograph [m] and an
+    optional ``static_lift_n`` override [N]."""
 
     _kind = "pantograph"
     __slots__ = ()
 
-    def __init__(self, preset: str = "sss400plus", **changes: Any) -> None:
-        base = type(self).from_json(_dpcs.pantograph_preset(preset))
-        object.__setattr__(self, "_data", base.replace(**changes)._data if changes else base._data)
-
-    @classmethod
-    def sss400plus(cls, **changes: Any) -> "Pantograph":
-        """The SSS400+ preset."""
-        return cls("sss400plus", **changes)
-
-    @classmethod
-    def dsa380(cls, **changes: Any) -> "Pantograph":
-        """The DSA380 preset."""
-        return cls("dsa380", **changes)
-
-    @classmethod
-    def en50318(cls, **changes: Any) -> "Pantograph":
-        """The EN 50318 reference pantograph."""
-        return cls("en50318", **changes)
-
-    def __repr__(self) -> str:
-        d = self._data
-        return (
-            f"Pantograph({d['name']!r}, stages={len(d['stages'])}, "
-            f"static_lift={d['static_lift']})"
+    def __init__(
+        self,
+        preset: str = "sss400plus",
+        *,
+        offset_m: Optional[float] = None,
+        static_lift_n: Optional[float] = None,
+        params: Optional[Dict[str, Any]] = None,
+    ) -> None:
+        super().__init__(
+            preset=preset,
+            offset_m=offset_m,
+            static_lift_n=static_lift_n,
+            params=params,
         )
 
+    @classmethod
+    def sss400plus(cls, **fields: Any) -> "Pantograph":
+        """The SSS400+ preset."""
+        return cls("sss400plus", **fields)
 
-def _as_data(value: Union[str, _JsonConfig, Dict[str, Any]], cls: type[_JsonConfig]) -> Any:
-    if isinstance(value, str):
-        return cls(value).to_dict()  # type: ignore[call-arg]
-    if isinstance(value, _JsonConfig):
-        return value.to_dict()
-    return copy.deepcopy(value)
+    @classmethod
+    def dsa380(cls, **fields: Any) -> "Pantograph":
+        """The DSA380 preset."""
+        return cls("dsa380", **fields)
+
+    @classmethod
+    def en50318(cls, **fields: Any) -> "Pantograph":
+        """The EN 50318 reference pantograph."""
+        return cls("en50318", **fields)
+
+    def params(self) -> Dict[str, Any]:
+        """The full, validated lumped parameters (``PantographParams``: ``name``, ``stages``
+        head first, ``static_lift``, ``aero``, …)."""
+        return json.loads(_dpcs.pantograph_params(self.to_json()))
+
+    def __repr__(self) -> str:
+        rest = self._changed(skip=("preset",))
+        return f"Pantograph({self._data['preset']!r}{', ' + rest if rest else ''})"
+
+
+class Passage(_Section):
+    """The ``passage`` section: ``analysed_spans`` (default 8, the middle spans each
+    pantograph's statistics are taken over), ``start_margin_m`` (default half a span),
+    ``end_margin_m`` (default 5), ``duration_s`` (default: until the rearmost pantograph is past
+    the section)."""
+
+    _kind = "passage"
+    __slots__ = ()
+
+
+class Integrator(_Section):
+    """The ``integrator`` section: ``dt_s`` (1e-3), ``scheme`` (``"hht"`` or ``"newmark"``),
+    ``hht_alpha`` (−0.05), ``contact_stiffness_n_m`` (50 000), ``solver`` (``"low_rank"`` or
+    ``"refactor"``), ``initial`` (``"static_equilibrium"`` or ``"undeformed"``),
+    ``divergence_limit_m`` (5), ``max_active_set_iterations`` (20)."""
+
+    _kind = "integrator"
+    __slots__ = ()
+
+
+class Output(_Section):
+    """The ``output`` section (in-memory record): ``decimation`` of the pantograph signals and
+    ``field_decimation`` of the support uplift (default 1 each)."""
+
+    _kind = "output"
+    __slots__ = ()
+
+
+class Recording(_Section):
+    """The ``recording`` section (MCAP run log): ``mcap`` (output path; default none) and
+    ``decimation`` (write every n-th step; default 1). ``Simulation.run(mcap=...)`` overrides
+    the path."""
+
+    _kind = "recording"
+    __slots__ = ()
+
+
+class Control(_Section):
+    """The ``control`` section: the active pantograph's controller design (``controller``
+    ``"I"``/``"II"``/``"III"``, ``delay_s``, ``delay_min_s``, ``u_max_n``, weights ``q_force``,
+    ``q_integral``, ``q_input``, ``rho``, ``com_spans``, ``com_margin``, ``uncertainty``) — the
+    keys of the ``[control]`` table of a scenario file. Default: controller III for 0–30 ms."""
+
+    _kind = "control"
+    __slots__ = ()
+
+
+_SECTION_KINDS = ("catenary", "passage", "integrator", "output", "recording", "control")
+_SECTION_CLASSES: Dict[str, type[_JsonConfig]] = {
+    "catenary": Catenary,
+    "passage": Passage,
+    "integrator": Integrator,
+    "output": Output,
+    "recording": Recording,
+    "control": Control,
+}
+
+_Sec = Union[_JsonConfig, Dict[str, Any], None]
 
 
 class Scenario(_JsonConfig):
-    """One train passage (the Rust ``Scenario`` of ``dpcs._dpcs``).
+    """One run: the train (speed and pantographs) on a catenary, and the numerical settings.
 
-    Every argument is keyword-only; ``None`` keeps the Rust default, which is the
-    ``double_pantograph`` example's set-up: ``catenary="wuhan_guangzhou"``,
-    ``pantograph="sss400plus"``, ``offsets=(0.0, 150.0)`` [m behind the leader],
-    ``analysed_spans=8`` (the middle spans; each pantograph's own passage over them is
-    analysed), ``speed_kmh=360.0``, ``dt=1e-3`` [s], ``integrator={"Hht": {"alpha": -0.05}}``
-    (or ``"Newmark"``), ``contact_stiffness=50000.0`` [N/m], ``solver="LowRank"`` (or
-    ``"Refactor"``), ``output={"decimation": 1, "field_decimation": 1, "supports": True,
-    "droppers": False}``.
+    Every argument is keyword-only and ``None`` keeps the default, which is the
+    ``double_pantograph`` example's set-up: ``speed_kmh=360``, ``catenary="wuhan_guangzhou"``
+    (a preset name, :class:`Catenary` or dict), ``pantographs`` two SSS400+ 150 m apart (a
+    list of preset names, :class:`Pantograph` or dicts; a bare name leads at offset 0 — give
+    the trailing ones as ``Pantograph(name, offset_m=...)``), and default :class:`Passage`,
+    :class:`Integrator`, :class:`Output`, :class:`Recording`; ``control=None`` is the passive
+    train, ``control=Control(...)`` (or ``True`` for the default controller) the active one.
     """
 
     _kind = "scenario"
@@ -186,34 +380,34 @@ class Scenario(_JsonConfig):
     def __init__(
         self,
         *,
-        catenary: Union[str, Catenary, Dict[str, Any], None] = None,
-        pantograph: Union[str, Pantograph, Dict[str, Any], None] = None,
-        offsets: Optional[Sequence[float]] = None,
-        analysed_spans: Optional[int] = None,
         speed_kmh: Optional[float] = None,
-        dt: Optional[float] = None,
-        integrator: Union[str, Dict[str, Any], None] = None,
-        contact_stiffness: Optional[float] = None,
-        solver: Optional[str] = None,
-        output: Optional[Dict[str, Any]] = None,
+        catenary: Union[str, Catenary, Dict[str, Any], None] = None,
+        pantographs: Optional[Sequence[Union[str, Pantograph, Dict[str, Any]]]] = None,
+        passage: _Sec = None,
+        integrator: _Sec = None,
+        output: _Sec = None,
+        recording: _Sec = None,
+        control: Union[_JsonConfig, Dict[str, Any], bool, None] = None,
     ) -> None:
         data: Dict[str, Any] = {}
+        if speed_kmh is not None:
+            data["speed_kmh"] = speed_kmh
         if catenary is not None:
-            data["catenary"] = _as_data(catenary, Catenary)
-        if pantograph is not None:
-            data["pantograph"] = _as_data(pantograph, Pantograph)
+            data["catenary"] = Catenary(catenary) if isinstance(catenary, str) else catenary
+        if pantographs is not None:
+            data["pantographs"] = [Pantograph(p) if isinstance(p, str) else p for p in pantographs]
         for key, value in (
-            ("offsets", None if offsets is None else [float(o) for o in offsets]),
-            ("analysed_spans", analysed_spans),
-            ("speed_kmh", speed_kmh),
-            ("dt", dt),
+            ("passage", passage),
             ("integrator", integrator),
-            ("contact_stiffness", contact_stiffness),
-            ("solver", solver),
             ("output", output),
+            ("recording", recording),
         ):
             if value is not None:
                 data[key] = value
+        if control is True:
+            data["control"] = Control()
+        elif control is not None and control is not False:
+            data["control"] = control
         object.__setattr__(self, "_data", type(self)._from_data(data)._data)
 
     @classmethod
@@ -221,22 +415,90 @@ class Scenario(_JsonConfig):
         """The default scenario (as ``Scenario()``)."""
         return cls()
 
+    @classmethod
+    def single(cls, pantograph: Union[str, Pantograph] = "sss400plus", **kw: Any) -> "Scenario":
+        """One pantograph (the leader only); other keywords as for :class:`Scenario`."""
+        return cls(pantographs=[pantograph], **kw)
+
+    @classmethod
+    def double(
+        cls, spacing_m: float = 150.0, pantograph: str = "sss400plus", **kw: Any
+    ) -> "Scenario":
+        """Two identical pantographs ``spacing_m`` apart (the seed paper's 150 m by default)."""
+        return cls(
+            pantographs=[Pantograph(pantograph), Pantograph(pantograph, offset_m=spacing_m)], **kw
+        )
+
+    @classmethod
+    def from_file(cls, path: Union[str, "os.PathLike[str]"]) -> "Scenario":
+        """Reads a scenario file (``.toml`` or ``.json``, as ``dpcs run`` does)."""
+        return cls.from_json(_dpcs.read_scenario_file(os.fspath(path)))
+
+    def controlled(self, control: Union[Control, Dict[str, Any], None] = None) -> "Scenario":
+        """This scenario with the active pantographs of ``control`` (default :class:`Control`)."""
+        return self.replace(control=Control() if control is None else control)
+
+    def passive(self) -> "Scenario":
+        """This scenario without control."""
+        return self.replace(control=None)
+
+    def validate(self) -> "Scenario":
+        """Checks every value by compiling the scenario (shape-finds the catenary; about 0.1 s
+        for the default); raises the error naming the field, else returns ``self``."""
+        _dpcs.validate(self.to_json())
+        return self
+
     @property
     def catenary(self) -> Catenary:  # type: ignore[override]
-        """The catenary parameters."""
+        """The catenary section."""
         return Catenary.from_dict(self._data["catenary"])
 
     @property
-    def pantograph(self) -> Pantograph:  # type: ignore[override]
-        """The pantograph parameters (every pantograph of the train)."""
-        return Pantograph.from_dict(self._data["pantograph"])
+    def pantographs(self) -> List[Pantograph]:  # type: ignore[override]
+        """The pantographs, leading first."""
+        return [Pantograph.from_dict(p) for p in self._data["pantographs"]]
+
+    @property
+    def passage(self) -> Passage:  # type: ignore[override]
+        """The passage section."""
+        return Passage.from_dict(self._data["passage"])
+
+    @property
+    def integrator(self) -> Integrator:  # type: ignore[override]
+        """The integrator section."""
+        return Integrator.from_dict(self._data["integrator"])
+
+    @property
+    def output(self) -> Output:  # type: ignore[override]
+        """The output section."""
+        return Output.from_dict(self._data["output"])
+
+    @property
+    def recording(self) -> Recording:  # type: ignore[override]
+        """The recording section."""
+        return Recording.from_dict(self._data["recording"])
+
+    @property
+    def control(self) -> Optional[Control]:  # type: ignore[override]
+        """The control section, or ``None`` for passive pantographs."""
+        c = self._data.get("control")
+        return None if c is None else Control.from_dict(c)
+
+    @property
+    def is_controlled(self) -> bool:
+        """Whether the scenario has a control section."""
+        return self._data.get("control") is not None
 
     def __repr__(self) -> str:
-        d = self._data
-        return (
-            f"Scenario(catenary={self.catenary!r}, pantograph={self.pantograph!r}, "
-            f"offsets={d['offsets']}, analysed_spans={d['analysed_spans']}, "
-            f"speed_kmh={d['speed_kmh']}, dt={d['dt']}, integrator={d['integrator']!r}, "
-            f"contact_stiffness={d['contact_stiffness']}, solver={d['solver']!r}, "
-            f"output={d['output']!r})"
-        )
+        parts = [
+            f"speed_kmh={self._data['speed_kmh']!r}",
+            f"catenary={self.catenary!r}",
+            f"pantographs={self.pantographs!r}",
+        ]
+        for key in _SECTION_KINDS[1:]:
+            value = getattr(self, key)
+            if value is None:
+                continue
+            if key == "control" or value != _SECTION_CLASSES[key]():
+                parts.append(f"{key}={value!r}")
+        return f"Scenario({', '.join(parts)})"

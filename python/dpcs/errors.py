@@ -20,6 +20,8 @@ __all__ = [
     "OffTheWireError",
     "NotPositiveDefiniteError",
     "SolverError",
+    "RecordError",
+    "ControlError",
 ]
 
 
@@ -92,3 +94,12 @@ class NotPositiveDefiniteError(SimulationError):
 
 class SolverError(DpcsError):
     """The SDP solver refused the problem data (before iterating)."""
+
+
+class RecordError(DpcsError, OSError):
+    """A scenario file or MCAP run log could not be read or written (file system, writer)."""
+
+
+class ControlError(DpcsError):
+    """The controller design found no certified gain, or the closed loop failed during a run
+    (its estimator); not an input fault."""

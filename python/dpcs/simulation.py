@@ -22,8 +22,10 @@ metrics rather than whole records, which are large (samples × pantographs × st
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional, Sequence, Tuple
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -46,6 +48,12 @@ class SimulationResult:
     ``support_x`` (supports,); ``uplift`` (supports, m) contact-wire uplift at each support [m];
     ``dropper_force`` (droppers, m) if recorded. ``metrics`` holds the EN 50318 metrics of each
     pantograph over its own passage of the analysed section (empty for an unfinished run).
+    ``mcap`` is the finished MCAP run log of the ``run`` that returned this result, if one was
+    written. For a controlled scenario ``control_force`` is the force each actuator applied
+    (after saturation and delay) and ``control`` the closed loop's report (the ``control``
+    object of ``dpcs run --json``: per pantograph ``design`` (gain, γ), ``u_max_abs_n``,
+    ``saturated_commands``, ``commands``, ``estimation_rmse``; ``loop_wall_s``; ``warnings``);
+    ``control`` is ``None`` for passive pantographs.
     """
 
     time: Array
@@ -64,6 +72,8 @@ class SimulationResult:
     section: Tuple[float, float]
     windows: List[Tuple[float, float]]
     metrics: List[En50318Metrics] = field(default_factory=list)
+    mcap: Optional[Path] = None
+    control: Optional[Dict[str, Any]] = None
 
     @property
     def n_pantographs(self) -> int:
@@ -83,8 +93,11 @@ class SimulationResult:
         return slice(a, max(a, b))
 
 
-def _result(sim: "_dpcs.Simulation", finished: bool) -> SimulationResult:
+def _result(
+    sim: "_dpcs.Simulation", finished: bool, mcap: Optional[Path] = None
+) -> SimulationResult:
     a = sim.arrays()
+    report = sim.control_json()
     section, windows = sim.passage()
     metrics = (
         [En50318Metrics(**m) for m in json.loads(sim.metrics_json())] if finished else []
@@ -106,6 +119,8 @@ def _result(sim: "_dpcs.Simulation", finished: bool) -> SimulationResult:
         section=tuple(section),  # type: ignore[arg-type]
         windows=[tuple(w) for w in windows],  # type: ignore[misc]
         metrics=metrics,
+        mcap=mcap,
+        control=None if report is None else json.loads(report),
     )
 
 
@@ -123,15 +138,28 @@ class Simulation:
         obj._sim = sim
         return obj
 
-    def run(self, progress: Optional[Callable[[int, int], object]] = None) -> SimulationResult:
+    def run(
+        self,
+        progress: Optional[Callable[[int, int], object]] = None,
+        *,
+        mcap: Union[str, "os.PathLike[str]", None] = None,
+    ) -> SimulationResult:
         """Runs to the end of the passage; ``progress(done_steps, total_steps)`` is called about
-        every 200 steps. Returns the whole record with the metrics."""
-        self._sim.run(progress)
-        return self.result()
+        every 200 steps. Returns the whole record with the metrics.
+
+        ``mcap="run.mcap"`` writes the MCAP run log of the root package (``dpcs run --mcap``:
+        per pantograph ``/lp/contact_force``, ``/lp/state``, …, ``/catenary/uplift``, then
+        ``/run/metrics``; every ``recording.decimation``-th step) from the current step to the
+        end; without it the scenario's ``recording.mcap`` is used, if set. If the run stops
+        early (an error, Ctrl-C, a raising ``progress``) the file is left complete and readable
+        as ``run.partial.mcap``, and the exception's ``mcap`` attribute names it."""
+        path = self._sim.run(progress, None if mcap is None else os.fspath(mcap))
+        return _result(self._sim, self.done, None if path is None else Path(path))
 
     def step(self, n: int = 1, actuator_forces: Optional[Sequence[float]] = None) -> float:
-        """Takes ``n`` steps (passive, or with ``actuator_forces`` [N], one per pantograph, held
-        over the ``n`` steps); returns the time [s]."""
+        """Takes ``n`` steps with the scenario's actuation (closed loop or passive) or with
+        ``actuator_forces`` [N], one per pantograph, held over the ``n`` steps (the closed loop
+        does not see those); returns the time [s]. Steps taken here are not logged to MCAP."""
         forces = None if actuator_forces is None else [float(f) for f in actuator_forces]
         return self._sim.step(int(n), forces)
 
@@ -143,6 +171,16 @@ class Simulation:
     def done(self) -> bool:
         """Whether the passage is complete."""
         return self._sim.step_index >= self._sim.n_steps
+
+    @property
+    def is_controlled(self) -> bool:
+        """Whether the scenario runs in closed loop (it has a ``control`` section)."""
+        return self._sim.is_controlled
+
+    @property
+    def u_max_n(self) -> Optional[float]:
+        """The actuator force bound [N] of a controlled scenario (``None`` if passive)."""
+        return self._sim.u_max_n
 
     @property
     def time(self) -> float:
@@ -185,6 +223,7 @@ def run_many(
     scenarios: Sequence[Scenario], *, threads: Optional[int] = None
 ) -> List[SimulationResult]:
     """Runs every scenario to the end on Rust threads (default: one per core) with the GIL
-    released; results in input order. Ctrl-C cancels the whole batch."""
+    released; results in input order. Ctrl-C cancels the whole batch. A scenario whose
+    ``recording.mcap`` is set writes its run log there."""
     sims = _dpcs.run_many([s.to_json() for s in scenarios], threads)
     return [_result(s, True) for s in sims]

@@ -7,12 +7,16 @@ import pytest
 import dpcs
 
 
-def short_scenario(**changes: object) -> dpcs.Scenario:
+def short_scenario(analysed_spans: int = 4, **changes: object) -> dpcs.Scenario:
     """The default set-up on a 12-span catenary, the middle 4 analysed, at 360 km/h (3.8 s
     simulated)."""
-    base = dict(catenary=dpcs.Catenary(n_spans=12), analysed_spans=4, speed_kmh=360.0)
+    base: dict = dict(
+        catenary=dpcs.Catenary(n_spans=12),
+        passage=dpcs.Passage(analysed_spans=analysed_spans),
+        speed_kmh=360.0,
+    )
     base.update(changes)
-    return dpcs.Scenario(**base)  # type: ignore[arg-type]
+    return dpcs.Scenario(**base)
 
 
 @pytest.fixture(scope="session")

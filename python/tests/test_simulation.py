@@ -24,7 +24,7 @@ def test_result_shapes_and_dtypes(short_sim: dpcs.Simulation, short_result: dpcs
     r = short_result
     n = sim_steps = short_sim.n_steps
     assert r.steps == sim_steps and r.time.shape == (n + 1,)
-    stages = len(dpcs.Pantograph().stages)
+    stages = len(dpcs.Pantograph().params()["stages"])
     for name, shape in [
         ("x", (2, n + 1)),
         ("contact_force", (2, n + 1)),
@@ -143,7 +143,7 @@ def test_run_many_equals_single_runs(short_result: dpcs.SimulationResult) -> Non
 
 
 def test_run_many_reports_errors() -> None:
-    with pytest.raises(dpcs.OutOfRangeError, match="analysed_spans"):
+    with pytest.raises(dpcs.OutOfRangeError, match="passage.analysed_spans"):
         dpcs.run_many([short_scenario(), short_scenario(analysed_spans=50)])
     with pytest.raises(dpcs.InvalidError, match="section"):
         dpcs.run_many([short_scenario(analysed_spans=12)])

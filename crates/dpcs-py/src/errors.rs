@@ -1,12 +1,18 @@
 //! Rust errors → the `dpcs.errors` exception classes (same message, the variant's fields as
 //! attributes). Input faults map to classes that also subclass `ValueError`.
+use dpcs::closed_loop::LoopError;
 use dpcs::core::error::ConfigError;
 use dpcs::core::estimation::EstimationError;
 use dpcs::core::metrics::MetricsError;
+use dpcs::core::record::RecordError;
 use dpcs::core::StepError;
+use dpcs::design::DesignError;
+use dpcs::run::RunError;
+use dpcs::scenario::ScenarioError;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::BoundObject;
+use std::path::PathBuf;
 
 /// Raises the `dpcs.errors` class `class` with `message` and `attrs` set on the instance.
 pub(crate) fn raise(
@@ -103,6 +109,71 @@ pub(crate) fn config_err(py: Python<'_>, e: ConfigError) -> PyErr {
     )
 }
 
+/// Maps a [`ScenarioError`] to its Python exception: a document that is not a scenario is an
+/// `InvalidError` whose `field` is the offending key (or `scenario`), with `line` and `column`.
+pub(crate) fn scenario_err(py: Python<'_>, e: ScenarioError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        ScenarioError::Config(c) => config_err(py, c),
+        ScenarioError::Parse {
+            line,
+            column,
+            key,
+            message,
+            ..
+        } => {
+            let attrs = [
+                attr(py, "field", key.unwrap_or_else(|| "scenario".into())),
+                attr(py, "reason", message),
+                attr(py, "line", line),
+                attr(py, "column", column),
+            ];
+            raise(
+                py,
+                "InvalidError",
+                msg,
+                &attrs.into_iter().flatten().collect::<Vec<_>>(),
+            )
+        }
+        ScenarioError::Format(_) => {
+            let attrs = [attr(py, "field", "path"), attr(py, "reason", msg.clone())];
+            raise(
+                py,
+                "InvalidError",
+                msg,
+                &attrs.into_iter().flatten().collect::<Vec<_>>(),
+            )
+        }
+        ScenarioError::Io { path, .. } => {
+            let attrs = [attr(py, "path", path)];
+            raise(
+                py,
+                "RecordError",
+                msg,
+                &attrs.into_iter().flatten().collect::<Vec<_>>(),
+            )
+        }
+    }
+}
+
+/// Maps a [`RecordError`] (the MCAP run log could not be written) to `dpcs.RecordError`.
+pub(crate) fn record_err(py: Python<'_>, e: RecordError) -> PyErr {
+    raise(py, "RecordError", e.to_string(), &[])
+}
+
+/// `err` naming the partial run log as `dpcs run` does (message suffix; `mcap` attribute).
+fn with_partial_log(py: Python<'_>, err: PyErr, log: Option<PathBuf>) -> PyErr {
+    if let Some(path) = log {
+        let v = err.value(py);
+        let text = format!("{} (partial run log: {})", v, path.display());
+        if let Ok(args) = (text,).into_pyobject(py) {
+            let _ = v.setattr("args", args);
+        }
+        let _ = v.setattr("mcap", path);
+    }
+    err
+}
+
 /// Serialises a result struct for the Python side (see the module doc).
 pub(crate) fn to_json(py: Python<'_>, value: &impl serde::Serialize) -> PyResult<String> {
     serde_json::to_string(value).map_err(|e| raise(py, "DpcsError", e.to_string(), &[]))
@@ -193,8 +264,24 @@ pub(crate) fn estimation_err(py: Python<'_>, e: EstimationError) -> PyErr {
 pub(crate) enum Failure {
     /// Bad settings.
     Config(ConfigError),
-    /// A run that stopped.
-    Step(StepError),
+    /// A run that stopped; `log` is the partial run log, if one was being written.
+    Step {
+        /// What stopped it, when and where.
+        source: StepError,
+        /// The readable `*.partial.mcap`.
+        log: Option<PathBuf>,
+    },
+    /// The MCAP run log could not be written.
+    Record(RecordError),
+    /// The controller design of the `control` section failed.
+    Design(DesignError),
+    /// The closed loop could not be built or failed during the run; `log` as for `Step`.
+    Loop {
+        /// What failed.
+        source: LoopError,
+        /// The readable `*.partial.mcap`.
+        log: Option<PathBuf>,
+    },
     /// Metrics on the recorded signals.
     Metrics(MetricsError),
     /// Cancelled by Ctrl-C (the caller raises the pending `KeyboardInterrupt`).
@@ -209,7 +296,29 @@ impl From<ConfigError> for Failure {
 
 impl From<StepError> for Failure {
     fn from(e: StepError) -> Self {
-        Failure::Step(e)
+        Failure::Step {
+            source: e,
+            log: None,
+        }
+    }
+}
+
+impl From<RunError> for Failure {
+    fn from(e: RunError) -> Self {
+        match e {
+            RunError::Config(c) => Failure::Config(c),
+            RunError::Step { source, log } => Failure::Step { source, log },
+            RunError::Record(r) => Failure::Record(r),
+            RunError::Metrics(m) => Failure::Metrics(m),
+            RunError::Design(d) => Failure::Design(d),
+            RunError::Loop { source, log } => Failure::Loop { source, log },
+        }
+    }
+}
+
+impl From<RecordError> for Failure {
+    fn from(e: RecordError) -> Self {
+        Failure::Record(e)
     }
 }
 
@@ -224,7 +333,32 @@ impl Failure {
     pub(crate) fn into_py(self, py: Python<'_>) -> PyErr {
         match self {
             Failure::Config(e) => config_err(py, e),
-            Failure::Step(e) => step_err(py, e),
+            Failure::Step { source, log } => with_partial_log(py, step_err(py, source), log),
+            Failure::Record(e) => record_err(py, e),
+            Failure::Design(DesignError::Config(c)) => config_err(py, c),
+            Failure::Design(e) => raise(py, "ControlError", format!("control design: {e}"), &[]),
+            Failure::Loop {
+                source: LoopError::Config(c),
+                ..
+            } => config_err(py, c),
+            Failure::Loop { source, log } => {
+                let class = match source {
+                    // The actuator delay of the scenario lies outside the design: its input.
+                    LoopError::DelayOutsideDesign { .. } => "InvalidError",
+                    _ => "ControlError",
+                };
+                let msg = format!("closed loop: {source}");
+                let attrs = [
+                    attr(py, "field", "control.delay"),
+                    attr(py, "reason", msg.clone()),
+                ];
+                let attrs: Vec<_> = if class == "InvalidError" {
+                    attrs.into_iter().flatten().collect()
+                } else {
+                    Vec::new()
+                };
+                with_partial_log(py, raise(py, class, msg, &attrs), log)
+            }
             Failure::Metrics(e) => metrics_err(py, e),
             Failure::Interrupted => py
                 .check_signals()

@@ -1,103 +1,130 @@
-//! The run description the Python `Scenario` class wraps: a serde struct (its JSON is the Python
-//! object's state, so Rust is the one schema), and what it compiles to.
-//!
-//! The defaults are the `double_pantograph` example's set-up: Wuhan–Guangzhou catenary, two
-//! SSS400+ pantographs 150 m apart, statistics over the middle 8 spans, the simulator defaults.
-use dpcs::core::catenary::CatenaryParams;
-use dpcs::core::error::ConfigError;
-use dpcs::core::pantograph::PantographParams;
-use dpcs::core::passage::{train_on_catenary, PassagePlan};
-use dpcs::core::{ActiveSetSolver, Integrator, OutputPlan, SimConfig};
-use serde::{Deserialize, Serialize};
+//! Bindings of the root package's scenario ([`dpcs::scenario::Scenario`], the schema of
+//! `dpcs run` files): the Python `Scenario` and its section classes hold the JSON of that struct
+//! or of one of its sections, so Rust is the one schema, fills the defaults and rejects unknown
+//! keys and wrong types.
+use dpcs::scenario::{catenary_preset as catenary_named, pantograph_preset as pantograph_named};
+use dpcs::scenario::{Scenario, ScenarioError, CATENARY_PRESETS, PANTOGRAPH_PRESETS};
+use pyo3::prelude::*;
+use serde_json::Value;
 
-/// One train passage: catenary, pantographs, speed and numerical settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Scenario {
-    /// Catenary parameters (a preset, possibly modified).
-    pub catenary: CatenaryParams,
-    /// Parameters of every pantograph on the train.
-    pub pantograph: PantographParams,
-    /// Distance of each pantograph behind the leading one [m]; `offsets[0] = 0`.
-    pub offsets: Vec<f64>,
-    /// Spans in the middle of the model over which the statistics are taken.
-    pub analysed_spans: usize,
-    /// Train speed [km/h].
-    pub speed_kmh: f64,
-    /// Time step [s].
-    pub dt: f64,
-    /// Time integrator.
-    pub integrator: Integrator,
-    /// Penalty contact stiffness [N/m].
-    pub contact_stiffness: f64,
-    /// Active-set handling of contacts and slack droppers.
-    pub solver: ActiveSetSolver,
-    /// What is recorded.
-    pub output: OutputPlan,
+use crate::errors::{config_err, scenario_err, to_json};
+
+/// Parses scenario JSON (schema only: values are checked when it is built).
+pub(crate) fn parse(json: &str) -> Result<Scenario, ScenarioError> {
+    Scenario::from_json_str(json)
 }
 
-impl Default for Scenario {
-    fn default() -> Self {
-        // The simulator defaults of `SimConfig::new` (a test checks they agree).
-        Self {
-            catenary: CatenaryParams::wuhan_guangzhou(),
-            pantograph: PantographParams::sss400plus(),
-            offsets: vec![0.0, 150.0],
-            analysed_spans: 8,
-            speed_kmh: 360.0,
-            dt: 1.0e-3,
-            integrator: Integrator::Hht { alpha: -0.05 },
-            contact_stiffness: 50_000.0,
-            solver: ActiveSetSolver::LowRank,
-            output: OutputPlan::default(),
-        }
-    }
+/// The scenario key a section class stands for, and whether it is one element of a list.
+fn section_key(kind: &str) -> Option<(&'static str, bool)> {
+    Some(match kind {
+        "catenary" => ("catenary", false),
+        "pantograph" => ("pantographs", true),
+        "passage" => ("passage", false),
+        "integrator" => ("integrator", false),
+        "output" => ("output", false),
+        "recording" => ("recording", false),
+        "control" => ("control", false),
+        _ => return None,
+    })
 }
 
-impl Scenario {
-    /// Parses and validates scenario JSON (missing fields take their defaults; unknown fields
-    /// are an error naming them).
-    pub fn from_json(json: &str) -> Result<Self, ConfigError> {
-        let s: Scenario = serde_json::from_str(json)
-            .map_err(|e| ConfigError::invalid("scenario", e.to_string()))?;
-        s.validate()?;
-        Ok(s)
-    }
+/// A scenario holding only the section `kind` given as JSON (defaults elsewhere).
+fn scenario_with_section(
+    py: Python<'_>,
+    kind: &str,
+    json: &str,
+) -> PyResult<(Scenario, &'static str, bool)> {
+    let (key, listed) = section_key(kind).ok_or_else(|| {
+        config_err(
+            py,
+            dpcs::core::ConfigError::invalid("kind", format!("unknown scenario section {kind:?}")),
+        )
+    })?;
+    let inner = if listed {
+        format!("[{json}]")
+    } else {
+        json.to_string()
+    };
+    let doc = format!("{{\"{key}\":\n{inner}}}");
+    let s = parse(&doc).map_err(|e| scenario_err(py, e))?;
+    Ok((s, key, listed))
+}
 
-    /// Checks what can be checked without building the catenary.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.catenary.validate()?;
-        self.pantograph.validate("pantograph")?;
-        dpcs::core::error::require_positive("speed_kmh", self.speed_kmh)?;
-        dpcs::core::error::require_positive("dt", self.dt)?;
-        if self.offsets.first() != Some(&0.0) {
-            return Err(ConfigError::invalid(
-                "offsets",
-                "must start with 0 (the leading pantograph)",
-            ));
-        }
-        Ok(())
+/// Parses the JSON of a scenario (`kind = "scenario"`) or of one section (`catenary`,
+/// `pantograph` (one element of `pantographs`), `passage`, `integrator`, `output`, `recording`,
+/// `control`) through the root type and re-serialises it with every default filled in.
+#[pyfunction]
+pub(crate) fn normalise(py: Python<'_>, kind: &str, json: &str) -> PyResult<String> {
+    if kind == "scenario" {
+        return Ok(parse(json).map_err(|e| scenario_err(py, e))?.to_json());
     }
+    let (s, key, listed) = scenario_with_section(py, kind, json)?;
+    let mut all: Value = serde_json::from_str(&s.to_json())
+        .map_err(|e| crate::errors::raise(py, "DpcsError", e.to_string(), &[]))?;
+    let mut part = all[key].take();
+    if listed {
+        part = part[0].take();
+    }
+    Ok(part.to_string())
+}
 
-    /// Builds the catenary and plans the passage: the simulator settings and the analysed
-    /// windows (the same path as the `double_pantograph` example).
-    pub fn compile(&self) -> Result<(SimConfig, PassagePlan), ConfigError> {
-        self.validate()?;
-        let catenary = self.catenary.build()?;
-        let (mut cfg, plan) = train_on_catenary(
-            &catenary,
-            &self.pantograph,
-            &self.offsets,
-            self.analysed_spans,
-            self.speed_kmh,
-        )?;
-        cfg.dt = self.dt;
-        cfg.integrator = self.integrator;
-        cfg.contact_stiffness = self.contact_stiffness;
-        cfg.solver = self.solver;
-        cfg.output = self.output;
-        Ok((cfg, plan))
-    }
+/// Checks every value of the scenario JSON by compiling it (builds the catenary and plans the
+/// passage; no model): errors name the scenario field.
+#[pyfunction]
+pub(crate) fn validate(py: Python<'_>, json: &str) -> PyResult<()> {
+    let s = parse(json).map_err(|e| scenario_err(py, e))?;
+    py.detach(|| s.build().map(|_| ()))
+        .map_err(|e| config_err(py, e))
+}
+
+/// The full catenary parameters of a `catenary` section (preset with the overrides) as JSON.
+#[pyfunction]
+pub(crate) fn catenary_params(py: Python<'_>, section_json: &str) -> PyResult<String> {
+    let (s, _, _) = scenario_with_section(py, "catenary", section_json)?;
+    let p = s.catenary_params().map_err(|e| config_err(py, e))?;
+    to_json(py, &p)
+}
+
+/// The full, validated parameters of one `pantographs` entry (preset or explicit, with the lift
+/// override) as JSON.
+#[pyfunction]
+pub(crate) fn pantograph_params(py: Python<'_>, section_json: &str) -> PyResult<String> {
+    let (s, _, _) = scenario_with_section(py, "pantograph", section_json)?;
+    let p = s.pantograph_params(0).map_err(|e| config_err(py, e))?;
+    to_json(py, &p)
+}
+
+/// Reads a scenario file (`.toml` or `.json`) and returns it as JSON.
+#[pyfunction]
+pub(crate) fn read_scenario_file(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
+    Ok(Scenario::from_file(&path)
+        .map_err(|e| scenario_err(py, e))?
+        .to_json())
+}
+
+/// Catenary preset `name` (`dpcs::scenario::CATENARY_PRESETS`) as parameter JSON.
+#[pyfunction]
+pub(crate) fn catenary_preset(py: Python<'_>, name: &str) -> PyResult<String> {
+    to_json(py, &catenary_named(name).map_err(|e| config_err(py, e))?)
+}
+
+/// Pantograph preset `name` (`dpcs::scenario::PANTOGRAPH_PRESETS`) as parameter JSON.
+#[pyfunction]
+pub(crate) fn pantograph_preset(py: Python<'_>, name: &str) -> PyResult<String> {
+    to_json(py, &pantograph_named(name).map_err(|e| config_err(py, e))?)
+}
+
+/// Preset names: `(catenaries, pantographs)`.
+#[pyfunction]
+pub(crate) fn preset_names() -> (Vec<&'static str>, Vec<&'static str>) {
+    (CATENARY_PRESETS.to_vec(), PANTOGRAPH_PRESETS.to_vec())
+}
+
+/// The default scenario (two SSS400+ 150 m apart on the Wuhan–Guangzhou catenary at 360 km/h)
+/// as JSON.
+#[pyfunction]
+pub(crate) fn default_scenario() -> String {
+    Scenario::default().to_json()
 }
 
 #[cfg(test)]
@@ -105,32 +132,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn default_scenario_compiles_to_the_example_config() {
-        let mut s = Scenario::default();
-        s.catenary.n_spans = 16;
-        s.speed_kmh = 300.0;
-        let (cfg, plan) = s.compile().unwrap();
-        let cat = s.catenary.build().unwrap();
-        let (cfg_ex, plan_ex) = train_on_catenary(
-            &cat,
-            &PantographParams::sss400plus(),
-            &[0.0, 150.0],
-            8,
-            300.0,
-        )
-        .unwrap();
-        assert_eq!(cfg, cfg_ex);
-        assert_eq!(plan, plan_ex);
-    }
-
-    #[test]
-    fn json_round_trip_and_unknown_field() {
-        let s = Scenario::default();
-        let back = Scenario::from_json(&serde_json::to_string(&s).unwrap()).unwrap();
-        assert_eq!(back, s);
-        let e = Scenario::from_json(r#"{"speed_kmh": 300, "sped": 1}"#).unwrap_err();
-        assert!(e.to_string().contains("sped"), "{e}");
-        let e = Scenario::from_json(r#"{"speed_kmh": -3}"#).unwrap_err();
-        assert!(e.to_string().contains("speed_kmh"), "{e}");
+    fn parse_is_the_root_schema() {
+        let s = parse(r#"{"speed_kmh": 300, "catenary": {"n_spans": 12}}"#).unwrap();
+        assert_eq!(s.speed_kmh, 300.0);
+        assert_eq!(s.catenary.n_spans, Some(12));
+        assert_eq!(parse(&s.to_json()).unwrap(), s);
+        let e = parse(r#"{"speed_kmh": 300, "sped": 1}"#).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Parse { key: Some(k), .. } if k == "sped"),
+            "{e}"
+        );
     }
 }

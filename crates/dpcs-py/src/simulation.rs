@@ -1,5 +1,6 @@
 //! `Simulation` (one scenario, run whole or step by step) and `run_many` (a batch in Rust
 //! threads), both with the GIL released while stepping and Ctrl-C honoured between chunks.
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
@@ -7,9 +8,10 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors::{config_err, to_json, Failure};
+use dpcs::scenario::Scenario;
+
+use crate::errors::{scenario_err, Failure};
 use crate::runner::Runner;
-use crate::scenario::Scenario;
 
 /// Steps per GIL-free chunk: long enough that the hand-over costs nothing measurable, short
 /// enough (tens of ms) that Ctrl-C and progress callbacks respond at once.
@@ -22,7 +24,7 @@ pub struct Simulation {
 }
 
 fn parse(py: Python<'_>, scenario_json: &str) -> PyResult<Scenario> {
-    Scenario::from_json(scenario_json).map_err(|e| config_err(py, e))
+    crate::scenario::parse(scenario_json).map_err(|e| scenario_err(py, e))
 }
 
 /// Rows of equal length as one C-contiguous 2-D array.
@@ -49,25 +51,54 @@ impl Simulation {
         Ok(Self { runner })
     }
 
-    /// Runs to the end of the passage. `progress(done_steps, total_steps)` is called between
-    /// chunks (with the GIL); Ctrl-C raises `KeyboardInterrupt` and leaves the simulation where
-    /// it stopped, so `run` can be called again to continue.
-    #[pyo3(signature = (progress=None))]
-    fn run(&mut self, py: Python<'_>, progress: Option<Bound<'_, PyAny>>) -> PyResult<()> {
+    /// Runs to the end of the passage, writing the MCAP run log to `mcap` (else to the
+    /// scenario's `recording.mcap`, if set) and returning its path. `progress(done_steps,
+    /// total_steps)` is called between chunks (with the GIL); Ctrl-C raises `KeyboardInterrupt`
+    /// and leaves the simulation where it stopped, so `run` can be called again to continue. A
+    /// run that stops early (error, Ctrl-C, a raising callback) leaves the log as
+    /// `*.partial.mcap`, named by the exception's `mcap` attribute.
+    #[pyo3(signature = (progress=None, mcap=None))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        progress: Option<Bound<'_, PyAny>>,
+        mcap: Option<PathBuf>,
+    ) -> PyResult<Option<PathBuf>> {
+        if let Some(path) = self.runner.log_path(mcap) {
+            self.runner.start_log(&path).map_err(|e| e.into_py(py))?;
+        }
         while self.runner.remaining() > 0 {
             let runner = &mut self.runner;
-            py.detach(|| runner.advance(CHUNK))
-                .map_err(|e| Failure::Step(e).into_py(py))?;
-            py.check_signals()?;
-            if let Some(cb) = &progress {
-                cb.call1((self.runner.state.step, self.runner.model.n_steps()))?;
+            if let Err(e) = py.detach(|| runner.advance(CHUNK)) {
+                return Err(self.runner.fail(e.into()).into_py(py));
+            }
+            if let Err(e) = self.runner.check_loop() {
+                return Err(self.runner.fail(e).into_py(py));
+            }
+            let between = py.check_signals().and_then(|()| match &progress {
+                Some(cb) => cb
+                    .call1((self.runner.state.step, self.runner.model.n_steps()))
+                    .map(|_| ()),
+                None => Ok(()),
+            });
+            if let Err(err) = between {
+                let reason = format!("stopped at step {}: {err}", self.runner.state.step);
+                match self.runner.abort_log(&reason) {
+                    Ok(Some(path)) => {
+                        let _ = err.value(py).setattr("mcap", path);
+                    }
+                    Ok(None) => {}
+                    Err(record) => return Err(record.into_py(py)),
+                }
+                return Err(err);
             }
         }
-        Ok(())
+        self.runner.finish_log().map_err(|e| e.into_py(py))
     }
 
     /// Takes `n` steps (at most to the end). With `actuator_forces` (one per pantograph [N]) those
-    /// forces are applied on every step; otherwise the passive pantographs. Returns the time [s].
+    /// forces are applied on every step (instead of the closed loop's, which does not see these
+    /// steps); otherwise the scenario's actuation (closed loop or passive). Returns the time [s].
     #[pyo3(signature = (n=1, actuator_forces=None))]
     fn step(&mut self, py: Python<'_>, n: u64, actuator_forces: Option<Vec<f64>>) -> PyResult<f64> {
         let runner = &mut self.runner;
@@ -80,8 +111,31 @@ impl Simulation {
             }
             None => runner.advance(n).map(|_| ()),
         });
-        r.map_err(|e| Failure::Step(e).into_py(py))?;
+        r.map_err(|e| Failure::from(e).into_py(py))?;
+        self.runner.check_loop().map_err(|e| e.into_py(py))?;
         Ok(self.runner.state.time)
+    }
+
+    /// Whether the scenario runs in closed loop (it has a `control` section).
+    #[getter]
+    fn is_controlled(&self) -> bool {
+        self.runner.is_controlled()
+    }
+
+    /// The actuator force bound [N] of a controlled scenario.
+    #[getter]
+    fn u_max_n(&self) -> Option<f64> {
+        self.runner.u_max_n()
+    }
+
+    /// The closed loop's report as JSON (`dpcs::run::ControlReport`: per pantograph the design,
+    /// |u|max, saturated/issued commands, estimation RMSE; loop time; warnings), or `None` for
+    /// a passive scenario.
+    fn control_json(&mut self, py: Python<'_>) -> PyResult<Option<String>> {
+        match self.runner.control_report() {
+            Some(r) => Ok(Some(crate::errors::to_json(py, &r)?)),
+            None => Ok(None),
+        }
     }
 
     /// Current time [s].
@@ -122,13 +176,14 @@ impl Simulation {
     }
 
     /// The scenario JSON this simulation was built from.
-    fn scenario_json(&self, py: Python<'_>) -> PyResult<String> {
-        to_json(py, &self.runner.scenario)
+    fn scenario_json(&self) -> String {
+        self.runner.scenario.to_json()
     }
 
     /// Analysed section `(x_a, x_b)` [m] and each pantograph's time window over it `[(t_a, t_b)]`.
     fn passage(&self) -> ((f64, f64), Vec<(f64, f64)>) {
-        (self.runner.plan.section, self.runner.plan.windows.clone())
+        let plan = &self.runner.built.plan;
+        (plan.section, plan.windows.clone())
     }
 
     /// The record so far as numpy arrays (copies).
@@ -172,12 +227,13 @@ impl Simulation {
     /// EN 50318 metrics of each pantograph over its own passage (JSON list of `En50318Metrics`).
     fn metrics_json(&self, py: Python<'_>) -> PyResult<String> {
         let m = self.runner.metrics().map_err(|e| e.into_py(py))?;
-        to_json(py, &m)
+        crate::errors::to_json(py, &m)
     }
 }
 
 /// Runs every scenario (JSON) to the end on `threads` Rust threads (default: available cores)
-/// with the GIL released; returns the finished simulations in input order. Ctrl-C cancels all.
+/// with the GIL released, each writing the run log of its `recording.mcap` if set; returns the
+/// finished simulations in input order. Ctrl-C cancels all.
 #[pyfunction]
 #[pyo3(signature = (scenarios, threads=None))]
 pub(crate) fn run_many(
@@ -203,7 +259,7 @@ pub(crate) fn run_many(
             break;
         }
         let out = Runner::new(parsed[i].clone()).and_then(|mut r| {
-            r.run_to_end(CHUNK, |_, _| !cancel.load(Ordering::Relaxed))?;
+            r.run_to_end(CHUNK, None, |_, _| !cancel.load(Ordering::Relaxed))?;
             Ok(r)
         });
         if let Ok(mut slot) = slots[i].lock() {

@@ -7,7 +7,8 @@
 //! * COM: static stiffness of two central spans of the Wuhan–Guangzhou preset, cosine fit (span
 //!   harmonics 1–3 + dropper harmonic), polytope `[k_min, k_max]` ± 5 %.
 //! * Designs (SSS400+ nominal collector, cached): I; II at 30 and 40 ms; III on [0, 30] and
-//!   [0, 40] ms. Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
+//!   [0, 40] ms, all with `DesignSettings::default()` (weights chosen by
+//!   `examples/weight_study.rs` on a calibration condition outside these cases). Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
 //!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
 //! * Cases 2–5 as in the issue; uncertainty examples II and III are the seed's fixed perturbed
@@ -155,10 +156,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     for d in designer.designs() {
         eprintln!(
-            "design {:>3} {:?}: γ = {:.4}, K = {:?}, {:.1} s",
+            "design {:>3} {:?}: γ = {:.4}, ‖K‖ = {:.3e}, K = {:?}, {:.1} s",
             d.controller.label(),
             d.controller.delay_range(),
             d.gamma,
+            d.gain.iter().map(|g| g * g).sum::<f64>().sqrt(),
             d.gain,
             d.solve_s
         );

@@ -148,6 +148,15 @@ pub struct DesignSettings {
     pub eps_refine: usize,
 }
 
+/// The defaults were chosen by `examples/weight_study.rs` (coordinate search over ρ, then qξ,
+/// then qu, with qF = 1) on a calibration condition that is none of the seed's evaluated cases:
+/// short catenary (10 spans), 330 km/h, Controller I without delay and II designed for and run at
+/// a fixed 20 ms. Criterion: II's SD reduction on its worse pantograph, among points where neither
+/// controller saturates and the mean force moves < 2 %. Only ρ changed from the first guess
+/// (1e3 → 1e5): at ρ = 1e3 the force bound guarantees |u| ≤ u_max only for a disturbance energy
+/// ‖d‖₂² ≤ ~3 N²·s (the FEM's is ~1e3 N²·s over two spans), so Controller I came out with
+/// ‖K‖ ≈ 1.5e5 and saturated; qξ = 30 was best of {3, 10, 20, 30, 50, 100} and qu ∈ [0.01, 1]
+/// hardly matters (errata 9).
 impl Default for DesignSettings {
     fn default() -> Self {
         Self {
@@ -157,7 +166,7 @@ impl Default for DesignSettings {
                 q_input: 0.1,
             },
             u_max: 100.0,
-            rho: 1000.0,
+            rho: 1e5,
             eps_grid: vec![0.1, 0.3, 1.0, 3.0],
             eps_refine: 2,
         }

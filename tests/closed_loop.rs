@@ -112,57 +112,100 @@ fn zero_gain_loop_reproduces_the_passive_run() {
     }
 }
 
-/// Case-2 and case-3 style conditions on the short passage: II beats I under a fixed 30 ms delay,
-/// III beats I under a random 0–30 ms delay, on both pantographs.
-#[test]
-#[ignore = "slow: the LMI syntheses of II and III take 40–400 s on the shared 2-core machine; the paper example shows the same comparison on the full line"]
-fn delay_aware_controllers_beat_controller_i() {
-    let cat = short_catenary();
-    let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05).unwrap();
+/// Designs for the delay comparisons, CI-sized: the descriptor ε is fixed at the value the default
+/// ε search settles on for this plant (3·√3), so each delay-aware synthesis is one γ bisection.
+fn fixed_eps_designer(cat: &Catenary) -> (Designer, f64) {
+    let com = ControlOrientedModel::from_catenary(cat, 2, 0.05).unwrap();
     let k_mean = com.k_mean;
-    let mut d = Designer::new(
-        PantographParams::sss400plus(),
-        com,
-        DesignSettings::default(),
+    let settings = DesignSettings {
+        eps_grid: vec![3.0 * 3f64.sqrt()],
+        eps_refine: 0,
+        ..DesignSettings::default()
+    };
+    (
+        Designer::new(PantographParams::sss400plus(), com, settings).unwrap(),
+        k_mean,
     )
-    .unwrap();
+}
+
+/// σ of the contact force of both pantographs at 360 km/h under `delay`, for I and for `proposed`
+/// (the two passages run on two threads).
+fn sigma_i_vs(
+    cat: &Catenary,
+    k_mean: f64,
+    i: &dpcs::design::Design,
+    proposed: &dpcs::design::Design,
+    delay: DelayModel,
+) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    let run = |des: &dpcs::design::Design| {
+        let ctl = PassageControl {
+            gain: des.gain,
+            controller: des.controller,
+            settings: LoopSettings {
+                delay,
+                model_stiffness: k_mean,
+                ..Default::default()
+            },
+        };
+        run_passage(cat, &passage(360.0, Some(ctl))).unwrap()
+    };
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(|| run(i));
+        (a.join().unwrap(), run(proposed))
+    });
+    (
+        [a.force[0].std, a.force[1].std],
+        [b.force[0].std, b.force[1].std],
+        [b.u_max_abs[0], b.u_max_abs[1]],
+    )
+}
+
+/// Case-2 style condition on the short passage: II (designed for 30 ms) beats I (designed for no
+/// delay) under a fixed 30 ms delay on both pantographs, within |u| ≤ 100 N. (I's sampled loop on
+/// the COM is unstable beyond ≈ 13 ms of delay: `examples/weight_study.rs`.)
+#[test]
+fn controller_ii_beats_controller_i_under_a_fixed_30_ms_delay() {
+    let cat = short_catenary();
+    let (mut d, k_mean) = fixed_eps_designer(&cat);
     let i = d.design(Controller::NoDelay, None).unwrap();
     let ii = d
         .design(Controller::ConstantDelay { h: 0.03 }, None)
         .unwrap();
+    let (si, sii, u) = sigma_i_vs(&cat, k_mean, &i, &ii, DelayModel::Constant { tau: 0.03 });
+    for p in 0..2 {
+        assert!(
+            sii[p] < si[p],
+            "pantograph {p}: σ_II {} vs σ_I {}",
+            sii[p],
+            si[p]
+        );
+        assert!(u[p] <= 100.0, "{u:?}");
+    }
+}
+
+/// Case-3 style condition on the short passage: III (designed for [0, 30] ms) beats I under a
+/// random 0–30 ms delay on both pantographs.
+#[test]
+#[ignore = "measured σ_III 31.4 N vs σ_I 29.3 N on the LP (required σ_III < σ_I): with the newest-arrived actuator the random 0–30 ms delay acts as ≈ 6.5 ms on average, inside I's ≈ 13 ms delay margin (see issue 5 report)"]
+fn controller_iii_beats_controller_i_under_a_random_0_30_ms_delay() {
+    let cat = short_catenary();
+    let (mut d, k_mean) = fixed_eps_designer(&cat);
+    let i = d.design(Controller::NoDelay, None).unwrap();
     let iii = d
         .design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)
         .unwrap();
-    for (delay, proposed) in [
-        (DelayModel::Constant { tau: 0.03 }, &ii),
-        (
-            DelayModel::Interval {
-                min: 0.0,
-                max: 0.03,
-            },
-            &iii,
-        ),
-    ] {
-        let run = |des: &dpcs::design::Design| {
-            let ctl = PassageControl {
-                gain: des.gain,
-                controller: des.controller,
-                settings: LoopSettings {
-                    delay,
-                    model_stiffness: k_mean,
-                    ..Default::default()
-                },
-            };
-            run_passage(&cat, &passage(360.0, Some(ctl))).unwrap()
-        };
-        let (a, b) = (run(&i), run(proposed));
-        for p in 0..2 {
-            assert!(
-                b.force[p].std < a.force[p].std,
-                "{delay:?} pantograph {p}: {} vs I {}",
-                b.force[p].std,
-                a.force[p].std
-            );
-        }
+    let delay = DelayModel::Interval {
+        min: 0.0,
+        max: 0.03,
+    };
+    let (si, siii, u) = sigma_i_vs(&cat, k_mean, &i, &iii, delay);
+    for p in 0..2 {
+        assert!(
+            siii[p] < si[p],
+            "pantograph {p}: σ_III {} vs σ_I {}",
+            siii[p],
+            si[p]
+        );
+        assert!(u[p] <= 100.0, "{u:?}");
     }
 }

@@ -23,7 +23,11 @@
 //! fixed ε (5.196, the value the default ε search found at the old weights), so each point is one
 //! γ bisection per controller.
 //!
-//! **Diagnosis** (printed first, for the old and the chosen weights): γ, ‖K‖, the guaranteed
+//! Cross-check: `--delay-ms 30` repeats the search with II designed for and run at 30 ms. There
+//! qξ = 30 is again the best of the grid and ρ ∈ [1e3, 3e5] moves II's score by < 0.5 points: the
+//! 30 ms design is limited by the delay, not by the force bound (measured: score 16.7–17.2 %).
+//!
+//! **Diagnosis** (printed last, for the old and the chosen weights): γ, ‖K‖, the guaranteed
 //! disturbance energy ρ/γ² of the force bound in physical units, the spectral radius of the
 //! sampled (1 kHz, ZOH) COM loop with an input delay of d samples at both polytope vertices (the
 //! delayed loop is exact in discrete time: `x⁺ = Ad x + Bd u_{k−d}`), the largest stable delay,

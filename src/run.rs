@@ -18,7 +18,7 @@ use crate::closed_loop::{ClosedLoop, LoopError};
 use crate::design::{Design, DesignError};
 use crate::run_log::{pantograph_prefix, RunLog};
 use crate::scenario::{BuiltScenario, Scenario};
-use crate::scenario_control::closed_loop_for;
+use crate::scenario_control::{closed_loop_for, ScenarioLoop};
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -95,8 +95,6 @@ pub struct PantographControlReport {
     pub label: String,
     /// The gain and what it was designed for (γ null for an explicit gain).
     pub design: Design,
-    /// Reference contact force `F_r = F_l + F_aero(v)` the loop regulates to [N].
-    pub reference_force_n: f64,
     /// Largest |command| after saturation [N].
     pub u_max_abs_n: f64,
     /// Commands that hit the force bound.
@@ -117,6 +115,33 @@ pub struct ControlReport {
     pub loop_wall_s: f64,
     /// Warnings (actuator delay outside a design range).
     pub warnings: Vec<String>,
+}
+
+impl ControlReport {
+    /// The report of a closed loop (after or during its run).
+    pub fn of(scenario_loop: &ScenarioLoop) -> Self {
+        let cl = &scenario_loop.closed_loop;
+        let u = cl.u_max_abs();
+        let sat = cl.saturation_counts();
+        let est = cl.estimation_errors();
+        ControlReport {
+            pantographs: scenario_loop
+                .designs
+                .iter()
+                .enumerate()
+                .map(|(p, d)| PantographControlReport {
+                    label: d.label.clone(),
+                    design: d.design.clone(),
+                    u_max_abs_n: u[p],
+                    saturated_commands: sat[p].0,
+                    commands: sat[p].1,
+                    estimation_rmse: est[p].rmse(),
+                })
+                .collect(),
+            loop_wall_s: cl.busy_s(),
+            warnings: cl.warnings().to_vec(),
+        }
+    }
 }
 
 /// The outcome of a run.
@@ -311,30 +336,7 @@ pub fn run_model(
             metrics: *m,
         })
         .collect();
-    let control = control.map(|c| {
-        let cl = &c.closed_loop;
-        let u = cl.u_max_abs();
-        let sat = cl.saturation_counts();
-        let est = cl.estimation_errors();
-        ControlReport {
-            pantographs: c
-                .designs
-                .into_iter()
-                .enumerate()
-                .map(|(p, d)| PantographControlReport {
-                    label: d.label,
-                    design: d.design,
-                    reference_force_n: c.reference_force[p],
-                    u_max_abs_n: u[p],
-                    saturated_commands: sat[p].0,
-                    commands: sat[p].1,
-                    estimation_rmse: est[p].rmse(),
-                })
-                .collect(),
-            loop_wall_s: cl.busy_s(),
-            warnings: cl.warnings().to_vec(),
-        }
-    });
+    let control = control.as_ref().map(ControlReport::of);
     let sim_s = result.steps as f64 * model.dt();
     let path = match log {
         Some(l) => {

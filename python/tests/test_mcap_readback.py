@@ -156,7 +156,6 @@ def test_loop_values_are_consistent(controlled_run) -> None:
     u_max = control["u_max_n"]
     for p, prefix in enumerate(("/lp", "/tp")):
         gain = report["control"]["pantographs"][p]["design"]["gain"]
-        fr = report["control"]["pantographs"][p]["reference_force_n"]
         assert len(gain) == 7
         states = [m for _, m in messages[f"{prefix}/state"]]
         forces = [m for _, m in messages[f"{prefix}/contact_force"]]
@@ -184,8 +183,9 @@ def test_loop_values_are_consistent(controlled_run) -> None:
                 noise[2 * i + 1].append(
                     y["y"][2 * i + 1] - eta * (s["velocity_m_s"][i] - x0["velocity_m_s"][i])
                 )
-            eta = float(y["force_arrived"])
-            force_noise.append(y["force_n"] - fr - eta * (forces[k]["force_n"] - fr))
+            # An arrived force reading is F + v (a lost one, F_r + v, is left out).
+            if y["force_arrived"]:
+                force_noise.append(y["force_n"] - forces[k]["force_n"])
             assert len(set(y["arrived"])) == 1  # one draw per packet
             arrived += y["arrived"][0]
             force_arrived += y["force_arrived"]
@@ -202,11 +202,17 @@ def test_loop_values_are_consistent(controlled_run) -> None:
         assert abs(force_arrived / n - gb) < tol
 
 
-def test_diverging_run_leaves_a_readable_partial_log(dpcs_bin: Path, tmp_path: Path) -> None:
+def test_diverging_run_leaves_a_readable_partial_log(
+    dpcs_bin: Path, tmp_path: Path, controlled_run
+) -> None:
+    _, messages, _ = controlled_run
+    # A divergence limit 2 % above the largest static displacement (a pantograph stage, about
+    # 0.1 m, in the logged initial state): the dynamic uplift crosses it part-way through.
+    q0 = max(
+        abs(q) for p in ("/lp", "/tp") for q in messages[f"{p}/state"][0][1]["displacement_m"]
+    )
     scenario = tmp_path / "diverging.toml"
-    # A divergence limit 50 % above the largest static displacement (the pantograph base at
-    # about 0.1 m): the dynamic uplift crosses it part-way through the run.
-    scenario.write_text(CONTROLLED + "[integrator]\ndivergence_limit_m = 0.15\n")
+    scenario.write_text(CONTROLLED + f"[integrator]\ndivergence_limit_m = {1.02 * q0!r}\n")
     out = tmp_path / "run.mcap"
     p = run(dpcs_bin, scenario, out)
     assert p.returncode == 1, p.stderr

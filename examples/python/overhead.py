@@ -11,6 +11,8 @@ Two measures:
   numpy arrays excluded: `result()` is timed separately) against the example's own `wall_s`;
   both exclude building the model. The minimum over the alternating repeats is reported (the
   least disturbed run on a shared machine);
+- the binding's own share: `run()` against the Rust stepping time measured inside it (the
+  same process and run, so machine load cancels);
 - CPU time of the whole job (catenary and model build, run, metrics), which waiting for a
   loaded CPU does not inflate: Python's `process_time` around `Simulation()`, `run()` and the
   metrics against the example process's user + system time (`RUSAGE_CHILDREN`, its start-up
@@ -44,7 +46,7 @@ def main() -> None:
     ap.add_argument("--exe", default=str(REPO / "target/release/examples/double_pantograph"))
     args = ap.parse_args()
     scenario = dpcs.Scenario(catenary=dpcs.Catenary(n_spans=args.spans), speed_kmh=360.0)
-    py_s, rs_s, copy_s, py_cpu, rs_cpu = [], [], [], [], []
+    py_s, rs_s, copy_s, py_cpu, rs_cpu, share = [], [], [], [], [], []
     for _ in range(args.repeats):
         c0 = time.process_time()
         sim = dpcs.Simulation(scenario)
@@ -56,6 +58,9 @@ def main() -> None:
         t0 = time.perf_counter()
         res = sim.result()
         copy_s.append(time.perf_counter() - t0)
+        # What the binding adds to the same process's Rust stepping loop (res.wall_s is timed
+        # inside the chunks): chunking, GIL hand-over, Ctrl-C checks.
+        share.append((py_s[-1] - res.wall_s) / res.wall_s)
         c0 = _children_cpu_s()
         out = subprocess.run(
             [args.exe, "--json", "--speeds", "360", "--spans", str(args.spans)],
@@ -74,6 +79,10 @@ def main() -> None:
     print(f"CPU: Python job min {pc:.3f} s (runs {', '.join(f'{t:.3f}' for t in py_cpu)})")
     print(f"CPU: Rust example min {rc:.3f} s (runs {', '.join(f'{t:.3f}' for t in rs_cpu)})")
     print(f"CPU ratio {pc / rc:.4f}")
+    print(
+        "binding share of run() over its own Rust stepping loop: "
+        + ", ".join(f"{100 * x:.3f} %" for x in share)
+    )
 
 
 if __name__ == "__main__":

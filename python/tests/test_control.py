@@ -97,7 +97,7 @@ def test_same_numbers_as_rust_run_scenario(
             assert mine[k] == pytest.approx(v, rel=1e-12, abs=1e-12), (p, k)
     for theirs, mine in zip(rust["control"]["pantographs"], ours.control["pantographs"]):
         assert mine["design"]["gain"] == theirs["design"]["gain"]
-        for k in ("u_max_abs_n", "saturated_commands", "commands"):
+        for k in ("reference_force_n", "u_max_abs_n", "saturated_commands", "commands"):
             assert mine[k] == pytest.approx(theirs[k], rel=1e-12), k
         np.testing.assert_allclose(mine["estimation_rmse"], theirs["estimation_rmse"], rtol=1e-12)
 

@@ -138,6 +138,7 @@ impl Runner {
                 .map(|(p, d)| PantographControlReport {
                     label: d.label.clone(),
                     design: d.design.clone(),
+                    reference_force_n: c.reference_force[p],
                     u_max_abs_n: u[p],
                     saturated_commands: sat[p].0,
                     commands: sat[p].1,

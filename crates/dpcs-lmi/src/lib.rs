@@ -11,6 +11,9 @@
 //!
 //! **Synthesis** ([`synth`]): for `ẋ = A_j x + B1_j w + B2 u(t − τ)`, `z = C1_j x + D11 w + D12 u(t − τ)`
 //! over the vertices `j`, find `u = K x` with `‖z‖₂ < γ‖w‖₂` and `|u| ≤ u_max` for `‖w‖₂² ≤ ρ/γ²`.
+//! The delay LMIs bound the integral terms by Jensen's inequality (default) or, less
+//! conservatively, by the Wirtinger-based one (`SynthesisSettings::delay_bound`); `synth::certify`
+//! runs the same search for a given gain.
 //!
 //! ```
 //! use dpcs_lmi::synth::{synthesise, Controller, EpsSearch, PolytopicPlant, SynthesisSettings, SynthesisStatus};

@@ -95,6 +95,8 @@ pub struct PantographControlReport {
     pub label: String,
     /// The gain and what it was designed for (γ null for an explicit gain).
     pub design: Design,
+    /// Reference contact force `F_r = F_l + F_aero(v)` the loop regulates to [N].
+    pub reference_force_n: f64,
     /// Largest |command| after saturation [N].
     pub u_max_abs_n: f64,
     /// Commands that hit the force bound.
@@ -132,6 +134,7 @@ impl ControlReport {
                 .map(|(p, d)| PantographControlReport {
                     label: d.label.clone(),
                     design: d.design.clone(),
+                    reference_force_n: scenario_loop.reference_force[p],
                     u_max_abs_n: u[p],
                     saturated_commands: sat[p].0,
                     commands: sat[p].1,

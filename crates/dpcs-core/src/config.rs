@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::catenary::CatenaryMesh;
+use crate::collector::CollectorSchedule;
 use crate::pantograph::PantographParams;
 
 /// Time integrator (fixed step, implicit).
@@ -147,6 +148,10 @@ pub struct SimConfig {
     pub divergence_limit: f64,
     /// Active-set iterations per step before the step is accepted as is; default 20; ≥ 1.
     pub max_active_set_iterations: usize,
+    /// Time-varying collector parameters (m1, c1, k1), one entry per pantograph (`None`: fixed at
+    /// its `params`); default empty = none varies. See [`crate::collector`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub collector_variation: Vec<Option<CollectorSchedule>>,
 }
 
 impl SimConfig {
@@ -171,6 +176,7 @@ impl SimConfig {
             initial: InitialCondition::StaticEquilibrium,
             divergence_limit: 5.0,
             max_active_set_iterations: 20,
+            collector_variation: Vec::new(),
         }
     }
 

@@ -17,11 +17,18 @@
 //!
 //! The active set starts from the previous step's and is updated (contact closed iff the
 //! penetration is positive, dropper slack iff its tension would be negative) until it repeats.
+//!
+//! **Time-varying collectors** ([`crate::collector`]): the change of pantograph `p`'s (m1, c1, k1)
+//! from its configured values adds `a₀ δm₁ e_h e_hᵀ + w (a₁ δc₁ + δk₁) d dᵀ` (at `t_{n+1}`) to
+//! `A`, and the matching terms (`δm₁`, `δc₁` at `t_{n+1}`; `δc₁`, `δk₁` at `t_n` in the α part)
+//! to `b`. The two rank-one terms per pantograph join the candidates as always-active members with
+//! `k̃ = β/w`, `h = 0` (`A⁻¹e_h`, `A⁻¹d` precomputed), so the solve stays exact; the refactor path
+//! adds them to the matrix it factorises.
 
 use crate::config::ActiveSetSolver;
 use crate::contact::contact_force;
 use crate::dense;
-use crate::model::Model;
+use crate::model::{spring_entries, Model};
 use crate::state::{ContactPoint, State, Workspace};
 use crate::step_error::StepError;
 use faer::dyn_stack::MemStack;
@@ -78,6 +85,18 @@ pub fn step(
         }
     }
 
+    if model.collector_varies {
+        for p in 0..np {
+            ws.collector_next[p] =
+                model
+                    .collector_at(p, step_no)
+                    .ok_or(StepError::CollectorScheduleEnded {
+                        pantograph: p,
+                        step: step_no,
+                    })?;
+        }
+    }
+
     // b = M p + C q + K r + forces + α f(q_n).
     for i in 0..n {
         let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
@@ -118,12 +137,20 @@ pub fn step(
         }
     }
 
+    if model.collector_varies {
+        collector_terms(model, state, ws);
+    }
+
     // Initial active set: the previous step's.
     for p in 0..np {
         ws.in_set[p] = state.contacts[p].force > 0.0;
     }
     for (k, &slack) in state.dropper_slack.iter().enumerate() {
         ws.in_set[np + k] = slack;
+    }
+    let nd = model.droppers.len();
+    for (c, &beta) in ws.collector_beta.iter().enumerate() {
+        ws.in_set[np + nd + c] = beta != 0.0;
     }
     let (iterations, settled) = match model.config.solver {
         ActiveSetSolver::LowRank => low_rank(model, ws),
@@ -189,6 +216,7 @@ pub fn step(
         state.dropper_slack[k] = d.pretension + d.stiffness * g <= 0.0;
     }
     state.actuator.copy_from_slice(actuator_forces);
+    state.collector.copy_from_slice(&ws.collector_next);
     state.time = t1;
     state.step = step_no;
     state.active_set_iterations = iterations;
@@ -198,15 +226,69 @@ pub fn step(
     Ok(())
 }
 
-/// `(k̃, h/k̃)` of candidate `i` (contacts first, then droppers).
+/// The collector corrections of the step: adds the `b` terms and sets `ws.collector_beta`.
+fn collector_terms(model: &Model, state: &State, ws: &mut Workspace) {
+    let c = model.coef;
+    let (al, w) = (c.alpha, 1.0 + c.alpha);
+    for p in 0..model.n_pantographs() {
+        let nom = model.collector_nominal[p];
+        let (new, old) = (ws.collector_next[p], state.collector[p]);
+        let dofs = model.collector_dofs[p];
+        let h = dofs.0;
+        // Mass at t_{n+1}: M p.
+        ws.b[h] += (new.mass - nom.mass) * ws.p[h];
+        // Along d: C_{n+1} on the Newmark part of qc, C_n and K_n on the α part.
+        let (e, m) = spring_entries(dofs);
+        let e = &e[..m];
+        let dot = |x: &[f64]| e.iter().map(|&(i, a)| a * x[i]).sum::<f64>();
+        let dv = dot(&state.qd);
+        let force = (new.damping - nom.damping) * (dot(&ws.qc) - al * dv)
+            + (old.damping - nom.damping) * al * dv
+            + (old.stiffness - nom.stiffness) * dot(&ws.r);
+        for &(i, a) in e {
+            ws.b[i] += a * force;
+        }
+        ws.collector_beta[2 * p] = c.a0 * (new.mass - nom.mass);
+        ws.collector_beta[2 * p + 1] =
+            w * (c.a1 * (new.damping - nom.damping) + (new.stiffness - nom.stiffness));
+    }
+}
+
+/// `vᵀx` for collector candidate `k` (pantograph `k / 2`; `e_h` for even `k`, `d` for odd).
+#[inline]
+fn collector_dot(model: &Model, k: usize, x: &[f64]) -> f64 {
+    let (h, next) = model.collector_dofs[k / 2];
+    match next {
+        Some(j) if k % 2 == 1 => x[h] - x[j],
+        _ => x[h],
+    }
+}
+
+/// Entries of collector candidate `k`'s vector.
+fn collector_entries(model: &Model, k: usize) -> ([(usize, f64); 2], usize) {
+    let dofs = model.collector_dofs[k / 2];
+    if k % 2 == 0 {
+        ([(dofs.0, 1.0), (dofs.0, 0.0)], 1)
+    } else {
+        spring_entries(dofs)
+    }
+}
+
+/// `(k̃, h/k̃)` of candidate `i` (contacts first, then droppers, then collector terms).
 #[inline]
 fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
     let np = ws.cv.len();
+    let nd = model.droppers.len();
     if i < np {
         (model.config.contact_stiffness, ws.cv[i].offset)
-    } else {
+    } else if i < np + nd {
         let d = &model.droppers[i - np];
         (-d.stiffness, d.pretension / d.stiffness)
+    } else {
+        (
+            ws.collector_beta[i - np - nd] / (1.0 + model.coef.alpha),
+            0.0,
+        )
     }
 }
 
@@ -227,16 +309,40 @@ fn update_set(model: &Model, ws: &mut Workspace) -> bool {
     changed
 }
 
+/// `A⁻¹ v` of collector candidate `k`.
+#[inline]
+fn collector_col(model: &Model, k: usize) -> &[f64] {
+    let n = model.n_dof;
+    &model.collector_cols[k * n..(k + 1) * n]
+}
+
 /// `vᵢᵀ A⁻¹ vⱼ` for candidates `i`, `j`.
 #[inline]
 fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
     let np = ws.cv.len();
     let nd = model.droppers.len();
+    let n = model.n_dof;
+    let (i, j) = if i <= j { (i, j) } else { (j, i) };
+    if j >= np + nd {
+        // A collector term (j) with anything: v_iᵀ (A⁻¹ v_j) from the precomputed column, or
+        // v_jᵀ (A⁻¹ v_i) for a contact i (its column is this step's).
+        let k = j - np - nd;
+        return if i < np {
+            collector_dot(model, k, ws.rhs.col_as_slice(1 + i))
+        } else if i < np + nd {
+            collector_dot(
+                model,
+                k,
+                &model.dropper_cols[(i - np) * n..(i - np + 1) * n],
+            )
+        } else {
+            collector_dot(model, i - np - nd, collector_col(model, k))
+        };
+    }
     match (i < np, j < np) {
         (true, true) => ws.cv[i].dot(ws.rhs.col_as_slice(1 + j)),
-        (false, true) => model.droppers[i - np].dot(ws.rhs.col_as_slice(1 + j)),
         (true, false) => model.droppers[j - np].dot(ws.rhs.col_as_slice(1 + i)),
-        (false, false) => model.dropper_gram[(i - np) * nd + (j - np)],
+        _ => model.dropper_gram[(i - np) * nd + (j - np)],
     }
 }
 
@@ -265,6 +371,10 @@ fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
         }
         for (k, d) in model.droppers.iter().enumerate() {
             ws.vz[np + k] = d.dot(z);
+        }
+        let nd = model.droppers.len();
+        for k in 0..ws.collector_beta.len() {
+            ws.vz[np + nd + k] = collector_dot(model, k, z);
         }
     }
     let max_it = model.config.max_active_set_iterations;
@@ -306,16 +416,16 @@ fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
     for b in 0..ws.set.len() {
         let j = ws.set[b];
         let f = w * ws.phi[b];
-        if j < np {
-            let col = ws.rhs.col_as_slice(1 + j);
-            for i in 0..n {
-                ws.p[i] -= f * col[i];
-            }
+        let nd = model.droppers.len();
+        let col = if j < np {
+            ws.rhs.col_as_slice(1 + j)
+        } else if j < np + nd {
+            &model.dropper_cols[(j - np) * n..(j - np + 1) * n]
         } else {
-            let col = &model.dropper_cols[(j - np) * n..(j - np + 1) * n];
-            for i in 0..n {
-                ws.p[i] -= f * col[i];
-            }
+            collector_col(model, j - np - nd)
+        };
+        for i in 0..n {
+            ws.p[i] -= f * col[i];
         }
     }
     Some((it, settled))
@@ -344,6 +454,9 @@ fn refactor(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
                 let m = v.entries(&mut ent);
                 pat.add_rank_one(w * kt, &ent[..m], &mut ws.full_values);
                 v.axpy(-w * kt * hk, &mut ws.p);
+            } else if i >= np + model.droppers.len() {
+                let (e, m) = collector_entries(model, i - np - model.droppers.len());
+                pat.add_rank_one(w * kt, &e[..m], &mut ws.full_values);
             } else {
                 let d = model.droppers[i - np];
                 let (e, m) = d.entries();

@@ -14,6 +14,7 @@
 
 pub mod actuator;
 pub mod catenary;
+pub mod collector;
 pub mod config;
 pub mod contact;
 pub mod control_model;

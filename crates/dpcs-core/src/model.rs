@@ -24,6 +24,7 @@
 //! ```
 
 use crate::catenary::{CatenaryMesh, Dropper};
+use crate::collector::CollectorParams;
 use crate::config::{ActiveSetSolver, InitialCondition, Integrator, SimConfig};
 use crate::contact::ContactVector;
 use crate::error::{require_non_negative, require_positive, ConfigError};
@@ -166,6 +167,15 @@ pub struct Model {
     pub(crate) full_effective: Vec<f64>,
     /// Static initial displacement.
     pub(crate) initial_q: Vec<f64>,
+    /// Configured collector (stage 0) of each pantograph: the parameters `M`, `C`, `K` hold.
+    pub(crate) collector_nominal: Vec<CollectorParams>,
+    /// Head DOF and stage-1 DOF (`None` for a one-stage chain) of each pantograph.
+    pub(crate) collector_dofs: Vec<(usize, Option<usize>)>,
+    /// Whether any pantograph's collector varies ([`SimConfig::collector_variation`]).
+    pub(crate) collector_varies: bool,
+    /// `A⁻¹ e_h` and `A⁻¹ d` (`d = e_h − e_{h+1}`) of every pantograph, column-major
+    /// `n_dof × 2 n_pantographs` (low-rank solver with collector variation only).
+    pub(crate) collector_cols: Vec<f64>,
 }
 
 fn place_of_dofs(
@@ -312,6 +322,23 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
             ));
         }
     }
+    let cv = &cfg.collector_variation;
+    if !cv.is_empty() && cv.len() != cfg.pantographs.len() {
+        return Err(ConfigError::invalid(
+            "collector_variation",
+            format!(
+                "{} entries for {} pantographs (give one per pantograph, or none)",
+                cv.len(),
+                cfg.pantographs.len()
+            ),
+        ));
+    }
+    let n_steps = (cfg.duration / cfg.dt).round().max(1.0) as u64;
+    for (i, s) in cv.iter().enumerate() {
+        if let Some(s) = s {
+            s.validate(&format!("collector_variation[{i}]"), n_steps)?;
+        }
+    }
     for (i, d) in mesh.droppers.iter().enumerate() {
         require_positive(&format!("mesh.droppers[{i}].stiffness"), d.stiffness)?;
         require_non_negative(&format!("mesh.droppers[{i}].pretension"), d.pretension)?;
@@ -339,6 +366,14 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
         }
     }
     Ok(())
+}
+
+/// Entries of the collector spring vector `d = e_h − e_{h+1}` (`e_h` for a one-stage chain).
+pub(crate) fn spring_entries((h, next): (usize, Option<usize>)) -> ([(usize, f64); 2], usize) {
+    match next {
+        Some(j) => ([(h, 1.0), (j, -1.0)], 2),
+        None => ([(h, 1.0), (h, 0.0)], 1),
+    }
 }
 
 fn not_pd(field: &str) -> ConfigError {
@@ -430,7 +465,32 @@ impl Model {
         };
         let (mass, damping, stiffness, effective) = assemble(&pattern);
         // `effective` is only needed for the first factorisation.
-        let (_, _, full_stiffness, full_effective) = assemble(&full_pattern);
+        let (_, _, mut full_stiffness, full_effective) = assemble(&full_pattern);
+        let collector_nominal: Vec<CollectorParams> = cfg
+            .pantographs
+            .iter()
+            .map(|p| {
+                CollectorParams::of(&p.params).unwrap_or(CollectorParams {
+                    mass: 0.0,
+                    damping: 0.0,
+                    stiffness: 0.0,
+                })
+            })
+            .collect();
+        let collector_dofs: Vec<(usize, Option<usize>)> = panto_first
+            .iter()
+            .zip(&stages)
+            .map(|(&h, &ns)| (h, (ns > 1).then_some(h + 1)))
+            .collect();
+        let collector_varies = cfg.collector_variation.iter().any(Option::is_some);
+        // The static equilibrium holds with the step-0 collector stiffness.
+        for (p, s) in cfg.collector_variation.iter().enumerate() {
+            if let Some(c0) = s.as_ref().and_then(|s| s.at(0)) {
+                let dk = c0.stiffness - collector_nominal[p].stiffness;
+                let (e, m) = spring_entries(collector_dofs[p]);
+                full_pattern.add_rank_one(dk, &e[..m], &mut full_stiffness);
+            }
+        }
         let factor = Cholesky::new(&pattern, &effective).map_err(|e| match e {
             FactorError::Symbolic => {
                 ConfigError::invalid("mesh", "symbolic factorisation failed (size)")
@@ -460,6 +520,26 @@ impl Model {
             }
         }
 
+        // Low-rank data of the collector corrections.
+        let mut collector_cols = Vec::new();
+        if collector_varies && cfg.solver == ActiveSetSolver::LowRank {
+            let np = panto_first.len();
+            let mut w = Mat::<f64>::zeros(n_dof, 2 * np);
+            for (p, &(h, next)) in collector_dofs.iter().enumerate() {
+                w[(h, 2 * p)] = 1.0;
+                w[(h, 2 * p + 1)] = 1.0;
+                if let Some(j) = next {
+                    w[(j, 2 * p + 1)] = -1.0;
+                }
+            }
+            let mut buf = MemBuffer::new(factor.solve_scratch(2 * np));
+            factor.solve_in_place(w.as_mut(), MemStack::new(&mut buf));
+            collector_cols = Vec::with_capacity(n_dof * 2 * np);
+            for j in 0..2 * np {
+                collector_cols.extend_from_slice(w.col_as_slice(j));
+            }
+        }
+
         let mut model = Model {
             n_cat,
             n_dof,
@@ -486,6 +566,10 @@ impl Model {
             full_pattern,
             full_effective,
             initial_q: vec![0.0; n_dof],
+            collector_nominal,
+            collector_dofs,
+            collector_varies,
+            collector_cols,
             config: cfg,
         };
         model.panto_ref_z = (0..model.n_pantographs())
@@ -527,6 +611,21 @@ impl Model {
     /// Number of pantographs.
     pub fn n_pantographs(&self) -> usize {
         self.panto_first.len()
+    }
+
+    /// Collector parameters of pantograph `p` at step `step` (0 = initial state): its
+    /// [`crate::collector::CollectorSchedule`], or its configured stage 0 if it has none;
+    /// `None` past the end of a sequence.
+    pub fn collector_at(&self, p: usize, step: u64) -> Option<CollectorParams> {
+        match self.config.collector_variation.get(p) {
+            Some(Some(s)) => s.at(step),
+            _ => Some(self.collector_nominal[p]),
+        }
+    }
+
+    /// Whether any pantograph's collector parameters vary over the run.
+    pub fn collector_varies(&self) -> bool {
+        self.collector_varies
     }
 
     /// Global DOF of stage `stage` of pantograph `p` (0 = head).
@@ -596,8 +695,8 @@ impl Model {
         self.config.mesh.locate(x).unwrap_or((0, 0.0))
     }
 
-    /// Energy `½ q̇ᵀ M q̇ + ½ qᵀ K q` of the linear part (droppers taut, no contact) [J]; for
-    /// conservation checks.
+    /// Energy `½ q̇ᵀ M q̇ + ½ qᵀ K q` of the linear part (droppers taut, no contact, configured
+    /// collectors) [J]; for conservation checks.
     pub fn linear_energy(&self, q: &[f64], qd: &[f64], scratch: &mut [f64]) -> f64 {
         self.pattern.sym_matvec(&self.mass, qd, scratch);
         let kin: f64 = qd.iter().zip(scratch.iter()).map(|(a, b)| a * b).sum();

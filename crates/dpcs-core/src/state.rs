@@ -5,6 +5,7 @@
 //! points, dropper tensions), then diagnostics. `Workspace` holds every buffer `step` needs, so
 //! the step loop allocates nothing.
 
+use crate::collector::CollectorParams;
 use crate::config::ActiveSetSolver;
 use crate::contact::{contact_force, ContactVector};
 use crate::error::ConfigError;
@@ -51,6 +52,9 @@ pub struct State {
     pub dropper_tension: Vec<f64>,
     /// Whether each dropper is slack; length `n_droppers`.
     pub dropper_slack: Vec<bool>,
+    /// Collector parameters (m1, c1, k1) in force at `time`, per pantograph (the configured ones
+    /// unless [`crate::SimConfig::collector_variation`] varies them); length `n_pantographs`.
+    pub collector: Vec<CollectorParams>,
     /// Active-set iterations of the last step.
     pub active_set_iterations: usize,
     /// Steps whose active set did not settle within the iteration limit (accepted as is).
@@ -70,7 +74,12 @@ impl State {
             for (p, f) in model.panto_force.iter().enumerate() {
                 for (k, fk) in f.iter().enumerate() {
                     let stage = &model.config.pantographs[p].params.stages[k];
-                    qdd[model.panto_first[p] + k] = fk / stage.mass;
+                    let mass = if k == 0 {
+                        s.collector[p].mass
+                    } else {
+                        stage.mass
+                    };
+                    qdd[model.panto_first[p] + k] = fk / mass;
                 }
             }
         }
@@ -108,6 +117,23 @@ impl State {
         for (fi, t) in f.iter_mut().zip(&tmp) {
             *fi = -t;
         }
+        // The step-0 collectors, where they differ from the configured ones.
+        let mut mass = model.mass.clone();
+        for (p, c) in s.collector.iter().enumerate() {
+            let nom = model.collector_nominal[p];
+            let dofs = model.collector_dofs[p];
+            let (e, m) = crate::model::spring_entries(dofs);
+            let e = &e[..m];
+            let dot = |x: &[f64]| e.iter().map(|&(i, a)| a * x[i]).sum::<f64>();
+            let force =
+                (c.damping - nom.damping) * dot(qd) + (c.stiffness - nom.stiffness) * dot(q);
+            for &(i, a) in e {
+                f[i] -= a * force;
+            }
+            model
+                .pattern
+                .add_rank_one(c.mass - nom.mass, &[(dofs.0, 1.0)], &mut mass);
+        }
         for (p, fp) in model.panto_force.iter().enumerate() {
             for (k, fk) in fp.iter().enumerate() {
                 f[model.panto_first[p] + k] += fk;
@@ -123,7 +149,7 @@ impl State {
                 d.axpy(d.pretension + d.stiffness * d.dot(q), &mut f);
             }
         }
-        let mf = Cholesky::new(&model.pattern, &model.mass).map_err(|_| {
+        let mf = Cholesky::new(&model.pattern, &mass).map_err(|_| {
             ConfigError::invalid("mesh.mass", "mass matrix is not positive definite")
         })?;
         let mut rhs = Mat::<f64>::zeros(n, 1);
@@ -182,6 +208,13 @@ impl State {
             contacts,
             dropper_tension,
             dropper_slack,
+            collector: (0..np)
+                .map(|p| {
+                    model
+                        .collector_at(p, 0)
+                        .unwrap_or(model.collector_nominal[p])
+                })
+                .collect(),
             active_set_iterations: 0,
             unsettled_steps: 0,
         }
@@ -220,6 +253,11 @@ pub struct Workspace {
     pub(crate) in_set: Vec<bool>,
     pub(crate) cap: Vec<f64>,
     pub(crate) phi: Vec<f64>,
+    /// Collector parameters for the end of the step, per pantograph.
+    pub(crate) collector_next: Vec<CollectorParams>,
+    /// Coefficient `β` of each collector correction `β vvᵀ` of the effective matrix (two per
+    /// pantograph: mass on `e_h`, damping + stiffness on `d`); empty without variation.
+    pub(crate) collector_beta: Vec<f64>,
     /// Refactor path: full-pattern values and their factor.
     pub(crate) full_values: Vec<f64>,
     pub(crate) full_factor: Option<Cholesky>,
@@ -230,7 +268,8 @@ impl Workspace {
     pub fn new(model: &Model) -> Workspace {
         let n = model.n_dof;
         let np = model.n_pantographs();
-        let nc = np + model.droppers.len();
+        let nk = if model.collector_varies { 2 * np } else { 0 };
+        let nc = np + model.droppers.len() + nk;
         let (full_factor, full_values) = match model.config.solver {
             ActiveSetSolver::Refactor => (
                 Cholesky::new(&model.full_pattern, &model.full_effective).ok(),
@@ -252,11 +291,13 @@ impl Workspace {
             cv: Vec::with_capacity(np),
             cv_at: Vec::with_capacity(np),
             vz: vec![0.0; nc],
-            g: vec![0.0; nc],
+            g: vec![0.0; nc - nk],
             set: Vec::with_capacity(nc),
             in_set: vec![false; nc],
             cap: vec![0.0; nc * nc],
             phi: vec![0.0; nc],
+            collector_next: model.collector_nominal.clone(),
+            collector_beta: vec![0.0; nk],
             full_values,
             full_factor,
         }

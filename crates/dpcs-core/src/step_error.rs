@@ -93,6 +93,15 @@ pub enum StepError {
         /// Time [s].
         time: f64,
     },
+    /// A [`crate::collector::CollectorSchedule::Sequence`] has no entry for this step (stepping
+    /// beyond the duration it was given for).
+    #[error("collector_variation[{pantograph}] has no entry for step {step}")]
+    CollectorScheduleEnded {
+        /// Pantograph index.
+        pantograph: usize,
+        /// The step being computed.
+        step: u64,
+    },
     /// The refactored system matrix was not positive definite.
     #[error("system matrix not positive definite at step {step}, t = {time:.6} s")]
     NotPositiveDefinite {

@@ -157,6 +157,14 @@ pub(crate) fn step_err(py: Python<'_>, e: StepError) -> PyErr {
                 attr(py, "time", time),
             ],
         ),
+        StepError::CollectorScheduleEnded { pantograph, step } => (
+            "InvalidError",
+            vec![
+                attr(py, "field", format!("collector_variation[{pantograph}]")),
+                attr(py, "reason", msg.clone()),
+                attr(py, "step", step),
+            ],
+        ),
         StepError::NotPositiveDefinite { step, time } => (
             "NotPositiveDefiniteError",
             vec![attr(py, "step", step), attr(py, "time", time)],

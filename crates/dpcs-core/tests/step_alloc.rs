@@ -1,0 +1,76 @@
+//! `step` must not allocate once the model and workspace exist — with and without time-varying
+//! collectors, on both active-set solvers. Counted with a global allocator.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use dpcs_core::catenary::single_wire::SingleWire;
+use dpcs_core::collector::{CollectorBox, CollectorSchedule};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::{step, ActiveSetSolver, Model, PantographSetup, SimConfig, State, Workspace};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn steps_do_not_allocate() {
+    let mesh = SingleWire {
+        length: 80.0,
+        n_elements: 160,
+        ei: 195.0,
+        tension: 20e3,
+        density: 1.35,
+    }
+    .build()
+    .unwrap();
+    let p = PantographParams::sss400plus();
+    let pantos = vec![
+        PantographSetup {
+            params: p.clone(),
+            x0: 25.0,
+        },
+        PantographSetup {
+            params: p.clone(),
+            x0: 10.0,
+        },
+    ];
+    for solver in [ActiveSetSolver::LowRank, ActiveSetSolver::Refactor] {
+        for varies in [false, true] {
+            let mut cfg = SimConfig::new(mesh.clone(), pantos.clone(), 200.0, 0.5);
+            cfg.solver = solver;
+            if varies {
+                let bounds = CollectorBox::relative(&p, 0.05).unwrap();
+                cfg.collector_variation = vec![
+                    Some(CollectorSchedule::Uniform { bounds, seed: 1 }),
+                    Some(CollectorSchedule::Uniform { bounds, seed: 2 }),
+                ];
+            }
+            let model = Model::build(&cfg).unwrap();
+            let mut state = State::new(&model);
+            let mut ws = Workspace::new(&model);
+            for _ in 0..10 {
+                step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
+            }
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            for _ in 0..300 {
+                step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
+            }
+            let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            assert_eq!(n, 0, "{solver:?}, variation {varies}: {n} allocations");
+            assert!(state.contacts.iter().all(|c| c.force > 0.0));
+        }
+    }
+}

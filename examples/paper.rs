@@ -10,9 +10,11 @@
 //!   [0, 40] ms. Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
 //!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
-//! * Cases 2–5 as in the issue; uncertainty examples II and III are the seed's fixed perturbed
-//!   collectors, built into the plant exactly. Example I (redraw every step) is NOT run: the FEM's
-//!   pantograph parameters live in its factorised system matrix (see the report).
+//! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
+//!   uniformly at every plant step in the ±5 % box around SSS400+ (`reference/parameters.md` §1:
+//!   the box holding both fixed examples; the seed's own formula is not in its text), seeded,
+//!   passive and controlled runs with the same draws; examples II and III are the seed's fixed
+//!   perturbed collectors, built into the plant exactly.
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
@@ -21,7 +23,9 @@
 
 use std::sync::Mutex;
 
-use dpcs::cases::{run_passage, ForceStats, Passage, PassageControl, PassageOutcome};
+use dpcs::cases::{
+    run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
+};
 use dpcs::closed_loop::{EstimatorKind, LoopSettings};
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
@@ -192,7 +196,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     if let (Some(d2), Some(d3)) = (&d2_40, &d3_40) {
-        for ex in ["example II", "example III"] {
+        for ex in ["example I", "example II", "example III"] {
             cases.push(CaseDef {
                 case: 4,
                 speed: 320.0,
@@ -201,7 +205,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 strategies: vec![("I", d1.clone()), ("II", d2.clone())],
             });
         }
-        for ex in ["example II", "example III"] {
+        for ex in ["example I", "example II", "example III"] {
             cases.push(CaseDef {
                 case: 5,
                 speed: 300.0,
@@ -225,12 +229,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             jobs.push(Job { key, passage });
         }
     };
+    // Example I: the ±5 % box around the nominal collector, one seed for the whole example.
+    let redraw = CollectorRedraw::relative(&nominal, 0.05, 2024)?;
     let passage = |v: f64, ex: Option<&str>, control: Option<PassageControl>| Passage {
         speed_kmh: v,
         plant: example_params(ex.unwrap_or("")),
         nominal: nominal.clone(),
         analysed_spans: 8,
         control,
+        collector_redraw: (ex == Some("example I")).then_some(redraw),
     };
     let ctl = |d: &Design, delay: DelayModel, est: EstimatorKind| PassageControl {
         gain: d.gain,
@@ -378,9 +385,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("Summary (SD reduction LP / TP, %; seed in brackets where reported):");
     for (case, v, ex, name, r) in &summary {
+        // The seed reports case 5 for example I only.
         let seed = SEED
             .iter()
-            .find(|s| s.0 == *case)
+            .find(|s| s.0 == *case && (*case != 5 || *ex == "example I"))
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
             "  case {case} {v:.0} km/h {ex:>11} {name:>3}: {:5.1} / {:5.1}   {}",

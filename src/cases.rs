@@ -7,6 +7,7 @@
 //! type-5 quartiles.
 
 use dpcs_core::catenary::Catenary;
+use dpcs_core::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::metrics::{boxplot_stats, low_pass_zero_phase, MetricsError, EN50318_CUTOFF_HZ};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::{train_on_catenary, window_indices};
@@ -78,6 +79,46 @@ pub struct Passage {
     pub analysed_spans: usize,
     /// Closed loop, or passive.
     pub control: Option<PassageControl>,
+    /// Collector parameters of the plant redrawn at every plant step (the seed's uncertainty
+    /// "example I"); `None`: fixed at `plant`.
+    pub collector_redraw: Option<CollectorRedraw>,
+}
+
+/// The plant's collector parameters (m1, c1, k1) redrawn uniformly in a box at every plant step,
+/// independently for each pantograph (seeds `seed`, `seed + 1`, …).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CollectorRedraw {
+    /// The box (absolute bounds, SI).
+    pub bounds: CollectorBox,
+    /// Seed of the leading pantograph's draws.
+    pub seed: u64,
+}
+
+impl CollectorRedraw {
+    /// The seed's example I: ± `fraction` around `p`'s collector (the ±5 % box of
+    /// `reference/parameters.md` for `fraction = 0.05`).
+    pub fn relative(
+        p: &PantographParams,
+        fraction: f64,
+        seed: u64,
+    ) -> Result<Self, dpcs_core::error::ConfigError> {
+        Ok(Self {
+            bounds: CollectorBox::relative(p, fraction)?,
+            seed,
+        })
+    }
+
+    /// One schedule per pantograph.
+    pub fn schedules(&self, n_pantographs: usize) -> Vec<Option<CollectorSchedule>> {
+        (0..n_pantographs)
+            .map(|p| {
+                Some(CollectorSchedule::Uniform {
+                    bounds: self.bounds,
+                    seed: self.seed.wrapping_add(p as u64),
+                })
+            })
+            .collect()
+    }
 }
 
 /// What a passage produced.
@@ -110,6 +151,10 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
         passage.analysed_spans,
         passage.speed_kmh,
     )?;
+    let mut cfg = cfg;
+    if let Some(r) = &passage.collector_redraw {
+        cfg.collector_variation = r.schedules(cfg.pantographs.len());
+    }
     let model = Model::build(&cfg)?;
     let (res, u_max_abs, estimation, control_s, warnings) = match &passage.control {
         None => {

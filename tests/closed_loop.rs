@@ -1,9 +1,10 @@
 //! Closed-loop checks on a short FEM double-pantograph passage (10 spans, 2 analysed).
 
-use dpcs::cases::{run_passage, Passage, PassageControl};
+use dpcs::cases::{run_passage, CollectorRedraw, Passage, PassageControl};
 use dpcs::closed_loop::LoopSettings;
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
+use dpcs::core::collector::{CollectorBox, CollectorParams};
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
@@ -21,6 +22,7 @@ fn passage(speed_kmh: f64, control: Option<PassageControl>) -> Passage {
         nominal: PantographParams::sss400plus(),
         analysed_spans: 2,
         control,
+        collector_redraw: None,
     }
 }
 
@@ -164,5 +166,66 @@ fn delay_aware_controllers_beat_controller_i() {
                 a.force[p].std
             );
         }
+    }
+}
+
+/// The seed's uncertainty example I (collectors redrawn in a ±5 % box at every step) on the short
+/// passage: a degenerate box at the nominal collector reproduces the nominal run, the real box
+/// changes it, and under Controller I with a random 0–40 ms delay |u| ≤ u_max and the mean force
+/// stays within 2 % of the passive run with the same draws.
+#[test]
+fn redrawn_collectors_reach_the_plant_and_keep_the_loop_bounded() {
+    let cat = short_catenary();
+    let nominal = PantographParams::sss400plus();
+    let passive = run_passage(&cat, &passage(300.0, None)).unwrap();
+    let with = |redraw: CollectorRedraw, control: Option<PassageControl>| {
+        let mut p = passage(300.0, control);
+        p.collector_redraw = Some(redraw);
+        run_passage(&cat, &p).unwrap()
+    };
+    let point = CollectorRedraw {
+        bounds: CollectorBox::point(CollectorParams::of(&nominal).unwrap()),
+        seed: 1,
+    };
+    let same = with(point, None);
+    for p in 0..2 {
+        let d = (same.force[p].std - passive.force[p].std).abs();
+        assert!(
+            d < 1e-9 * passive.force[p].std,
+            "pantograph {p}: σ moved {d} N"
+        );
+    }
+    let box5 = CollectorRedraw::relative(&nominal, 0.05, 7).unwrap();
+    let varied = with(box5, None);
+    assert!(
+        (0..2).any(|p| (varied.force[p].std - passive.force[p].std).abs() > 1e-3),
+        "redraws left σ unchanged: {:?} vs {:?}",
+        varied.force,
+        passive.force
+    );
+    let com = ControlOrientedModel::from_catenary(&cat, 2, 0.05).unwrap();
+    let mut d = Designer::new(nominal.clone(), com.clone(), DesignSettings::default()).unwrap();
+    let i = d.design(Controller::NoDelay, None).unwrap();
+    let ctl = PassageControl {
+        gain: i.gain,
+        controller: i.controller,
+        settings: LoopSettings {
+            delay: DelayModel::Interval {
+                min: 0.0,
+                max: 0.04,
+            },
+            model_stiffness: com.k_mean,
+            ..Default::default()
+        },
+    };
+    let o = with(box5, Some(ctl));
+    for p in 0..2 {
+        assert!(o.u_applied_max_abs[p] <= 100.0 + 1e-12 && o.u_max_abs[p] > 0.0);
+        let shift = (o.force[p].mean - varied.force[p].mean).abs() / varied.force[p].mean;
+        assert!(
+            shift < 0.02,
+            "pantograph {p}: mean moved {:.2} %",
+            100.0 * shift
+        );
     }
 }

@@ -267,7 +267,7 @@ fn collector_dot(model: &Model, k: usize, x: &[f64]) -> f64 {
 /// Entries of collector candidate `k`'s vector.
 fn collector_entries(model: &Model, k: usize) -> ([(usize, f64); 2], usize) {
     let dofs = model.collector_dofs[k / 2];
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         ([(dofs.0, 1.0), (dofs.0, 0.0)], 1)
     } else {
         spring_entries(dofs)

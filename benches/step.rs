@@ -1,7 +1,8 @@
 //! Step cost on the default double-pantograph model (Wuhan–Guangzhou, 20 spans, 0.5 m elements,
 //! SSS400+ pair 150 m apart, 360 km/h, dt = 1 ms), against the floor: one sparse forward/backward
 //! solve with the same effective matrix, measured in the same run. Also the refactoring twin of
-//! the low-rank step, to show which active-set strategy wins.
+//! the low-rank step, to show which active-set strategy wins, and the low-rank step with both
+//! collectors' (m1, c1, k1) redrawn in the ±5 % box at every step (the seed's example I).
 //!
 //! ```text
 //! cargo bench --bench step
@@ -9,12 +10,13 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::train_on_catenary;
 use dpcs_core::{step, ActiveSetSolver, Model, State, Workspace};
 use std::hint::black_box;
 
-fn model(solver: ActiveSetSolver) -> Model {
+fn model(solver: ActiveSetSolver, varies: bool) -> Model {
     let cat = CatenaryParams::wuhan_guangzhou()
         .build()
         .expect("preset builds");
@@ -27,6 +29,12 @@ fn model(solver: ActiveSetSolver) -> Model {
     )
     .expect("valid passage");
     cfg.solver = solver;
+    if varies {
+        let bounds = CollectorBox::relative(&PantographParams::sss400plus(), 0.05).expect("box");
+        cfg.collector_variation = (0..2)
+            .map(|seed| Some(CollectorSchedule::Uniform { bounds, seed }))
+            .collect();
+    }
     Model::build(&cfg).expect("model builds")
 }
 
@@ -41,11 +49,16 @@ fn warm_state(model: &Model, ws: &mut Workspace) -> State {
 
 fn bench_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("double_pantograph_360");
-    for (name, solver) in [
-        ("step_low_rank", ActiveSetSolver::LowRank),
-        ("step_refactor", ActiveSetSolver::Refactor),
+    for (name, solver, varies) in [
+        ("step_low_rank", ActiveSetSolver::LowRank, false),
+        ("step_refactor", ActiveSetSolver::Refactor, false),
+        (
+            "step_low_rank_collector_redraw",
+            ActiveSetSolver::LowRank,
+            true,
+        ),
     ] {
-        let m = model(solver);
+        let m = model(solver, varies);
         let mut ws = Workspace::new(&m);
         let snapshot = warm_state(&m, &mut ws);
         let mut state = snapshot.clone();
@@ -59,7 +72,7 @@ fn bench_step(c: &mut Criterion) {
             })
         });
     }
-    let m = model(ActiveSetSolver::LowRank);
+    let m = model(ActiveSetSolver::LowRank, false);
     let mut buf = m.solve_buffer();
     let source: Vec<f64> = (0..m.n_dof()).map(|i| (i as f64 * 0.1).sin()).collect();
     let mut rhs = source.clone();

@@ -321,22 +321,15 @@ fn collector_col(model: &Model, k: usize) -> &[f64] {
 fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
     let np = ws.cv.len();
     let nd = model.droppers.len();
-    let n = model.n_dof;
     let (i, j) = if i <= j { (i, j) } else { (j, i) };
     if j >= np + nd {
-        // A collector term (j) with anything: v_iᵀ (A⁻¹ v_j) from the precomputed column, or
-        // v_jᵀ (A⁻¹ v_i) for a contact i (its column is this step's).
+        // A collector term (j) with anything: precomputed, or v_jᵀ (A⁻¹ v_i) for a contact i
+        // (its column is this step's).
         let k = j - np - nd;
         return if i < np {
             collector_dot(model, k, ws.rhs.col_as_slice(1 + i))
-        } else if i < np + nd {
-            collector_dot(
-                model,
-                k,
-                &model.dropper_cols[(i - np) * n..(i - np + 1) * n],
-            )
         } else {
-            collector_dot(model, i - np - nd, collector_col(model, k))
+            model.collector_gram[k * (nd + ws.collector_beta.len()) + (i - np)]
         };
     }
     match (i < np, j < np) {

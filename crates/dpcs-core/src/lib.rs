@@ -7,7 +7,9 @@
 //!
 //! The shape follows MuJoCo: an immutable [`Model`] built once from a [`SimConfig`], a mutable
 //! [`State`] and a preallocated [`Workspace`], and one allocation-free [`step`]; [`simulate`]
-//! runs a whole passage and records a [`SimResult`].
+//! runs a whole passage and records a [`SimResult`]. The collectors' (m1, c1, k1) may change at
+//! every step ([`collector`], the seed's parametric-uncertainty example I) without touching the
+//! model or the factorisation.
 #![warn(missing_docs)]
 // Index loops over several parallel arrays read more clearly in the numerical kernels.
 #![allow(clippy::needless_range_loop)]

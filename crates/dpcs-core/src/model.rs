@@ -176,6 +176,9 @@ pub struct Model {
     /// `A⁻¹ e_h` and `A⁻¹ d` (`d = e_h − e_{h+1}`) of every pantograph, column-major
     /// `n_dof × 2 n_pantographs` (low-rank solver with collector variation only).
     pub(crate) collector_cols: Vec<f64>,
+    /// Row `k` of `2 n_pantographs` rows: `v_kᵀ A⁻¹ v` for every dropper, then for every collector
+    /// term (contiguous, so the active-set loop does not stride through `dropper_cols`).
+    pub(crate) collector_gram: Vec<f64>,
 }
 
 fn place_of_dofs(
@@ -522,6 +525,7 @@ impl Model {
 
         // Low-rank data of the collector corrections.
         let mut collector_cols = Vec::new();
+        let mut collector_gram = Vec::new();
         if collector_varies && cfg.solver == ActiveSetSolver::LowRank {
             let np = panto_first.len();
             let mut w = Mat::<f64>::zeros(n_dof, 2 * np);
@@ -537,6 +541,20 @@ impl Model {
             collector_cols = Vec::with_capacity(n_dof * 2 * np);
             for j in 0..2 * np {
                 collector_cols.extend_from_slice(w.col_as_slice(j));
+            }
+            // v_kᵀ A⁻¹ v_d = v_dᵀ A⁻¹ v_k (A symmetric), from the collector columns.
+            for k in 0..2 * np {
+                for d in &droppers {
+                    collector_gram.push(d.dot(w.col_as_slice(k)));
+                }
+                let (h, next) = collector_dofs[k / 2];
+                for j in 0..2 * np {
+                    let c = w.col_as_slice(j);
+                    collector_gram.push(match next {
+                        Some(n1) if k % 2 == 1 => c[h] - c[n1],
+                        _ => c[h],
+                    });
+                }
             }
         }
 
@@ -570,6 +588,7 @@ impl Model {
             collector_dofs,
             collector_varies,
             collector_cols,
+            collector_gram,
             config: cfg,
         };
         model.panto_ref_z = (0..model.n_pantographs())

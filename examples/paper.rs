@@ -1,14 +1,20 @@
 //! The seed paper's five cases on the FEM double-pantograph–catenary plant, plus a delay sweep.
 //!
 //! ```text
-//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep]
+//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep] [--robust]
 //! ```
 //!
 //! * COM: static stiffness of two central spans of the Wuhan–Guangzhou preset, cosine fit (span
 //!   harmonics 1–3 + dropper harmonic), polytope `[k_min, k_max]` ± 5 %.
 //! * Designs (SSS400+ nominal collector, cached): I; II at 30 and 40 ms; III on [0, 30] and
-//!   [0, 40] ms. Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
-//!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
+//!   [0, 40] ms. By default cases 4–5 use the nominal-collector designs and check robustness a
+//!   posteriori on the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms).
+//!   `--robust` designs II and III at 40 ms robust (16 vertices) to the smallest symmetric box
+//!   holding both fixed examples, m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 % (example I's ±5 % box is
+//!   checked a posteriori). Measured: II is feasible, γ = 6.14 (nominal 3.50), but the synthesis
+//!   took 44 min on the shared 2-core machine, which is why it is not the default; with that gain
+//!   case 4 reached 15.2/12.8 % (ex. I), 15.5/13.0 % (II), 14.4/12.8 % (III) against the nominal
+//!   design's 12.9/12.1, 11.1/10.6, 12.8/13.1 % (LP/TP).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
 //! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
 //!   uniformly at every plant step in the ±5 % box around SSS400+ (`reference/parameters.md` §1:
@@ -29,6 +35,7 @@ use dpcs::cases::{
 use dpcs::closed_loop::{EstimatorKind, LoopSettings};
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
+use dpcs::core::control_model::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
@@ -149,10 +156,20 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let d2_30 = designer.design(Controller::ConstantDelay { h: 0.03 }, None)?;
     let d3_30 = designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)?;
     let want = |c: u32| only.is_none() || only == Some(c);
+    // `--robust`: cases 4–5 with 16-vertex designs robust to the smallest symmetric box holding
+    // both fixed examples (m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 %); slow (II took 44 min).
+    let robust_box = args
+        .iter()
+        .any(|a| a == "--robust")
+        .then_some(UncertaintyBox {
+            m1: 0.042,
+            c1: 0.027,
+            k1: 0.037,
+        });
     let (d2_40, d3_40) = if want(4) || want(5) {
         (
-            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, None)?),
-            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, None)?),
+            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, robust_box)?),
+            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, robust_box)?),
         )
     } else {
         (None, None)

@@ -11,8 +11,9 @@
 //!   posteriori on the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms).
 //!   `--robust` designs II and III at 40 ms robust (16 vertices) to the smallest symmetric box
 //!   holding both fixed examples, m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 % (example I's ±5 % box is
-//!   checked a posteriori). Measured: II is feasible, γ = 6.14 (nominal 3.50), but the synthesis
-//!   took 44 min on the shared 2-core machine, which is why it is not the default; with that gain
+//!   checked a posteriori). Measured: both are feasible, γ = 6.135 (II) and 6.133 (III) against
+//!   3.50 nominal, but the syntheses took 44 and 34 min on the shared 2-core machine, which is why
+//!   they are not the default; with the II gain
 //!   case 4 reached 15.2/12.8 % (ex. I), 15.5/13.0 % (II), 14.4/12.8 % (III) against the nominal
 //!   design's 12.9/12.1, 11.1/10.6, 12.8/13.1 % (LP/TP).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.

@@ -1,19 +1,29 @@
 //! The seed paper's five cases on the FEM double-pantograph–catenary plant, plus a delay sweep.
 //!
 //! ```text
-//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep]
+//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep] [--robust]
 //! ```
 //!
 //! * COM: static stiffness of two central spans of the Wuhan–Guangzhou preset, cosine fit (span
 //!   harmonics 1–3 + dropper harmonic), polytope `[k_min, k_max]` ± 5 %.
 //! * Designs (SSS400+ nominal collector, cached): I; II at 30 and 40 ms; III on [0, 30] and
 //!   [0, 40] ms, all with `DesignSettings::default()` (weights chosen by
-//!   `examples/weight_study.rs` on a calibration condition outside these cases). Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
-//!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
+//!   `examples/weight_study.rs` on a calibration condition outside these cases). By default
+//!   cases 4–5 use the nominal-collector designs and check robustness a posteriori on the
+//!   perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms).
+//!   `--robust` designs II and III at 40 ms robust (16 vertices) to the smallest symmetric box
+//!   holding both fixed examples, m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 % (example I's ±5 % box is
+//!   checked a posteriori). Measured (before the weight study's ρ change): both are feasible,
+//!   γ = 6.135 (II) and 6.133 (III) against 3.50 nominal, but the syntheses took 44 and 34 min
+//!   on the shared 2-core machine, which is why they are not the default; with the II gain
+//!   case 4 reached 15.2/12.8 % (ex. I), 15.5/13.0 % (II), 14.4/12.8 % (III) against the nominal
+//!   design's 12.9/12.1, 11.1/10.6, 12.8/13.1 % (LP/TP).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
-//! * Cases 2–5 as in the issue; uncertainty examples II and III are the seed's fixed perturbed
-//!   collectors, built into the plant exactly. Example I (redraw every step) is NOT run: the FEM's
-//!   pantograph parameters live in its factorised system matrix (see the report).
+//! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
+//!   uniformly at every plant step in the ±5 % box around SSS400+ (`reference/parameters.md` §1:
+//!   the box holding both fixed examples; the seed's own formula is not in its text), seeded,
+//!   passive and controlled runs with the same draws; examples II and III are the seed's fixed
+//!   perturbed collectors, built into the plant exactly.
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
@@ -22,10 +32,13 @@
 
 use std::sync::Mutex;
 
-use dpcs::cases::{run_passage, ForceStats, Passage, PassageControl, PassageOutcome};
+use dpcs::cases::{
+    run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
+};
 use dpcs::closed_loop::{EstimatorKind, LoopSettings};
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
+use dpcs::core::control_model::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
@@ -146,10 +159,20 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let d2_30 = designer.design(Controller::ConstantDelay { h: 0.03 }, None)?;
     let d3_30 = designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)?;
     let want = |c: u32| only.is_none() || only == Some(c);
+    // `--robust`: cases 4–5 with 16-vertex designs robust to the smallest symmetric box holding
+    // both fixed examples (m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 %); slow (II took 44 min).
+    let robust_box = args
+        .iter()
+        .any(|a| a == "--robust")
+        .then_some(UncertaintyBox {
+            m1: 0.042,
+            c1: 0.027,
+            k1: 0.037,
+        });
     let (d2_40, d3_40) = if want(4) || want(5) {
         (
-            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, None)?),
-            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, None)?),
+            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, robust_box)?),
+            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, robust_box)?),
         )
     } else {
         (None, None)
@@ -194,7 +217,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     if let (Some(d2), Some(d3)) = (&d2_40, &d3_40) {
-        for ex in ["example II", "example III"] {
+        for ex in ["example I", "example II", "example III"] {
             cases.push(CaseDef {
                 case: 4,
                 speed: 320.0,
@@ -203,7 +226,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 strategies: vec![("I", d1.clone()), ("II", d2.clone())],
             });
         }
-        for ex in ["example II", "example III"] {
+        for ex in ["example I", "example II", "example III"] {
             cases.push(CaseDef {
                 case: 5,
                 speed: 300.0,
@@ -227,12 +250,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             jobs.push(Job { key, passage });
         }
     };
+    // Example I: the ±5 % box around the nominal collector, one seed for the whole example.
+    let redraw = CollectorRedraw::relative(&nominal, 0.05, 2024)?;
     let passage = |v: f64, ex: Option<&str>, control: Option<PassageControl>| Passage {
         speed_kmh: v,
         plant: example_params(ex.unwrap_or("")),
         nominal: nominal.clone(),
         analysed_spans: 8,
         control,
+        collector_redraw: (ex == Some("example I")).then_some(redraw),
     };
     let ctl = |d: &Design, delay: DelayModel, est: EstimatorKind| PassageControl {
         gain: d.gain,
@@ -380,9 +406,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     }
     println!("Summary (SD reduction LP / TP, %; seed in brackets where reported):");
     for (case, v, ex, name, r) in &summary {
+        // The seed reports case 5 for example I only.
         let seed = SEED
             .iter()
-            .find(|s| s.0 == *case)
+            .find(|s| s.0 == *case && (*case != 5 || *ex == "example I"))
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
             "  case {case} {v:.0} km/h {ex:>11} {name:>3}: {:5.1} / {:5.1}   {}",

@@ -8,8 +8,9 @@ cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
 cargo test --workspace --release
 if [ -d python/tests ]; then
-  # The run-log read-back tests drive the release binary.
-  cargo build --release --bin dpcs
+  # The run-log read-back tests drive target/release/dpcs, which `cargo test --release` has just
+  # built for the CLI tests (a separate `cargo build --bin dpcs` would resolve other features and
+  # rebuild every dependency).
   python3 -m pip install -q --disable-pip-version-check --force-reinstall --no-deps .
   python3 -m pytest -q python/tests
 fi

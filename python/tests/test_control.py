@@ -48,15 +48,6 @@ def test_control_force_shape_dtype_and_bound(
     assert short_result.control is None and np.all(short_result.control_force == 0.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "measured on the short passage with Controller I (section defaults, no delay): σ "
-        "31.2 → 74.8 N (LP, η = −139 %), 47.6 → 74.8 N (TP, η = −57 %), 3720 of 3800 commands "
-        "saturated at 100 N, vs required η > 0 — the designed gain (≈ −9e4 N/m on the head) "
-        "amplifies the estimate's noise into a saturated chatter"
-    ),
-)
 def test_control_lowers_the_contact_force_sd(
     controlled_sim: dpcs.Simulation, short_result: dpcs.SimulationResult
 ) -> None:

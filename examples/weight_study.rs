@@ -125,6 +125,7 @@ fn passage(control: Option<PassageControl>) -> Passage {
         nominal: PantographParams::sss400plus(),
         analysed_spans: 2,
         control,
+        collector_redraw: None,
     }
 }
 

@@ -29,8 +29,8 @@ use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::static_stiffness::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
 use dpcs_lmi::synth::{
-    synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, SynthesisSettings,
-    SynthesisStatus,
+    synthesise, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Scaling,
+    SynthesisSettings, SynthesisStatus,
 };
 use dpcs_lmi::LmiError;
 use serde::Serialize;
@@ -146,6 +146,10 @@ pub struct DesignSettings {
     pub eps_grid: Vec<f64>,
     /// ε refinement steps.
     pub eps_refine: usize,
+    /// Integral inequality of the delay LMIs (II, III); default Jensen (the seed's). Wirtinger
+    /// is less conservative (lower γ; the only one that certifies useful robust designs on the
+    /// collector box) but its syntheses take 2–20× longer.
+    pub delay_bound: DelayBound,
 }
 
 /// The defaults were chosen by `examples/weight_study.rs` (coordinate search over ρ, then qξ,
@@ -169,6 +173,7 @@ impl Default for DesignSettings {
             rho: 1e5,
             eps_grid: vec![0.1, 0.3, 1.0, 3.0],
             eps_refine: 2,
+            delay_bound: DelayBound::Jensen,
         }
     }
 }
@@ -293,6 +298,7 @@ impl Designer {
             },
             eps: self.eps_search(controller, key),
             rel_tol: 1e-3,
+            delay_bound: self.settings.delay_bound,
             // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back
             // AlmostSolved and the bisection never starts.
             gamma_max: 300.0,

@@ -27,7 +27,7 @@ use dpcs_core::control_model::{OutputWeights, UncertaintyBox};
 use dpcs_core::error::{require_non_negative, require_positive};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{ConfigError, Model};
-use dpcs_lmi::synth::Controller;
+use dpcs_lmi::synth::{Controller, DelayBound};
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::{
@@ -287,6 +287,9 @@ pub struct ControlSection {
     /// ρ of the energy-to-peak force bound (scaled units); default: the library's
     /// ([`DesignSettings::default`]); > 0.
     pub rho: f64,
+    /// Integral inequality of the delay LMIs: `jensen` (default, the seed's) or `wirtinger`
+    /// (less conservative, lower γ, slower syntheses).
+    pub delay_bound: DelayBound,
     /// Central spans sampled for the control-oriented stiffness model; default 2; in
     /// [1, n_spans].
     pub com_spans: usize,
@@ -328,6 +331,7 @@ impl Default for ControlSection {
             q_integral: d.weights.q_integral,
             q_input: d.weights.q_input,
             rho: d.rho,
+            delay_bound: d.delay_bound,
             com_spans: 2,
             com_margin: 0.05,
             gain: None,
@@ -439,6 +443,7 @@ impl ControlSection {
             },
             u_max: self.u_max_n,
             rho: self.rho,
+            delay_bound: self.delay_bound,
             ..DesignSettings::default()
         }
     }

@@ -251,6 +251,26 @@ fn control_keys_are_checked_with_their_line() {
 }
 
 #[test]
+fn delay_bound_reaches_the_design_settings() {
+    use dpcs::lmi::synth::DelayBound;
+    let default = Scenario::from_toml_str("[control]\n").unwrap();
+    assert_eq!(
+        default.control.unwrap().settings().delay_bound,
+        DelayBound::Jensen
+    );
+    let w = Scenario::from_toml_str("[control]\ndelay_bound = \"wirtinger\"\n").unwrap();
+    assert_eq!(
+        w.control.unwrap().settings().delay_bound,
+        DelayBound::Wirtinger
+    );
+    let (l, _, _, m) = parse_error(
+        Scenario::from_toml_str("[control]\n\ndelay_bound = \"jenssen\"\n").unwrap_err(),
+    );
+    assert_eq!(l, 3);
+    assert!(m.contains("wirtinger"), "{m}");
+}
+
+#[test]
 fn bad_control_values_name_the_key() {
     use dpcs::scenario_control::{ControlSection, DelayKind, EstimatorChoice};
     let err = |f: &dyn Fn(&mut ControlSection)| {

@@ -130,6 +130,7 @@ pub enum EpsSearch {
 
 /// The integral inequality that bounds `−h ∫ ẋ'Rẋ` in the delay LMIs of Controllers II and III.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum DelayBound {
     /// Jensen's inequality with `V = x'Px + …` (§C.2, §D.3, §D.4).
     #[default]

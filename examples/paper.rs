@@ -11,6 +11,10 @@
 //!   `examples/weight_study.rs` on a calibration condition outside these cases). Cases 4–5 use the nominal-collector designs and check robustness a posteriori on
 //!   the perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms with these LMIs).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
+//! * Cases 3 and 5 use the seed's random delay: a time-varying transport delay `u(t − τ(t))`, τ
+//!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, JSON kind `random`).
+//!   Each is repeated with the networked newest-arrived delay of the same bounds
+//!   (`DelayModel::Interval`, JSON kind `random_newest`, milder: see `dpcs_core::actuator`).
 //! * Cases 2–5 as in the issue; uncertainty examples II and III are the seed's fixed perturbed
 //!   collectors, built into the plant exactly. Example I (redraw every step) is NOT run: the FEM's
 //!   pantograph parameters live in its factorised system matrix (see the report).
@@ -170,7 +174,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let fixed = |ms: f64| DelayModel::Constant { tau: ms * 1e-3 };
-    let random = |ms: f64| DelayModel::Interval {
+    let random = |ms: f64| DelayModel::TimeVarying {
+        min: 0.0,
+        max: ms * 1e-3,
+    };
+    let newest = |ms: f64| DelayModel::Interval {
         min: 0.0,
         max: ms * 1e-3,
     };
@@ -185,13 +193,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     for v in [340.0, 360.0] {
-        cases.push(CaseDef {
-            case: 3,
-            speed: v,
-            delay: random(30.0),
-            uncertainty: None,
-            strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
-        });
+        for delay in [random(30.0), newest(30.0)] {
+            cases.push(CaseDef {
+                case: 3,
+                speed: v,
+                delay,
+                uncertainty: None,
+                strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
+            });
+        }
     }
     if let (Some(d2), Some(d3)) = (&d2_40, &d3_40) {
         for ex in ["example II", "example III"] {
@@ -204,13 +214,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             });
         }
         for ex in ["example II", "example III"] {
-            cases.push(CaseDef {
-                case: 5,
-                speed: 300.0,
-                delay: random(40.0),
-                uncertainty: Some(ex),
-                strategies: vec![("I", d1.clone()), ("III", d3.clone())],
-            });
+            for delay in [random(40.0), newest(40.0)] {
+                cases.push(CaseDef {
+                    case: 5,
+                    speed: 300.0,
+                    delay,
+                    uncertainty: Some(ex),
+                    strategies: vec![("I", d1.clone()), ("III", d3.clone())],
+                });
+            }
         }
     }
     cases.retain(|c| want(c.case));
@@ -317,7 +329,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (kind, ms) = match c.delay {
             DelayModel::Constant { tau } => ("fixed", [tau * 1e3, tau * 1e3]),
-            DelayModel::Interval { min, max } => ("random", [min * 1e3, max * 1e3]),
+            DelayModel::TimeVarying { min, max } => ("random", [min * 1e3, max * 1e3]),
+            DelayModel::Interval { min, max } => ("random_newest", [min * 1e3, max * 1e3]),
             DelayModel::None => ("fixed", [0.0, 0.0]),
         };
         let mut strategies = vec![json!({
@@ -334,7 +347,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|p| 100.0 * (o.force[p].mean - passive.force[p].mean) / passive.force[p].mean);
             println!("  {name:>3}: SD reduction LP {:5.1} % TP {:5.1} %, |u|max LP {:.1} TP {:.1} N, mean shift LP {:+.2} % TP {:+.2} %",
                 r[0], r[1], o.u_max_abs[0], o.u_max_abs[1], shift[0], shift[1]);
-            summary.push((c.case, c.speed, ex, *name, r));
+            summary.push((c.case, c.speed, ex, *name, kind, r));
             strategies.push(
                 json!({"name": name, "lp": stats_json(&o.force[0]), "tp": stats_json(&o.force[1]),
                 "sd_reduction_pct": {"lp": r[0], "tp": r[1]},
@@ -379,13 +392,13 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!("Summary (SD reduction LP / TP, %; seed in brackets where reported):");
-    for (case, v, ex, name, r) in &summary {
+    for (case, v, ex, name, kind, r) in &summary {
         let seed = SEED
             .iter()
-            .find(|s| s.0 == *case)
+            .find(|s| s.0 == *case && *kind != "random_newest")
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
-            "  case {case} {v:.0} km/h {ex:>11} {name:>3}: {:5.1} / {:5.1}   {}",
+            "  case {case} {v:.0} km/h {ex:>11} {name:>3} {kind:>13}: {:5.1} / {:5.1}   {}",
             r[0],
             r[1],
             seed.map_or(String::new(), |s| format!("[{:.1} / {:.1}]", s[0], s[1]))

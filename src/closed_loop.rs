@@ -12,7 +12,9 @@
 //! 3. `ξ += (F_meas − F_r) T_c` with the last force reading that arrived (§F.5: the controller
 //!    integrates the measured force itself);
 //! 4. `u = u0 + K [x̂; ξ]` is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
-//!    or per-command random delay (newest-arrived semantics).
+//!    delay, the per-step time-varying delay `u(t − τ(t))` ([`DelayModel::TimeVarying`], the
+//!    seed's) or the per-command random delay with newest-arrived semantics
+//!    ([`DelayModel::Interval`]); the design-range check uses the delay bounds of either.
 //!
 //! Deviation coordinates are taken about the FEM's static start (the pantograph at rest under
 //! `F_l + F_aero` against the wire). The reference force is `F_r = F_l + F_aero(v)`: over a run the

@@ -8,7 +8,8 @@
 //! u_max_n = 100.0               # actuator force bound
 //! control_period_ms = 1.0       # control and estimator rate
 //! [control.delay]               # the actuator's delay in the run
-//! kind = "random"               # none | fixed (`ms`) | random (`min_ms`..`max_ms` per command)
+//! kind = "random"               # none | fixed (`ms`) | random (`min_ms`..`max_ms` per command,
+//!                               # newest arrived) | time_varying (same bounds, u(t − τ(t)))
 //! min_ms = 0.0
 //! max_ms = 30.0
 //! [control.sensors]
@@ -57,21 +58,27 @@ pub enum DelayKind {
     /// A constant delay `ms`.
     Fixed,
     /// A delay drawn uniformly in `[min_ms, max_ms]` for every command (seeded by the sensors'
-    /// seed).
+    /// seed); the newest-issued command that has arrived acts ([`DelayModel::Interval`]).
     Random,
+    /// A time-varying delay `u(t − τ(t))`, `τ` drawn uniformly in `[min_ms, max_ms]` at every
+    /// control step (seeded alike): the seed's and Controller III's model
+    /// ([`DelayModel::TimeVarying`]).
+    TimeVarying,
 }
 
 /// The actuator delay of a controlled run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DelaySection {
-    /// `none`, `fixed` (default) or `random`.
+    /// `none`, `fixed` (default), `random` or `time_varying`.
     pub kind: DelayKind,
     /// Fixed delay [ms]; default 30; ≥ 0; only with `kind = "fixed"`.
     pub ms: Option<f64>,
-    /// Smallest random delay [ms]; default 0; ≥ 0; only with `kind = "random"`.
+    /// Smallest random delay [ms]; default 0; ≥ 0; only with `kind = "random"` or
+    /// `"time_varying"`.
     pub min_ms: Option<f64>,
-    /// Largest random delay [ms]; default 30; ≥ `min_ms`; only with `kind = "random"`.
+    /// Largest random delay [ms]; default 30; ≥ `min_ms`; only with `kind = "random"` or
+    /// `"time_varying"`.
     pub max_ms: Option<f64>,
 }
 
@@ -99,21 +106,22 @@ impl DelaySection {
             )),
             None => Ok(()),
         };
+        let random = "random\" or \"time_varying";
         match self.kind {
             DelayKind::None => {
                 only("ms", self.ms, "fixed")?;
-                only("min_ms", self.min_ms, "random")?;
-                only("max_ms", self.max_ms, "random")?;
+                only("min_ms", self.min_ms, random)?;
+                only("max_ms", self.max_ms, random)?;
                 Ok(DelayModel::None)
             }
             DelayKind::Fixed => {
-                only("min_ms", self.min_ms, "random")?;
-                only("max_ms", self.max_ms, "random")?;
+                only("min_ms", self.min_ms, random)?;
+                only("max_ms", self.max_ms, random)?;
                 let ms = self.ms.unwrap_or(DEFAULT_DELAY_MS);
                 require_non_negative("control.delay.ms", ms)?;
                 Ok(DelayModel::Constant { tau: ms * 1e-3 })
             }
-            DelayKind::Random => {
+            DelayKind::Random | DelayKind::TimeVarying => {
                 only("ms", self.ms, "fixed")?;
                 let lo = self.min_ms.unwrap_or(0.0);
                 let hi = self.max_ms.unwrap_or(DEFAULT_DELAY_MS);
@@ -126,9 +134,10 @@ impl DelaySection {
                         format!("≥ control.delay.min_ms = {lo}"),
                     ));
                 }
-                Ok(DelayModel::Interval {
-                    min: lo * 1e-3,
-                    max: hi * 1e-3,
+                let (min, max) = (lo * 1e-3, hi * 1e-3);
+                Ok(match self.kind {
+                    DelayKind::TimeVarying => DelayModel::TimeVarying { min, max },
+                    _ => DelayModel::Interval { min, max },
                 })
             }
         }

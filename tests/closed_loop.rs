@@ -183,10 +183,9 @@ fn controller_ii_beats_controller_i_under_a_fixed_30_ms_delay() {
     }
 }
 
-/// Case-3 style condition on the short passage: III (designed for [0, 30] ms) beats I under a
-/// random 0–30 ms delay on both pantographs.
+/// Case-3 style condition on the short passage: III (designed for [0, 30] ms) beats I under the
+/// seed's random 0–30 ms delay — time-varying, redrawn at every control step — on both pantographs.
 #[test]
-#[ignore = "measured σ_III 31.4 N vs σ_I 29.3 N on the LP (required σ_III < σ_I): with the newest-arrived actuator the random 0–30 ms delay acts as ≈ 6.5 ms on average, inside I's ≈ 13 ms delay margin (see issue 5 report)"]
 fn controller_iii_beats_controller_i_under_a_random_0_30_ms_delay() {
     let cat = short_catenary();
     let (mut d, k_mean) = fixed_eps_designer(&cat);
@@ -194,7 +193,7 @@ fn controller_iii_beats_controller_i_under_a_random_0_30_ms_delay() {
     let iii = d
         .design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)
         .unwrap();
-    let delay = DelayModel::Interval {
+    let delay = DelayModel::TimeVarying {
         min: 0.0,
         max: 0.03,
     };

@@ -346,7 +346,7 @@ impl ControlSection {
         let h2 = self.design_delay_ms.map_or(hi, |ms| ms * 1e-3);
         let h1 = match (self.design_delay_min_ms, self.delay.kind) {
             (Some(ms), _) => ms * 1e-3,
-            (None, DelayKind::Random) => lo,
+            (None, DelayKind::Random | DelayKind::TimeVarying) => lo,
             (None, _) => 0.0,
         };
         match self.controller {

@@ -335,3 +335,48 @@ fn bad_control_values_name_the_key() {
         other => panic!("{other}"),
     }
 }
+
+#[test]
+fn time_varying_delay_kind_builds_the_seeds_delay_model() {
+    use dpcs::scenario_control::{ControlSection, DelayKind};
+    use dpcs_core::actuator::DelayModel;
+    use dpcs_lmi::synth::Controller;
+    let s = Scenario::from_toml_str(
+        "[control]\ncontroller = \"III\"\n[control.delay]\nkind = \"time_varying\"\nmin_ms = 5.0\nmax_ms = 30.0\n",
+    )
+    .unwrap();
+    let c = s.control.as_ref().unwrap();
+    assert_eq!(
+        c.loop_settings(4000.0).unwrap().delay,
+        DelayModel::TimeVarying {
+            min: 0.005,
+            max: 0.03
+        }
+    );
+    // The design range follows the delay bounds, as for the newest-arrived random kind.
+    assert_eq!(
+        c.controller().unwrap(),
+        Controller::IntervalDelay {
+            h1: 0.005,
+            h2: 0.03
+        }
+    );
+    let err = |f: &dyn Fn(&mut ControlSection)| {
+        let mut c = ControlSection::default();
+        c.delay.kind = DelayKind::TimeVarying;
+        f(&mut c);
+        field_of(c.validate().unwrap_err())
+    };
+    assert_eq!(
+        err(&|c| {
+            c.delay.min_ms = Some(20.0);
+            c.delay.max_ms = Some(10.0);
+        }),
+        "control.delay.max_ms"
+    );
+    assert_eq!(
+        err(&|c| c.delay.min_ms = Some(-1.0)),
+        "control.delay.min_ms"
+    );
+    assert_eq!(err(&|c| c.delay.ms = Some(30.0)), "control.delay.ms");
+}

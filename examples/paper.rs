@@ -19,6 +19,10 @@
 //!   case 4 reached 15.2/12.8 % (ex. I), 15.5/13.0 % (II), 14.4/12.8 % (III) against the nominal
 //!   design's 12.9/12.1, 11.1/10.6, 12.8/13.1 % (LP/TP).
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
+//! * Cases 3 and 5 use the seed's random delay: a time-varying transport delay `u(t − τ(t))`, τ
+//!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, JSON kind `random`).
+//!   Each is repeated with the networked newest-arrived delay of the same bounds
+//!   (`DelayModel::Interval`, JSON kind `random_newest`, milder: see `dpcs_core::actuator`).
 //! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
 //!   uniformly at every plant step in the ±5 % box around SSS400+ (`reference/parameters.md` §1:
 //!   the box holding both fixed examples; the seed's own formula is not in its text), seeded,
@@ -193,7 +197,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let fixed = |ms: f64| DelayModel::Constant { tau: ms * 1e-3 };
-    let random = |ms: f64| DelayModel::Interval {
+    let random = |ms: f64| DelayModel::TimeVarying {
+        min: 0.0,
+        max: ms * 1e-3,
+    };
+    let newest = |ms: f64| DelayModel::Interval {
         min: 0.0,
         max: ms * 1e-3,
     };
@@ -208,13 +216,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     for v in [340.0, 360.0] {
-        cases.push(CaseDef {
-            case: 3,
-            speed: v,
-            delay: random(30.0),
-            uncertainty: None,
-            strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
-        });
+        for delay in [random(30.0), newest(30.0)] {
+            cases.push(CaseDef {
+                case: 3,
+                speed: v,
+                delay,
+                uncertainty: None,
+                strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
+            });
+        }
     }
     if let (Some(d2), Some(d3)) = (&d2_40, &d3_40) {
         for ex in ["example I", "example II", "example III"] {
@@ -227,13 +237,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             });
         }
         for ex in ["example I", "example II", "example III"] {
-            cases.push(CaseDef {
-                case: 5,
-                speed: 300.0,
-                delay: random(40.0),
-                uncertainty: Some(ex),
-                strategies: vec![("I", d1.clone()), ("III", d3.clone())],
-            });
+            for delay in [random(40.0), newest(40.0)] {
+                cases.push(CaseDef {
+                    case: 5,
+                    speed: 300.0,
+                    delay,
+                    uncertainty: Some(ex),
+                    strategies: vec![("I", d1.clone()), ("III", d3.clone())],
+                });
+            }
         }
     }
     cases.retain(|c| want(c.case));
@@ -343,7 +355,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (kind, ms) = match c.delay {
             DelayModel::Constant { tau } => ("fixed", [tau * 1e3, tau * 1e3]),
-            DelayModel::Interval { min, max } => ("random", [min * 1e3, max * 1e3]),
+            DelayModel::TimeVarying { min, max } => ("random", [min * 1e3, max * 1e3]),
+            DelayModel::Interval { min, max } => ("random_newest", [min * 1e3, max * 1e3]),
             DelayModel::None => ("fixed", [0.0, 0.0]),
         };
         let mut strategies = vec![json!({
@@ -360,7 +373,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 .map(|p| 100.0 * (o.force[p].mean - passive.force[p].mean) / passive.force[p].mean);
             println!("  {name:>3}: SD reduction LP {:5.1} % TP {:5.1} %, |u|max LP {:.1} TP {:.1} N, mean shift LP {:+.2} % TP {:+.2} %",
                 r[0], r[1], o.u_max_abs[0], o.u_max_abs[1], shift[0], shift[1]);
-            summary.push((c.case, c.speed, ex, *name, r));
+            summary.push((c.case, c.speed, ex, *name, kind, r));
             strategies.push(
                 json!({"name": name, "lp": stats_json(&o.force[0]), "tp": stats_json(&o.force[1]),
                 "sd_reduction_pct": {"lp": r[0], "tp": r[1]},
@@ -405,14 +418,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!("Summary (SD reduction LP / TP, %; seed in brackets where reported):");
-    for (case, v, ex, name, r) in &summary {
+    for (case, v, ex, name, kind, r) in &summary {
         // The seed reports case 5 for example I only.
         let seed = SEED
             .iter()
-            .find(|s| s.0 == *case && (*case != 5 || *ex == "example I"))
+            .find(|s| {
+                s.0 == *case && *kind != "random_newest" && (*case != 5 || *ex == "example I")
+            })
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
-            "  case {case} {v:.0} km/h {ex:>11} {name:>3}: {:5.1} / {:5.1}   {}",
+            "  case {case} {v:.0} km/h {ex:>11} {name:>3} {kind:>13}: {:5.1} / {:5.1}   {}",
             r[0],
             r[1],
             seed.map_or(String::new(), |s| format!("[{:.1} / {:.1}]", s[0], s[1]))

@@ -10,7 +10,7 @@ use dpcs::core::metrics::En50318Metrics;
 use dpcs::core::passage::passage_metrics;
 use dpcs::core::record::{PantographMetrics, RunMetrics};
 use dpcs::core::{step, Actuation, Model, Observer, SimResult, State, StepError, Workspace};
-use dpcs::run::{build_model, ControlReport, PantographControlReport};
+use dpcs::run::{build_model, ControlReport};
 use dpcs::run_log::{pantograph_prefix, RunLog};
 use dpcs::scenario::{BuiltScenario, Scenario};
 use dpcs::scenario_control::{closed_loop_for, ScenarioLoop};
@@ -125,29 +125,7 @@ impl Runner {
 
     /// The closed loop's report (what `dpcs run` prints for it), for a controlled scenario.
     pub(crate) fn control_report(&mut self) -> Option<ControlReport> {
-        let c = unlocked(self.control.as_mut()?);
-        let cl = &c.closed_loop;
-        let u = cl.u_max_abs();
-        let sat = cl.saturation_counts();
-        let est = cl.estimation_errors();
-        Some(ControlReport {
-            pantographs: c
-                .designs
-                .iter()
-                .enumerate()
-                .map(|(p, d)| PantographControlReport {
-                    label: d.label.clone(),
-                    design: d.design.clone(),
-                    reference_force_n: c.reference_force[p],
-                    u_max_abs_n: u[p],
-                    saturated_commands: sat[p].0,
-                    commands: sat[p].1,
-                    estimation_rmse: est[p].rmse(),
-                })
-                .collect(),
-            loop_wall_s: cl.busy_s(),
-            warnings: cl.warnings().to_vec(),
-        })
+        Some(ControlReport::of(unlocked(self.control.as_mut()?)))
     }
 
     /// The force bound |u| ≤ u_max [N] of each pantograph's actuator, for a controlled scenario.

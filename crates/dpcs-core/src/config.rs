@@ -47,6 +47,28 @@ pub enum ActiveSetSolver {
     Refactor,
 }
 
+/// The per-step linear solver of the low-rank path (the refactoring path always uses the sparse
+/// Cholesky).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum LinearSolver {
+    /// Banded `L D Lᵀ` when the effective matrix's measured half-bandwidth is at most
+    /// [`crate::band::MAX_HALF_BANDWIDTH`] (natural x-ordering of a catenary), else sparse.
+    #[default]
+    Auto,
+    /// Banded `L D Lᵀ` with the damping folded into it and truncated influence columns; an error
+    /// if the matrix is too wide.
+    Banded,
+    /// faer's sparse Cholesky with full influence columns: the reference twin.
+    Sparse,
+}
+
+impl LinearSolver {
+    /// Whether this is the default.
+    pub fn is_auto(&self) -> bool {
+        *self == LinearSolver::Auto
+    }
+}
+
 /// Rayleigh damping of the catenary, `C = α M + β K` (K with all droppers taut).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Rayleigh {
@@ -152,6 +174,9 @@ pub struct SimConfig {
     /// its `params`); default empty = none varies. See [`crate::collector`].
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub collector_variation: Vec<Option<CollectorSchedule>>,
+    /// Per-step linear solver of the low-rank path; default automatic (banded when narrow).
+    #[serde(default, skip_serializing_if = "LinearSolver::is_auto")]
+    pub linear_solver: LinearSolver,
 }
 
 impl SimConfig {
@@ -177,6 +202,7 @@ impl SimConfig {
             divergence_limit: 5.0,
             max_active_set_iterations: 20,
             collector_variation: Vec::new(),
+            linear_solver: LinearSolver::Auto,
         }
     }
 

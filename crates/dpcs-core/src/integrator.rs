@@ -25,6 +25,7 @@
 //! `k̃ = β/w`, `h = 0` (`A⁻¹e_h`, `A⁻¹d` precomputed), so the solve stays exact; the refactor path
 //! adds them to the matrix it factorises.
 
+use crate::banded_step;
 use crate::config::ActiveSetSolver;
 use crate::contact::contact_force;
 use crate::dense;
@@ -97,6 +98,38 @@ pub fn step(
         }
     }
 
+    if let (Some(bd), ActiveSetSolver::LowRank) = (&model.banded, model.config.solver) {
+        banded_step::load(model, bd, state, ws);
+        let mut b = std::mem::take(&mut ws.z);
+        add_loads(model, state, actuator_forces, &mut b);
+        if model.collector_varies {
+            collector_terms(model, state, ws, &mut b);
+        }
+        ws.z = b;
+        initial_set(model, state, ws);
+        let (iterations, settled) =
+            banded_step::solve(model, bd, state, ws).ok_or(StepError::NotPositiveDefinite {
+                step: step_no,
+                time: t1,
+            })?;
+        let limit = model.config.divergence_limit;
+        if banded_step::update(model, bd, state, ws, limit) {
+            return Err(divergence(model, state, &ws.z, step_no, t1));
+        }
+        std::mem::swap(&mut state.q, &mut ws.z);
+        std::mem::swap(&mut state.qd, &mut ws.v_new);
+        std::mem::swap(&mut state.qdd, &mut ws.a_new);
+        commit(
+            model,
+            state,
+            ws,
+            actuator_forces,
+            (t1, step_no),
+            (iterations, settled),
+        );
+        return Ok(());
+    }
+
     // b = M p + C q + K r + forces + α f(q_n).
     for i in 0..n {
         let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
@@ -112,46 +145,13 @@ pub fn step(
         ],
         &mut ws.b,
     );
-    for p in 0..np {
-        let first = model.panto_first[p];
-        let f = &model.panto_force[p];
-        for (k, fk) in f.iter().enumerate() {
-            ws.b[first + k] += fk;
-        }
-        ws.b[first + f.len() - 1] += w * actuator_forces[p] - al * state.actuator[p];
-    }
-    if al != 0.0 {
-        for p in 0..np {
-            let cp = &state.contacts[p];
-            if cp.force > 0.0 {
-                if let Some((v, _, _)) = model.contact_vector(p, cp.x) {
-                    v.axpy(al * cp.force, &mut ws.b);
-                }
-            }
-        }
-        for (d, &slack) in model.droppers.iter().zip(&state.dropper_slack) {
-            if slack {
-                let phi = -(d.pretension + d.stiffness * d.dot(&state.q));
-                d.axpy(al * phi, &mut ws.b);
-            }
-        }
-    }
-
+    let mut b = std::mem::take(&mut ws.b);
+    add_loads(model, state, actuator_forces, &mut b);
     if model.collector_varies {
-        collector_terms(model, state, ws);
+        collector_terms(model, state, ws, &mut b);
     }
-
-    // Initial active set: the previous step's.
-    for p in 0..np {
-        ws.in_set[p] = state.contacts[p].force > 0.0;
-    }
-    for (k, &slack) in state.dropper_slack.iter().enumerate() {
-        ws.in_set[np + k] = slack;
-    }
-    let nd = model.droppers.len();
-    for (c, &beta) in ws.collector_beta.iter().enumerate() {
-        ws.in_set[np + nd + c] = beta != 0.0;
-    }
+    ws.b = b;
+    initial_set(model, state, ws);
     let (iterations, settled) = match model.config.solver {
         ActiveSetSolver::LowRank => low_rank(model, ws),
         ActiveSetSolver::Refactor => refactor(model, ws),
@@ -163,8 +163,79 @@ pub fn step(
 
     // The new displacement is in ws.p; check it before committing.
     let limit = model.config.divergence_limit;
+    if ws.p.iter().any(|u| !u.is_finite() || u.abs() > limit) {
+        return Err(divergence(model, state, &ws.p, step_no, t1));
+    }
+    for i in 0..n {
+        let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
+        let du = ws.p[i] - u;
+        state.qdd[i] = c.a0 * du - c.a2 * v - c.a3 * a;
+        state.qd[i] = c.a1 * du - c.b1 * v - c.b2 * a;
+        state.q[i] = ws.p[i];
+    }
+    commit(
+        model,
+        state,
+        ws,
+        actuator_forces,
+        (t1, step_no),
+        (iterations, settled),
+    );
+    Ok(())
+}
+
+/// Pantograph forces, actuators and the HHT history of the active terms, added to `b`.
+fn add_loads(model: &Model, state: &State, actuator_forces: &[f64], b: &mut [f64]) {
+    let al = model.coef.alpha;
+    let w = 1.0 + al;
+    let np = model.n_pantographs();
+    for p in 0..np {
+        let first = model.panto_first[p];
+        let f = &model.panto_force[p];
+        for (k, fk) in f.iter().enumerate() {
+            b[first + k] += fk;
+        }
+        b[first + f.len() - 1] += w * actuator_forces[p] - al * state.actuator[p];
+    }
+    if al != 0.0 {
+        for p in 0..np {
+            let cp = &state.contacts[p];
+            if cp.force > 0.0 {
+                if let Some((v, _, _)) = model.contact_vector(p, cp.x) {
+                    v.axpy(al * cp.force, b);
+                }
+            }
+        }
+        for (d, &slack) in model.droppers.iter().zip(&state.dropper_slack) {
+            if slack {
+                let phi = -(d.pretension + d.stiffness * d.dot(&state.q));
+                d.axpy(al * phi, b);
+            }
+        }
+    }
+}
+
+/// The initial active set: the previous step's.
+fn initial_set(model: &Model, state: &State, ws: &mut Workspace) {
+    let np = model.n_pantographs();
+    for p in 0..np {
+        ws.in_set[p] = state.contacts[p].force > 0.0;
+    }
+    for (k, &slack) in state.dropper_slack.iter().enumerate() {
+        ws.in_set[np + k] = slack;
+    }
+    let nd = model.droppers.len();
+    for (c, &beta) in ws.collector_beta.iter().enumerate() {
+        ws.in_set[np + nd + c] = beta != 0.0;
+    }
+}
+
+/// The divergence error for the rejected displacement `q_new`: the first non-finite value (or,
+/// if the inputs already were, the first non-finite input), else the largest.
+fn divergence(model: &Model, state: &State, q_new: &[f64], step: u64, time: f64) -> StepError {
+    let n = model.n_dof;
     let mut worst = (0usize, 0.0f64);
-    for (i, &u) in ws.p.iter().enumerate() {
+    for (i, &u) in q_new.iter().enumerate() {
         if !u.is_finite() {
             worst = (i, u);
             break;
@@ -179,27 +250,29 @@ pub fn step(
             !(state.q[i].is_finite() && state.qd[i].is_finite() && state.qdd[i].is_finite())
         });
         if let Some(i) = source {
-            worst = (i, ws.p[i]);
+            worst = (i, q_new[i]);
         }
     }
-    if !worst.1.is_finite() || worst.1.abs() > limit {
-        return Err(StepError::Diverged {
-            step: step_no,
-            time: t1,
-            place: model.place(worst.0),
-            value: worst.1,
-            limit,
-        });
+    StepError::Diverged {
+        step,
+        time,
+        place: model.place(worst.0),
+        value: worst.1,
+        limit: model.config.divergence_limit,
     }
-    for i in 0..n {
-        let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
-        let du = ws.p[i] - u;
-        state.qdd[i] = c.a0 * du - c.a2 * v - c.a3 * a;
-        state.qd[i] = c.a1 * du - c.b1 * v - c.b2 * a;
-        state.q[i] = ws.p[i];
-    }
+}
+
+/// Everything derived from the new `q`: contacts, dropper states, inputs, time, diagnostics.
+fn commit(
+    model: &Model,
+    state: &mut State,
+    ws: &Workspace,
+    actuator_forces: &[f64],
+    (t1, step_no): (f64, u64),
+    (iterations, settled): (usize, bool),
+) {
     let kc = model.config.contact_stiffness;
-    for p in 0..np {
+    for p in 0..model.n_pantographs() {
         let (x, element, s) = ws.cv_at[p];
         let pen = ws.cv[p].penetration(&state.q);
         state.contacts[p] = ContactPoint {
@@ -223,11 +296,11 @@ pub fn step(
     if !settled {
         state.unsettled_steps += 1;
     }
-    Ok(())
 }
 
-/// The collector corrections of the step: adds the `b` terms and sets `ws.collector_beta`.
-fn collector_terms(model: &Model, state: &State, ws: &mut Workspace) {
+/// The collector corrections of the step: adds the terms to `b` and sets `ws.collector_beta`
+/// (reads `p`, `q_c`, `r` on the pantograph rows from `ws`).
+fn collector_terms(model: &Model, state: &State, ws: &mut Workspace, b: &mut [f64]) {
     let c = model.coef;
     let (al, w) = (c.alpha, 1.0 + c.alpha);
     for p in 0..model.n_pantographs() {
@@ -236,7 +309,7 @@ fn collector_terms(model: &Model, state: &State, ws: &mut Workspace) {
         let dofs = model.collector_dofs[p];
         let h = dofs.0;
         // Mass at t_{n+1}: M p.
-        ws.b[h] += (new.mass - nom.mass) * ws.p[h];
+        b[h] += (new.mass - nom.mass) * ws.p[h];
         // Along d: C_{n+1} on the Newmark part of qc, C_n and K_n on the α part.
         let (e, m) = spring_entries(dofs);
         let e = &e[..m];
@@ -246,7 +319,7 @@ fn collector_terms(model: &Model, state: &State, ws: &mut Workspace) {
             + (old.damping - nom.damping) * al * dv
             + (old.stiffness - nom.stiffness) * dot(&ws.r);
         for &(i, a) in e {
-            ws.b[i] += a * force;
+            b[i] += a * force;
         }
         ws.collector_beta[2 * p] = c.a0 * (new.mass - nom.mass);
         ws.collector_beta[2 * p + 1] =
@@ -276,7 +349,7 @@ fn collector_entries(model: &Model, k: usize) -> ([(usize, f64); 2], usize) {
 
 /// `(k̃, h/k̃)` of candidate `i` (contacts first, then droppers, then collector terms).
 #[inline]
-fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
+pub(crate) fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
     let np = ws.cv.len();
     let nd = model.droppers.len();
     if i < np {
@@ -293,7 +366,7 @@ fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
 }
 
 /// Updates `ws.in_set` from `ws.g`; returns whether anything changed.
-fn update_set(model: &Model, ws: &mut Workspace) -> bool {
+pub(crate) fn update_set(model: &Model, ws: &mut Workspace) -> bool {
     let np = ws.cv.len();
     let mut changed = false;
     for i in 0..ws.g.len() {

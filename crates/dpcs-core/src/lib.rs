@@ -15,6 +15,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod actuator;
+pub mod band;
+mod banded_step;
 pub mod catenary;
 pub mod collector;
 pub mod config;
@@ -23,6 +25,7 @@ pub mod control_model;
 pub mod dense;
 pub mod error;
 pub mod estimation;
+mod influence;
 pub mod integrator;
 pub mod metrics;
 pub mod model;
@@ -37,7 +40,8 @@ mod statics;
 pub mod step_error;
 
 pub use config::{
-    ActiveSetSolver, InitialCondition, Integrator, OutputPlan, PantographSetup, Rayleigh, SimConfig,
+    ActiveSetSolver, InitialCondition, Integrator, LinearSolver, OutputPlan, PantographSetup,
+    Rayleigh, SimConfig,
 };
 pub use error::ConfigError;
 pub use integrator::step;

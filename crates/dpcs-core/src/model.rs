@@ -23,9 +23,11 @@
 //! assert!(state.contacts[0].force > 0.0);
 //! ```
 
+use crate::band::BandError;
+use crate::banded_step::{fold_coefficients, BandedData};
 use crate::catenary::{CatenaryMesh, Dropper};
 use crate::collector::CollectorParams;
-use crate::config::{ActiveSetSolver, InitialCondition, Integrator, SimConfig};
+use crate::config::{ActiveSetSolver, InitialCondition, Integrator, LinearSolver, SimConfig};
 use crate::contact::ContactVector;
 use crate::error::{require_non_negative, require_positive, ConfigError};
 use crate::pantograph::dynamics;
@@ -157,6 +159,8 @@ pub struct Model {
     pub(crate) stiffness: Vec<f64>,
     /// Factor of the effective matrix (all droppers taut, no contact).
     pub(crate) factor: Cholesky,
+    /// The banded step's factor and columns (low-rank path, narrow band); `None`: faer path.
+    pub(crate) banded: Option<BandedData>,
     /// `A⁻¹ v_d` of every dropper, column-major `n_dof × n_droppers` (low-rank solver only).
     pub(crate) dropper_cols: Vec<f64>,
     /// `v_dᵀ A⁻¹ v_e` of every dropper pair, row-major (low-rank solver only).
@@ -494,6 +498,56 @@ impl Model {
                 full_pattern.add_rank_one(dk, &e[..m], &mut full_stiffness);
             }
         }
+        let dof_place = place_of_dofs(mesh, n_dof, &panto_first, &stages);
+        let banded = match (cfg.solver, cfg.linear_solver) {
+            (ActiveSetSolver::LowRank, LinearSolver::Auto | LinearSolver::Banded) => {
+                let ranges: Vec<(usize, usize)> = panto_first
+                    .iter()
+                    .copied()
+                    .zip(stages.iter().copied())
+                    .collect();
+                let contact_dofs: Vec<[Option<usize>; 4]> =
+                    mesh.contact_wire.iter().map(|e| e.dofs).collect();
+                match BandedData::build(
+                    &pattern,
+                    &effective,
+                    &mass,
+                    n_cat,
+                    fold_coefficients(&coef, cfg.rayleigh.alpha, cfg.rayleigh.beta),
+                    &ranges,
+                    &droppers,
+                    &contact_dofs,
+                    collector_varies.then_some(&collector_dofs[..]),
+                ) {
+                    Ok(b) => Some(b),
+                    Err(BandError::TooWide { .. }) if cfg.linear_solver == LinearSolver::Auto => {
+                        None
+                    }
+                    Err(BandError::TooWide {
+                        half_bandwidth,
+                        max,
+                    }) => {
+                        return Err(ConfigError::out_of_range(
+                            "linear_solver",
+                            half_bandwidth as f64,
+                            format!("a half-bandwidth <= {max} for Banded (use Auto or Sparse)"),
+                        ))
+                    }
+                    Err(BandError::NotPositiveDefinite { pivot, value }) => {
+                        return Err(ConfigError::invalid(
+                            "mesh",
+                            format!(
+                                "effective matrix not positive definite: pivot {pivot} = {value} \
+                                 at {} (is every wire held, every mass positive?)",
+                                dof_place[pivot]
+                            ),
+                        ))
+                    }
+                }
+            }
+            _ => None,
+        };
+
         let factor = Cholesky::new(&pattern, &effective).map_err(|e| match e {
             FactorError::Symbolic => {
                 ConfigError::invalid("mesh", "symbolic factorisation failed (size)")
@@ -504,7 +558,17 @@ impl Model {
         // Low-rank data: A⁻¹ v_d for every dropper and the dropper Gram matrix.
         let nd = droppers.len();
         let (mut dropper_cols, mut dropper_gram) = (Vec::new(), Vec::new());
-        if cfg.solver == ActiveSetSolver::LowRank && nd > 0 {
+        let mut collector_cols = Vec::new();
+        let mut collector_gram = Vec::new();
+        let banded = match banded {
+            Some((b, dg, cg)) => {
+                dropper_gram = dg;
+                collector_gram = cg;
+                Some(b)
+            }
+            None => None,
+        };
+        if banded.is_none() && cfg.solver == ActiveSetSolver::LowRank && nd > 0 {
             let mut w = Mat::<f64>::zeros(n_dof, nd);
             for (j, d) in droppers.iter().enumerate() {
                 d.axpy(1.0, w.col_as_slice_mut(j));
@@ -524,9 +588,7 @@ impl Model {
         }
 
         // Low-rank data of the collector corrections.
-        let mut collector_cols = Vec::new();
-        let mut collector_gram = Vec::new();
-        if collector_varies && cfg.solver == ActiveSetSolver::LowRank {
+        if banded.is_none() && collector_varies && cfg.solver == ActiveSetSolver::LowRank {
             let np = panto_first.len();
             let mut w = Mat::<f64>::zeros(n_dof, 2 * np);
             for (p, &(h, next)) in collector_dofs.iter().enumerate() {
@@ -571,7 +633,7 @@ impl Model {
                 .collect(),
             panto_ref_z: Vec::new(),
             contact_z: contact_heights(mesh)?,
-            dof_place: place_of_dofs(mesh, n_dof, &panto_first, &stages),
+            dof_place,
             panto_first,
             droppers,
             pattern,
@@ -579,6 +641,7 @@ impl Model {
             damping,
             stiffness,
             factor,
+            banded,
             dropper_cols,
             dropper_gram,
             full_pattern,
@@ -724,9 +787,30 @@ impl Model {
         0.5 * (kin + pot)
     }
 
-    /// One sparse forward/backward solve with the effective matrix, in place (the physical floor
-    /// of one step; for benchmarks).
+    /// Half-bandwidth of the effective matrix when the step uses the banded factor, else `None`
+    /// (sparse Cholesky).
+    pub fn half_bandwidth(&self) -> Option<usize> {
+        self.banded.as_ref().map(|b| b.factor.half_bandwidth())
+    }
+
+    /// Half-window [DOFs] of the contact influence columns, measured from the decay of `A⁻¹`
+    /// (banded step only).
+    pub fn influence_radius(&self) -> Option<usize> {
+        self.banded.as_ref().map(|b| b.radius)
+    }
+
+    /// One forward/backward solve with the effective matrix, in place, with the step's solver
+    /// (banded if [`Model::half_bandwidth`] is `Some`, else sparse): the physical floor of one
+    /// step, for benchmarks.
     pub fn solve_effective_in_place(&self, rhs: &mut [f64], buf: &mut MemBuffer) {
+        match &self.banded {
+            Some(b) => b.factor.solve_in_place(rhs),
+            None => self.solve_effective_sparse_in_place(rhs, buf),
+        }
+    }
+
+    /// One sparse (faer) forward/backward solve with the effective matrix, in place.
+    pub fn solve_effective_sparse_in_place(&self, rhs: &mut [f64], buf: &mut MemBuffer) {
         let n = rhs.len();
         let m = faer::MatMut::from_column_major_slice_mut(rhs, n, 1);
         self.factor.solve_in_place(m, MemStack::new(buf));

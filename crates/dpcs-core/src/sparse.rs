@@ -55,6 +55,16 @@ impl SymPattern {
         self.row_idx.len()
     }
 
+    /// Row indices stored in column `c` (sorted, starting with the diagonal).
+    pub fn col_rows(&self, c: usize) -> &[usize] {
+        &self.row_idx[self.col_ptr[c]..self.col_ptr[c + 1]]
+    }
+
+    /// Storage indices of column `c`'s entries.
+    pub fn col_range(&self, c: usize) -> std::ops::Range<usize> {
+        self.col_ptr[c]..self.col_ptr[c + 1]
+    }
+
     /// Storage index of entry `(r, c)` (either triangle), if it is in the pattern.
     pub fn find(&self, r: usize, c: usize) -> Option<usize> {
         let (r, c) = if r >= c { (r, c) } else { (c, r) };

@@ -9,6 +9,7 @@ use crate::collector::CollectorParams;
 use crate::config::ActiveSetSolver;
 use crate::contact::{contact_force, ContactVector};
 use crate::error::ConfigError;
+use crate::influence::Influence;
 use crate::model::Model;
 use crate::sparse::Cholesky;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -261,6 +262,13 @@ pub struct Workspace {
     /// Refactor path: full-pattern values and their factor.
     pub(crate) full_values: Vec<f64>,
     pub(crate) full_factor: Option<Cholesky>,
+    /// Banded path: the load, then `A⁻¹` of it, then the new `q` (swapped into the state).
+    pub(crate) z: Vec<f64>,
+    /// Banded path: the new velocity and acceleration (swapped into the state).
+    pub(crate) v_new: Vec<f64>,
+    pub(crate) a_new: Vec<f64>,
+    /// Banded path: `A⁻¹ v` of each contact vector, truncated.
+    pub(crate) contact_cols: Vec<Influence>,
 }
 
 impl Workspace {
@@ -281,8 +289,20 @@ impl Workspace {
         if let Some(f) = &full_factor {
             req = StackReq::any_of(&[req, f.solve_scratch(1), f.refactor_scratch()]);
         }
+        let banded = model.banded.as_ref();
+        let full = |on: bool| if on { vec![0.0; n] } else { Vec::new() };
+        let contact_cols = match banded {
+            Some(b) => (0..np)
+                .map(|_| Influence::with_capacity(b.contact_capacity()))
+                .collect(),
+            None => Vec::new(),
+        };
         Workspace {
-            rhs: Mat::zeros(n, 1 + np),
+            z: full(banded.is_some()),
+            v_new: full(banded.is_some()),
+            a_new: full(banded.is_some()),
+            contact_cols,
+            rhs: Mat::zeros(if banded.is_some() { 0 } else { n }, 1 + np),
             p: vec![0.0; n],
             qc: vec![0.0; n],
             r: vec![0.0; n],

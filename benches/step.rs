@@ -1,7 +1,8 @@
 //! Step cost on the default double-pantograph model (Wuhan–Guangzhou, 20 spans, 0.5 m elements,
-//! SSS400+ pair 150 m apart, 360 km/h, dt = 1 ms), against the floor: one sparse forward/backward
-//! solve with the same effective matrix, measured in the same run. Also the refactoring twin of
-//! the low-rank step, to show which active-set strategy wins, and the low-rank step with both
+//! SSS400+ pair 150 m apart, 360 km/h, dt = 1 ms), against the floor: one banded forward/backward
+//! solve (one right-hand side) with the same effective matrix, measured in the same run. Also the
+//! low-rank step on faer's sparse Cholesky (`LinearSolver::Sparse`, the unfolded reference) and
+//! its one-RHS solve, the refactoring twin of the low-rank step, and the low-rank step with both
 //! collectors' (m1, c1, k1) redrawn in the ±5 % box at every step (the seed's example I).
 //!
 //! ```text
@@ -13,10 +14,10 @@ use dpcs_core::catenary::CatenaryParams;
 use dpcs_core::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::train_on_catenary;
-use dpcs_core::{step, ActiveSetSolver, Model, State, Workspace};
+use dpcs_core::{step, ActiveSetSolver, LinearSolver, Model, State, Workspace};
 use std::hint::black_box;
 
-fn model(solver: ActiveSetSolver, varies: bool) -> Model {
+fn model(solver: ActiveSetSolver, varies: bool, linear: LinearSolver) -> Model {
     let cat = CatenaryParams::wuhan_guangzhou()
         .build()
         .expect("preset builds");
@@ -29,6 +30,7 @@ fn model(solver: ActiveSetSolver, varies: bool) -> Model {
     )
     .expect("valid passage");
     cfg.solver = solver;
+    cfg.linear_solver = linear;
     if varies {
         let bounds = CollectorBox::relative(&PantographParams::sss400plus(), 0.05).expect("box");
         cfg.collector_variation = (0..2)
@@ -49,16 +51,33 @@ fn warm_state(model: &Model, ws: &mut Workspace) -> State {
 
 fn bench_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("double_pantograph_360");
-    for (name, solver, varies) in [
-        ("step_low_rank", ActiveSetSolver::LowRank, false),
-        ("step_refactor", ActiveSetSolver::Refactor, false),
+    for (name, solver, varies, linear) in [
+        (
+            "step_low_rank",
+            ActiveSetSolver::LowRank,
+            false,
+            LinearSolver::Auto,
+        ),
+        (
+            "step_low_rank_sparse",
+            ActiveSetSolver::LowRank,
+            false,
+            LinearSolver::Sparse,
+        ),
+        (
+            "step_refactor",
+            ActiveSetSolver::Refactor,
+            false,
+            LinearSolver::Auto,
+        ),
         (
             "step_low_rank_collector_redraw",
             ActiveSetSolver::LowRank,
             true,
+            LinearSolver::Auto,
         ),
     ] {
-        let m = model(solver, varies);
+        let m = model(solver, varies, linear);
         let mut ws = Workspace::new(&m);
         let snapshot = warm_state(&m, &mut ws);
         let mut state = snapshot.clone();
@@ -72,21 +91,30 @@ fn bench_step(c: &mut Criterion) {
             })
         });
     }
-    let m = model(ActiveSetSolver::LowRank, false);
+    let m = model(ActiveSetSolver::LowRank, false, LinearSolver::Auto);
     let mut buf = m.solve_buffer();
     let source: Vec<f64> = (0..m.n_dof()).map(|i| (i as f64 * 0.1).sin()).collect();
     let mut rhs = source.clone();
     let (nnz_a, nnz_l) = m.matrix_nnz();
     println!(
-        "model: {} DOFs, nnz(A lower) = {nnz_a}, nnz(L) = {nnz_l}",
-        m.n_dof()
+        "model: {} DOFs, nnz(A lower) = {nnz_a}, nnz(L, sparse) = {nnz_l}, half-bandwidth {:?}, \
+         influence radius {:?} DOFs",
+        m.n_dof(),
+        m.half_bandwidth(),
+        m.influence_radius()
     );
+    // Fresh right-hand side each time (repeated solves would shrink it into denormals); the
+    // copy is a few µs, included.
     g.bench_function("solve_floor", |b| {
-        // Fresh right-hand side each time (repeated solves would shrink it into denormals); the
-        // copy is a few µs, included.
         b.iter(|| {
             rhs.copy_from_slice(&source);
             m.solve_effective_in_place(black_box(&mut rhs), &mut buf);
+        })
+    });
+    g.bench_function("solve_floor_sparse", |b| {
+        b.iter(|| {
+            rhs.copy_from_slice(&source);
+            m.solve_effective_sparse_in_place(black_box(&mut rhs), &mut buf);
         })
     });
     g.finish();

@@ -323,6 +323,7 @@ impl MulAdd for Separate {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn solve_dispatch<const W: usize, const R: usize>(
     l: &[f64],
     dinv: &[f64],
@@ -346,6 +347,7 @@ fn solve_dispatch<const W: usize, const R: usize>(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "fma")]
+#[allow(clippy::too_many_arguments)]
 fn solve_fma<const W: usize, const R: usize>(
     l: &[f64],
     dinv: &[f64],
@@ -358,9 +360,11 @@ fn solve_fma<const W: usize, const R: usize>(
 }
 
 /// Forward `L y = b` (dot form) then backward `Lᵀ x = D⁻¹ y` (axpy form) on rows `[lo, hi)`,
-/// each with a register window of `W` values per right-hand side; `x` is indexed from `lo`
-/// (row `i` of column `r` at `x[r·ld + i − lo]`).
+/// both reading the rows of `L` with a register window of `W` values per right-hand side kept
+/// in rotating slots, so about one FMA per row lies on the critical path; `x` is indexed from `lo` (row `i` of column `r` at
+/// `x[r·ld + i − lo]`).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
     l: &[f64],
     dinv: &[f64],
@@ -372,70 +376,77 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
     if lo == hi {
         return;
     }
+    let n = hi - lo;
     let (rows, _) = l.as_chunks::<W>();
     let rows = &rows[lo..hi];
     let dinv = &dinv[lo..hi];
-    // Forward: y_i = b_i − Σ_k L[i, k] y_{i−W+k}; win[k] = y_{i−W+k} (zero before lo).
+    // Forward (dot form on the rows of L): y_m sits in slot m mod W; rows are taken in aligned
+    // blocks of W so that every slot index is a constant of the unrolled block and the window
+    // stays in registers without shifting. Only the last term waits for y_{i−1}.
     let mut win = [[0.0f64; R]; W];
-    for (i, row) in rows.iter().enumerate() {
-        let mut y = [0.0f64; R];
-        for r in 0..R {
-            // The terms not involving y_{i−1} are off the critical path; two chains.
-            let (mut s0, mut s1) = (x[r * ld + i], 0.0);
-            let mut k = 0;
-            while k + 1 < W - 1 {
-                s0 = M::mul_add(-row[k], win[k][r], s0);
-                s1 = M::mul_add(-row[k + 1], win[k + 1][r], s1);
-                k += 2;
+    let mut base = 0;
+    while base < n {
+        for t in 0..W {
+            let i = base + t;
+            if i >= n {
+                break;
             }
-            if k < W - 1 {
-                s0 = M::mul_add(-row[k], win[k][r], s0);
-            }
-            y[r] = M::mul_add(-row[W - 1], win[W - 1][r], s0 + s1);
-            x[r * ld + i] = y[r];
-        }
-        for k in 0..W - 1 {
-            win[k] = win[k + 1];
-        }
-        win[W - 1] = y;
-    }
-    // Backward: x_i = y_i/d_i − Σ_{j>i} L[j, i] x_j. acc[k] collects the sum for index
-    // i − W + k (seeded with y/d as the index enters the window), top for index i.
-    let n = hi - lo;
-    let mut acc = [[0.0f64; R]; W];
-    let seed = |x: &[f64], m: usize, r: usize| x[r * ld + m] * dinv[m];
-    let mut top = [0.0f64; R];
-    for r in 0..R {
-        top[r] = seed(x, n - 1, r);
-        for k in 0..W {
-            // Index (n − 1) − W + k, present if ≥ 0.
-            if let Some(m) = (n - 1 + k).checked_sub(W) {
-                acc[k][r] = seed(x, m, r);
-            }
-        }
-    }
-    for ii in (0..n).rev() {
-        let row = &rows[ii];
-        let xi = top;
-        for r in 0..R {
-            x[r * ld + ii] = xi[r];
-            for k in 0..W {
-                acc[k][r] = M::mul_add(-row[k], xi[r], acc[k][r]);
-            }
-        }
-        top = acc[W - 1];
-        for k in (1..W).rev() {
-            acc[k] = acc[k - 1];
-        }
-        // Index ii − 1 − W enters the window.
-        if ii > W {
-            let m = ii - 1 - W;
+            let row = &rows[i];
             for r in 0..R {
-                acc[0][r] = seed(x, m, r);
+                let (mut s0, mut s1) = (x[r * ld + i], 0.0);
+                for k in 0..W - 1 {
+                    let slot = (t + k) % W;
+                    if k % 2 == 0 {
+                        s0 = M::mul_add(-row[k], win[slot][r], s0);
+                    } else {
+                        s1 = M::mul_add(-row[k], win[slot][r], s1);
+                    }
+                }
+                let y = M::mul_add(-row[W - 1], win[(t + W - 1) % W][r], s0 + s1);
+                x[r * ld + i] = y;
+                win[t][r] = y;
             }
-        } else {
-            acc[0] = [0.0; R];
         }
+        base += W;
+    }
+    // Backward: x_m = y_m/d_m − Σ_{j>m} L[j, m] x_j; the running sum of index m sits in slot
+    // m mod W, seeded with y_m/d_m when m enters the window (W below the row being done).
+    let seed = |x: &[f64], m: usize, r: usize| x[r * ld + m] * dinv[m];
+    let mut acc = [[0.0f64; R]; W];
+    for m in n.saturating_sub(W)..n {
+        for r in 0..R {
+            acc[m % W][r] = seed(x, m, r);
+        }
+    }
+    let mut base = (n - 1) / W * W;
+    loop {
+        let full = base + W <= n && base >= W;
+        for t in (0..W).rev() {
+            let i = base + t;
+            if !full && i >= n {
+                continue;
+            }
+            let row = &rows[i];
+            for r in 0..R {
+                let xi = acc[t][r];
+                x[r * ld + i] = xi;
+                for k in 1..W {
+                    let slot = (t + k) % W;
+                    acc[slot][r] = M::mul_add(-row[k], xi, acc[slot][r]);
+                }
+                // Slot t now holds index i − W.
+                let entering = if full || i >= W {
+                    seed(x, i - W, r)
+                } else {
+                    0.0
+                };
+                acc[t][r] = M::mul_add(-row[0], xi, entering);
+            }
+        }
+        if base == 0 {
+            break;
+        }
+        base -= W;
     }
 }
 
@@ -477,35 +488,45 @@ fn matvec_kernel<M: MulAdd, const W: usize>(
     mut source: impl FnMut(usize) -> f64,
 ) {
     let (rows, _) = lower.as_chunks::<W>();
-    let mut win = [0.0f64; W]; // s_{i−W+k}
-    let mut pend = [0.0f64; W]; // partial y_{i−W+k}
-    for i in 0..n {
-        let row = &rows[i];
-        let s = source(i);
-        let (mut d0, mut d1) = (diag[i] * s, 0.0);
-        let mut k = 0;
-        while k + 1 < W {
-            d0 = M::mul_add(row[k], win[k], d0);
-            d1 = M::mul_add(row[k + 1], win[k + 1], d1);
-            pend[k] = M::mul_add(row[k], s, pend[k]);
-            pend[k + 1] = M::mul_add(row[k + 1], s, pend[k + 1]);
-            k += 2;
+    // Slot m mod W holds s_m and the partial y_m of the last W rows (aligned blocks of W rows,
+    // so the slots are constants of the unrolled block).
+    let mut win = [0.0f64; W];
+    let mut pend = [0.0f64; W];
+    let mut base = 0;
+    while base < n {
+        for t in 0..W {
+            let i = base + t;
+            if i >= n {
+                break;
+            }
+            let row = &rows[i];
+            let s = source(i);
+            let (mut d0, mut d1) = (diag[i] * s, 0.0);
+            for k in 0..W {
+                // Column i − W + k: its s and its pending output are in slot (t + k) mod W.
+                let slot = (t + k) % W;
+                if k % 2 == 0 {
+                    d0 = M::mul_add(row[k], win[slot], d0);
+                } else {
+                    d1 = M::mul_add(row[k], win[slot], d1);
+                }
+                if k > 0 {
+                    pend[slot] = M::mul_add(row[k], s, pend[slot]);
+                }
+            }
+            // y_{i−W} is complete with row i's entry; slot t then starts y_i.
+            let done = M::mul_add(row[0], s, pend[t]);
+            if i >= W {
+                y[i - W] = done;
+            }
+            pend[t] = d0 + d1;
+            win[t] = s;
         }
-        if i >= W {
-            y[i - W] = pend[0];
-        }
-        for k in 0..W - 1 {
-            pend[k] = pend[k + 1];
-            win[k] = win[k + 1];
-        }
-        pend[W - 1] = d0 + d1;
-        win[W - 1] = s;
+        base += W;
     }
-    // pend[k] is index n − W + k.
-    for k in 0..W {
-        if let Some(i) = (n + k).checked_sub(W) {
-            y[i] = pend[k];
-        }
+    // Slot m mod W holds y_m for the last W indices.
+    for m in n.saturating_sub(W)..n {
+        y[m] = pend[m % W];
     }
 }
 

@@ -451,8 +451,8 @@ pub(crate) fn update(
     let yc = bd.y_coef;
     let (q, qd, qdd) = (&state.q[..], &state.qd[..], &state.qdd[..]);
     let (z, vn, an) = (&mut ws.z[..], &mut ws.v_new[..], &mut ws.a_new[..]);
-    // `peak` tracks max |q'|; `nan` turns NaN if any q' is not finite (x − x).
-    let (mut peak, mut nan) = (0.0f64, 0.0f64);
+    // One flag, no floating-point chain across rows: NaN fails the comparison too.
+    let mut ok = true;
     let mut row = |i: usize, y: f64| {
         let (u, v, a) = (q[i], qd[i], qdd[i]);
         let qn = z[i] + y;
@@ -460,8 +460,7 @@ pub(crate) fn update(
         an[i] = c.a0 * du - c.a2 * v - c.a3 * a;
         vn[i] = c.a1 * du - c.b1 * v - c.b2 * a;
         z[i] = qn;
-        peak = peak.max(qn.abs());
-        nan += qn - qn;
+        ok &= qn.abs() <= limit;
     };
     for i in 0..nc {
         row(i, yc[0] * q[i] + yc[1] * qd[i] + yc[2] * qdd[i]);
@@ -469,5 +468,5 @@ pub(crate) fn update(
     for i in nc..q.len() {
         row(i, 0.0);
     }
-    !(nan == 0.0 && peak <= limit)
+    !ok
 }

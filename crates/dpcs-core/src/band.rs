@@ -296,6 +296,21 @@ impl BandLdl {
     }
 }
 
+/// Expands `$row!(base, T)` for the slots `T = 0, 1, …, 15` (ascending) or `15, …, 0`
+/// (descending); each row macro skips `T ≥ W`, so after monomorphisation a block of `W` rows is
+/// unrolled with constant slot indices (LLVM does not fully unroll blocks this large itself).
+macro_rules! each_slot {
+    ($row:ident, $base:expr) => {
+        each_slot!(@ $row, $base; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
+    };
+    (rev $row:ident, $base:expr) => {
+        each_slot!(@ $row, $base; 15 14 13 12 11 10 9 8 7 6 5 4 3 2 1 0)
+    };
+    (@ $row:ident, $base:expr; $($t:literal)*) => {
+        $( if $t < W { $row!($base + $t, $t); } )*
+    };
+}
+
 /// `a · b + c`, fused or not.
 trait MulAdd {
     fn mul_add(a: f64, b: f64, c: f64) -> f64;
@@ -384,13 +399,9 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
     // blocks of W so that every slot index is a constant of the unrolled block and the window
     // stays in registers without shifting. Only the last term waits for y_{i−1}.
     let mut win = [[0.0f64; R]; W];
-    let mut base = 0;
-    while base < n {
-        for t in 0..W {
-            let i = base + t;
-            if i >= n {
-                break;
-            }
+    macro_rules! forward_row {
+        ($i:expr, $t:expr) => {{
+            let (i, t) = ($i, $t);
             let row = &rows[i];
             for r in 0..R {
                 let (mut s0, mut s1) = (x[r * ld + i], 0.0);
@@ -406,8 +417,15 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
                 x[r * ld + i] = y;
                 win[t][r] = y;
             }
-        }
+        }};
+    }
+    let mut base = 0;
+    while base + W <= n {
+        each_slot!(forward_row, base);
         base += W;
+    }
+    for t in 0..n - base {
+        forward_row!(base + t, t);
     }
     // Backward: x_m = y_m/d_m − Σ_{j>m} L[j, m] x_j; the running sum of index m sits in slot
     // m mod W, seeded with y_m/d_m when m enters the window (W below the row being done).
@@ -418,14 +436,9 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
             acc[m % W][r] = seed(x, m, r);
         }
     }
-    let mut base = (n - 1) / W * W;
-    loop {
-        let full = base + W <= n && base >= W;
-        for t in (0..W).rev() {
-            let i = base + t;
-            if !full && i >= n {
-                continue;
-            }
+    macro_rules! backward_row {
+        ($i:expr, $t:expr) => {{
+            let (i, t) = ($i, $t);
             let row = &rows[i];
             for r in 0..R {
                 let xi = acc[t][r];
@@ -435,18 +448,20 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
                     acc[slot][r] = M::mul_add(-row[k], xi, acc[slot][r]);
                 }
                 // Slot t now holds index i − W.
-                let entering = if full || i >= W {
-                    seed(x, i - W, r)
-                } else {
-                    0.0
-                };
+                let entering = if i >= W { seed(x, i - W, r) } else { 0.0 };
                 acc[t][r] = M::mul_add(-row[0], xi, entering);
             }
-        }
-        if base == 0 {
-            break;
-        }
+        }};
+    }
+    // The top (possibly partial) block, then full blocks downwards.
+    let top = (n - 1) / W * W;
+    for t in (0..n - top).rev() {
+        backward_row!(top + t, t);
+    }
+    let mut base = top;
+    while base >= W {
         base -= W;
+        each_slot!(rev backward_row, base);
     }
 }
 
@@ -492,13 +507,9 @@ fn matvec_kernel<M: MulAdd, const W: usize>(
     // so the slots are constants of the unrolled block).
     let mut win = [0.0f64; W];
     let mut pend = [0.0f64; W];
-    let mut base = 0;
-    while base < n {
-        for t in 0..W {
-            let i = base + t;
-            if i >= n {
-                break;
-            }
+    macro_rules! matvec_row {
+        ($i:expr, $t:expr) => {{
+            let (i, t) = ($i, $t);
             let row = &rows[i];
             let s = source(i);
             let (mut d0, mut d1) = (diag[i] * s, 0.0);
@@ -521,8 +532,15 @@ fn matvec_kernel<M: MulAdd, const W: usize>(
             }
             pend[t] = d0 + d1;
             win[t] = s;
-        }
+        }};
+    }
+    let mut base = 0;
+    while base + W <= n {
+        each_slot!(matvec_row, base);
         base += W;
+    }
+    for t in 0..n - base {
+        matvec_row!(base + t, t);
     }
     // Slot m mod W holds y_m for the last W indices.
     for m in n.saturating_sub(W)..n {

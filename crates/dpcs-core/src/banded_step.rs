@@ -449,24 +449,24 @@ pub(crate) fn update(
     let c = model.coef;
     let nc = model.n_cat;
     let yc = bd.y_coef;
-    let (q, qd, qdd) = (&state.q[..], &state.qd[..], &state.qdd[..]);
-    let (z, vn, an) = (&mut ws.z[..], &mut ws.v_new[..], &mut ws.a_new[..]);
+    let n = model.n_dof;
+    let (q, qd, qdd) = (&state.q[..n], &state.qd[..n], &state.qdd[..n]);
+    let (z, vn, an) = (&mut ws.z[..n], &mut ws.v_new[..n], &mut ws.a_new[..n]);
     // One flag, no floating-point chain across rows: NaN fails the comparison too.
     let mut ok = true;
-    let mut row = |i: usize, y: f64| {
+    for i in 0..n {
         let (u, v, a) = (q[i], qd[i], qdd[i]);
+        let y = if i < nc {
+            yc[0] * u + yc[1] * v + yc[2] * a
+        } else {
+            0.0
+        };
         let qn = z[i] + y;
         let du = qn - u;
         an[i] = c.a0 * du - c.a2 * v - c.a3 * a;
         vn[i] = c.a1 * du - c.b1 * v - c.b2 * a;
         z[i] = qn;
         ok &= qn.abs() <= limit;
-    };
-    for i in 0..nc {
-        row(i, yc[0] * q[i] + yc[1] * qd[i] + yc[2] * qdd[i]);
-    }
-    for i in nc..q.len() {
-        row(i, 0.0);
     }
     !ok
 }

@@ -76,7 +76,7 @@ impl Influence {
             .iter_mut()
             .zip(cat)
         {
-            *xi = a.mul_add(*w, *xi);
+            *xi += a * w;
         }
         for (xi, w) in x[self.pan_start..self.pan_start + self.pan_len]
             .iter_mut()

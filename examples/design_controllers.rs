@@ -3,6 +3,8 @@
 //! ```text
 //! cargo run --release --example design_controllers            # human-readable summary
 //! cargo run --release --example design_controllers -- --json  # machine-readable (schema below)
+//! # options: --method bisection|direct (γ search, default bisection), --threads N (direct path's
+//! # ε grid), --no-chordal (Clarabel without chordal decomposition: b updated in place)
 //! ```
 //!
 //! Plant: §A.4 of `control-estimation.md` (dpcs-core `control_model`), collector of
@@ -20,9 +22,10 @@
 use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, Synthesis,
-    SynthesisSettings, VerifySettings,
+    synthesise, verify, Controller, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant, Scaling,
+    Synthesis, SynthesisSettings, VerifySettings,
 };
+use dpcs_lmi::SolveSettings;
 use nalgebra::DMatrix;
 use serde_json::{json, Value};
 
@@ -76,12 +79,32 @@ fn controller_json(s: &Synthesis, plant: &PolytopicPlant) -> Value {
         "energy_bound_N2s": s.energy_bound,
         "verify": verification,
         "solve_s": s.stats.wall_time_s,
+        "conic_solves": s.stats.solves,
+        "path": s.path,
         "stats": s.stats,
     })
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let as_json = std::env::args().any(|a| a == "--json");
+    let args: Vec<String> = std::env::args().collect();
+    let as_json = args.iter().any(|a| a == "--json");
+    let value_of = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let method = match value_of("--method").as_deref() {
+        None | Some("bisection") => GammaMethod::Bisection,
+        Some("direct") => GammaMethod::Direct,
+        Some(other) => return Err(format!("--method {other}: expected direct or bisection").into()),
+    };
+    let threads: usize = match value_of("--threads") {
+        None => 0,
+        Some(t) => t
+            .parse()
+            .map_err(|_| format!("--threads {t}: expected a count"))?,
+    };
     let params = PantographParams::sss400plus();
     let vertices = stiffness_vertices(&params, K_RANGE[0], K_RANGE[1], &OutputWeights::default())?;
     let first = &vertices[0].plant;
@@ -104,6 +127,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         eps: EpsSearch::Grid {
             values: vec![1.0, 3.0, 10.0, 30.0],
             refine: 3,
+        },
+        method,
+        threads,
+        solver: SolveSettings {
+            chordal_decomposition: !args.iter().any(|a| a == "--no-chordal"),
+            ..Default::default()
         },
         ..Default::default()
     };

@@ -62,6 +62,10 @@ pub enum LmiError {
     /// Clarabel refused the problem data (before iterating).
     #[error("Clarabel rejected the problem: {0}")]
     Solver(String),
+    /// Clarabel refused an in-place data update (e.g. its chordal decomposition changed the
+    /// problem's structure); the problem has to be set up anew.
+    #[error("Clarabel refused the data update: {0}")]
+    UpdateRefused(String),
 }
 
 /// Checks that every entry of `m` is finite; names `argument` otherwise.

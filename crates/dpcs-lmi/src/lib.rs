@@ -42,12 +42,14 @@ mod compile;
 mod error;
 mod expr;
 mod problem;
+mod session;
 mod solve;
 
 pub use compile::{smat, svec, svec_index, ConeBlock, ConicProblem, Margin, VarLayout};
 pub use error::LmiError;
 pub use expr::{Expr, SymBlocks};
 pub use problem::{LmiConstraint, Problem, ScalarConstraint, Sense, Strictness, VarKind, Variable};
+pub use session::SolverSession;
 pub use solve::{
     max_eigenvalue, LmiCheck, Point, Solution, SolveSettings, SolveStats, SolveStatus,
 };

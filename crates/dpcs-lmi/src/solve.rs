@@ -8,8 +8,7 @@ use crate::compile::{ConicProblem, Margin};
 use crate::error::LmiError;
 use crate::expr::Expr;
 use crate::problem::{Problem, Strictness, VarKind, Variable};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus};
+use clarabel::solver::SolverStatus;
 use nalgebra::{DMatrix, SymmetricEigen};
 
 /// Clarabel settings exposed by dpcs-lmi (the rest keep Clarabel's defaults).
@@ -74,7 +73,7 @@ pub enum SolveStatus {
 }
 
 impl SolveStatus {
-    fn from_clarabel(s: SolverStatus) -> Self {
+    pub(crate) fn from_clarabel(s: SolverStatus) -> Self {
         match s {
             SolverStatus::Solved => Self::Solved,
             SolverStatus::AlmostSolved => Self::AlmostSolved,
@@ -170,6 +169,9 @@ pub struct Solution {
     pub point: Option<Point>,
     /// The maximised margin `t*` (only with [`Margin::Maximise`] and a point).
     pub margin: Option<f64>,
+    /// Clarabel's dual vector `z` of `A x + s = b` (present with the point): the optimal
+    /// objective's sensitivity to the right-hand side is `∂(q'x*)/∂b = −z`.
+    pub dual: Option<Vec<f64>>,
     /// Solver statistics.
     pub stats: SolveStats,
 }
@@ -212,52 +214,14 @@ impl Problem {
         self.solve_compiled(&conic, settings)
     }
 
-    /// Solves already compiled data of this problem.
+    /// Solves already compiled data of this problem (one fresh Clarabel solver; see
+    /// [`crate::SolverSession`] to solve the same data repeatedly after updates).
     pub fn solve_compiled(
         &self,
         conic: &ConicProblem,
         settings: &SolveSettings,
     ) -> Result<Solution, LmiError> {
-        let s = DefaultSettingsBuilder::default()
-            .verbose(settings.verbose)
-            .max_iter(settings.max_iter)
-            .tol_gap_abs(settings.tol_gap_abs)
-            .tol_gap_rel(settings.tol_gap_rel)
-            .tol_feas(settings.tol_feas)
-            .time_limit(settings.time_limit)
-            .chordal_decomposition_enable(settings.chordal_decomposition)
-            .build()
-            .map_err(|e| LmiError::Solver(e.to_string()))?;
-        let p = CscMatrix::zeros((conic.n, conic.n));
-        let mut solver =
-            DefaultSolver::new(&p, &conic.q, &conic.a, &conic.b, &conic.clarabel_cones, s)
-                .map_err(|e| LmiError::Solver(e.to_string()))?;
-        solver.solve();
-        let sol = &solver.solution;
-        let status = SolveStatus::from_clarabel(sol.status);
-        let stats = SolveStats {
-            iterations: sol.iterations,
-            solve_time_s: sol.solve_time,
-            r_prim: sol.r_prim,
-            r_dual: sol.r_dual,
-            objective: sol.obj_val,
-        };
-        let (point, margin) =
-            if status == SolveStatus::Solved && sol.x.iter().all(|v| v.is_finite()) {
-                let point = Point {
-                    owner: self.id,
-                    x: sol.x[..self.n_dec].to_vec(),
-                };
-                (Some(point), conic.margin_index.map(|t| sol.x[t]))
-            } else {
-                (None, None)
-            };
-        Ok(Solution {
-            status,
-            point,
-            margin,
-            stats,
-        })
+        Ok(crate::SolverSession::new(self, conic, settings)?.solve())
     }
 
     /// `λ_max` of every LMI (in the normal form `F ⪯ 0`) at `point`.

@@ -26,6 +26,7 @@
 
 mod lmis;
 mod plant;
+mod search;
 mod verify;
 mod wirtinger;
 
@@ -34,10 +35,8 @@ pub use verify::{verify, FrequencyPeak, Verification, VerifySettings};
 
 use crate::error::{require_positive, LmiError};
 use crate::solve::{LmiCheck, SolveSettings, SolveStatus};
-use crate::Margin;
-use lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
 use nalgebra::DMatrix;
-use std::time::Instant;
+use search::search;
 
 /// The controller to design; delays in seconds (physical time).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -147,14 +146,33 @@ pub enum DelayBound {
 /// Solver tolerance of the one retry of an undecided Wirtinger solve.
 const WIRTINGER_RETRY_TOL: f64 = 1e-7;
 
-/// How γ is minimised at a fixed ε.
+/// How γ is minimised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum GammaMethod {
-    /// Bisection over margin-maximisation problems at fixed γ (robust; errata 3).
+    /// At every ε tried, margin-maximisation problems at fixed γ (errata 3), the bracket halved
+    /// in log γ² until the Newton steps from each solve's dual (the slope of the concave margin
+    /// t*(γ²)) are small, then closed from just above the Newton bound: 2–10 solves per ε.
     Bisection,
-    /// Minimise γ² directly; accept the point only when Clarabel reports `Solved` and every LMI
-    /// passes the eigenvalue check; otherwise fall back to bisection.
+    /// γ² as a decision variable, minimised in one SDP per ε (the ε search ranks ε by it); the
+    /// best γ is certified by one fixed-γ margin-maximisation solve at `γ(1 + rel_tol)`, with
+    /// [`GammaMethod::Bisection`]'s search as the fallback when that certification fails
+    /// ([`Synthesis::path`] says which ran). The reported γ always carries a fixed-γ certificate.
+    /// Clarabel's direct minimisation ends in `NumericalError` on the pantograph plants of dpcs
+    /// (γ² stalls far below the optimum), so this path then costs one extra solve per ε.
+    Direct,
+}
+
+/// Which path of the γ search produced a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GammaPath {
+    /// Direct minimisation, certified at `γ_direct·(1 + rel_tol)` by one fixed-γ solve.
+    Direct,
+    /// Direct minimisation whose γ failed certification at `1 + rel_tol` but passed at a wider
+    /// margin; bisection between the two.
     DirectThenBisection,
+    /// The bisection search ([`GammaMethod::Bisection`], or the fallback of the direct one).
+    Bisection,
 }
 
 /// Settings of [`synthesise`].
@@ -163,10 +181,14 @@ pub enum GammaMethod {
 pub struct SynthesisSettings {
     /// Scaling of the plant before the LMIs are built (§A.6); default identity.
     pub scaling: Scaling,
-    /// ε choice for Controllers II and III; default grid {0.03, 0.1, 0.3, 1, 3, 10} + 4 refinements.
+    /// ε choice for Controllers II and III; default grid {0.03, 0.1, 0.3, 1, 3, 10} + 4 refinements
+    /// (with [`GammaMethod::Direct`] a refinement is one golden-section step in log ε).
     pub eps: EpsSearch,
-    /// γ minimisation method; default bisection.
+    /// γ minimisation method; default [`GammaMethod::Bisection`].
     pub method: GammaMethod,
+    /// Threads for the direct solves of the ε grid; 0 (default) = the available cores.
+    /// Results do not depend on it.
+    pub threads: usize,
     /// Integral inequality of the delay LMIs (II, III); default Jensen.
     pub delay_bound: DelayBound,
     /// Largest γ tried (physical units); default 1e4; > gamma_min.
@@ -199,6 +221,7 @@ impl Default for SynthesisSettings {
                 refine: 4,
             },
             method: GammaMethod::Bisection,
+            threads: 0,
             delay_bound: DelayBound::Jensen,
             gamma_max: 1e4,
             gamma_min: 1e-4,
@@ -214,6 +237,14 @@ impl Default for SynthesisSettings {
 }
 
 impl SynthesisSettings {
+    /// The number of threads the direct ε grid uses.
+    pub(crate) fn thread_count(&self) -> usize {
+        match self.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+    }
+
     fn validate(&self) -> Result<(), LmiError> {
         require_positive("settings.gamma_min", self.gamma_min)?;
         require_positive("settings.gamma_max", self.gamma_max)?;
@@ -285,6 +316,12 @@ pub enum SynthesisStatus {
 pub struct SearchStats {
     /// SDP solves.
     pub solves: usize,
+    /// Of which direct γ² minimisations.
+    pub direct: usize,
+    /// Clarabel set-ups (problem data handed over, KKT analysed).
+    pub setups: usize,
+    /// Solves after an in-place update of `b` (no new set-up).
+    pub updates: usize,
     /// Solves with a certified feasible point.
     pub feasible: usize,
     /// Solves proving infeasibility at their γ (Solved, t* ≤ 0).
@@ -320,12 +357,16 @@ pub struct Synthesis {
     pub lmi_checks: Vec<LmiCheck>,
     /// Guaranteed disturbance energy `∫ w'w dt ≤ T0 sw² ρ / γs²` for the force bound (physical).
     pub energy_bound: Option<f64>,
-    /// `(ε, γ(ε) or None)` for every ε evaluated, in order (γ physical; None = not below the best).
+    /// `(ε, γ(ε) or None)` for every ε evaluated, in order (γ physical). On the direct path the
+    /// direct-minimisation γ (uncertified; None = the solve failed); on the bisection path the
+    /// certified γ (None = not below the best).
     pub eps_trace: Vec<(f64, Option<f64>)>,
     /// Every fixed-γ solve, in order (for diagnostics).
     pub evaluations: Vec<Evaluation>,
     /// Counters.
     pub stats: SearchStats,
+    /// Which path of the γ search produced the certificate (`None` without one).
+    pub path: Option<GammaPath>,
 }
 
 /// One fixed-γ margin-maximisation solve of the search.
@@ -341,353 +382,6 @@ pub struct Evaluation {
     pub margin: Option<f64>,
     /// The verdict drawn from it.
     pub verdict: SynthesisStatus,
-}
-
-/// A certified point of one fixed-γ (or direct) problem.
-#[derive(Debug, Clone)]
-struct Certificate {
-    gamma_s: f64,
-    eps: f64,
-    k_s: DMatrix<f64>,
-    checks: Vec<LmiCheck>,
-    margin: f64,
-}
-
-enum Verdict {
-    Feasible(Certificate),
-    /// Proven infeasible at this γ; the (non-positive) margin when one was computed.
-    Infeasible(Option<f64>),
-    Unknown,
-}
-
-struct Search<'a> {
-    plant_s: PolytopicPlant,
-    structure: Structure,
-    bound: Option<ForceBound>,
-    settings: &'a SynthesisSettings,
-    /// The gain being certified (LMI units), or `None` to design one.
-    fixed_gain: Option<DMatrix<f64>>,
-    gamma_lo: f64,
-    gamma_hi: f64,
-    stats: SearchStats,
-    evaluations: Vec<Evaluation>,
-    /// Relative γ accuracy of the current phase (coarse during the ε search).
-    tol: f64,
-}
-
-impl Search<'_> {
-    fn gain(&self, built: &Built, point: &crate::Point) -> Option<DMatrix<f64>> {
-        let Some(yv) = &built.y else {
-            return self.fixed_gain.clone();
-        };
-        let x = point.value(&built.x).ok()?;
-        let y = point.value(yv).ok()?;
-        // K = Y X⁻¹  ⇔  X' K' = Y'
-        let kt = x.transpose().lu().solve(&y.transpose())?;
-        let k = kt.transpose();
-        k.iter().all(|v| v.is_finite()).then_some(k)
-    }
-
-    fn spec(&self, gamma: GammaSpec, eps: f64) -> BuildSpec<'_> {
-        BuildSpec {
-            structure: self.structure,
-            gamma,
-            eps,
-            bound: &self.bound,
-            delta_pos: self.settings.delta_pos,
-            delay_bound: self.settings.delay_bound,
-            gain: self.fixed_gain.as_ref(),
-        }
-    }
-
-    fn record(&mut self, sol: &crate::Solution) {
-        self.stats.solves += 1;
-        self.stats.iterations += u64::from(sol.stats.iterations);
-        self.stats.solver_time_s += sol.stats.solve_time_s;
-    }
-
-    /// Margin maximisation at fixed γ. With the Wirtinger LMIs a solve without a verdict is
-    /// retried once at relaxed solver tolerances (see [`DelayBound::Wirtinger`]).
-    fn evaluate(&mut self, gamma_s: f64, eps: f64) -> Result<Verdict, LmiError> {
-        let verdict = self.evaluate_with(gamma_s, eps, &self.settings.solver)?;
-        let wirtinger = self.settings.delay_bound == DelayBound::Wirtinger
-            && self.structure != Structure::NoDelay;
-        if !(wirtinger && matches!(verdict, Verdict::Unknown)) {
-            return Ok(verdict);
-        }
-        let s = &self.settings.solver;
-        let relaxed = SolveSettings {
-            tol_gap_abs: s.tol_gap_abs.max(WIRTINGER_RETRY_TOL),
-            tol_gap_rel: s.tol_gap_rel.max(WIRTINGER_RETRY_TOL),
-            tol_feas: s.tol_feas.max(WIRTINGER_RETRY_TOL),
-            ..s.clone()
-        };
-        if relaxed == *s {
-            return Ok(verdict);
-        }
-        self.evaluate_with(gamma_s, eps, &relaxed)
-    }
-
-    fn evaluate_with(
-        &mut self,
-        gamma_s: f64,
-        eps: f64,
-        solver: &SolveSettings,
-    ) -> Result<Verdict, LmiError> {
-        let built = build(&self.plant_s, &self.spec(GammaSpec::Fixed(gamma_s), eps))?;
-        let sol = built.problem.solve(
-            Margin::Maximise {
-                cap: self.settings.margin_cap,
-            },
-            solver,
-        )?;
-        self.record(&sol);
-        let verdict = match (&sol.point, sol.margin) {
-            (Some(point), Some(t)) if sol.status == SolveStatus::Solved => {
-                if t <= 0.0 {
-                    Verdict::Infeasible(Some(t))
-                } else {
-                    let checks = built.problem.check_lmis(point)?;
-                    let ok = checks.iter().all(|c| c.holds(self.settings.nonstrict_tol));
-                    match (ok, self.gain(&built, point)) {
-                        (true, Some(k_s)) => Verdict::Feasible(Certificate {
-                            gamma_s,
-                            eps,
-                            k_s,
-                            checks,
-                            margin: t,
-                        }),
-                        _ => Verdict::Unknown,
-                    }
-                }
-            }
-            _ if sol.status.is_infeasible() => Verdict::Infeasible(None),
-            _ => Verdict::Unknown,
-        };
-        self.evaluations.push(Evaluation {
-            gamma: gamma_s / self.settings.scaling.disturbance,
-            eps,
-            status: sol.status,
-            margin: sol.margin,
-            verdict: match &verdict {
-                Verdict::Feasible(_) => SynthesisStatus::Feasible,
-                Verdict::Infeasible(_) => SynthesisStatus::Infeasible,
-                Verdict::Unknown => SynthesisStatus::Unknown,
-            },
-        });
-        match verdict {
-            Verdict::Feasible(_) => self.stats.feasible += 1,
-            Verdict::Infeasible(_) => self.stats.infeasible += 1,
-            Verdict::Unknown => self.stats.unknown += 1,
-        }
-        Ok(verdict)
-    }
-
-    /// Direct minimisation of γ² at fixed ε; `None` unless solved and certified.
-    fn direct(&mut self, eps: f64) -> Result<Option<Certificate>, LmiError> {
-        let mut built = build(&self.plant_s, &self.spec(GammaSpec::Variable, eps))?;
-        let Some(g) = built.g.clone() else {
-            return Ok(None);
-        };
-        built.problem.minimise(&g.expr())?;
-        let upper = crate::Expr::scalar(-self.gamma_hi * self.gamma_hi) + g.expr();
-        built.problem.scalar_constraint(
-            "gamma^2 <= gamma_max^2",
-            &upper,
-            crate::Sense::LessEqual,
-        )?;
-        let sol = built.problem.solve(
-            Margin::Fixed(self.settings.direct_margin),
-            &self.settings.solver,
-        )?;
-        self.record(&sol);
-        let Some(point) = &sol.point else {
-            self.stats.unknown += 1;
-            return Ok(None);
-        };
-        let checks = built.problem.check_lmis(point)?;
-        let g_val = point.scalar(&g)?;
-        let ok = checks.iter().all(|c| c.holds(self.settings.nonstrict_tol)) && g_val > 0.0;
-        match (ok, self.gain(&built, point)) {
-            (true, Some(k_s)) => {
-                self.stats.feasible += 1;
-                Ok(Some(Certificate {
-                    gamma_s: g_val.sqrt(),
-                    eps,
-                    k_s,
-                    checks,
-                    margin: self.settings.direct_margin,
-                }))
-            }
-            _ => {
-                self.stats.unknown += 1;
-                Ok(None)
-            }
-        }
-    }
-
-    /// Shrinks `[lo, best.γ]` around the optimal γ at this ε until the relative gap is below
-    /// `rel_tol`.
-    ///
-    /// The maximised margin t*(g) is concave and non-decreasing in g = γ² (the feasible set is
-    /// jointly convex in the decision variables, t and g). Hence the secant through an infeasible
-    /// and a feasible point crosses zero where t* ≥ 0 (a good next trial), and a chord through two
-    /// points on the same side, extended towards the root, crosses zero at or below it (a lower
-    /// bound). Trials fall back to geometric bisection when no secant is available or after an
-    /// unknown verdict; an unknown verdict moves the lower end (conservative for the result).
-    fn bisect(
-        &mut self,
-        eps: f64,
-        lo: f64,
-        infeasible: Option<(f64, f64)>,
-        mut best: Certificate,
-    ) -> Result<Certificate, LmiError> {
-        let tol = self.tol;
-        let cap = self.settings.margin_cap;
-        let mut lo_g = lo * lo;
-        let mut hi_g = best.gamma_s * best.gamma_s;
-        // (g, t) samples: the two smallest feasible ones and the two largest infeasible ones.
-        let mut feas: Vec<(f64, f64)> = vec![(hi_g, best.margin)];
-        let mut infs: Vec<(f64, f64)> = infeasible
-            .map(|(g, t)| vec![(g * g, t)])
-            .unwrap_or_default();
-        let mut last_unknown = false;
-        // Consecutive trials on the same side (+ feasible, − infeasible), for the Illinois
-        // down-weighting that keeps the secant from creeping in from one side only.
-        let mut streak: i32 = 0;
-        let root = |(g1, t1): (f64, f64), (g2, t2): (f64, f64)| -> Option<f64> {
-            (t2 != t1 && g2 != g1)
-                .then(|| g1 - t1 * (g2 - g1) / (t2 - t1))
-                .filter(|r| r.is_finite())
-        };
-        loop {
-            // Lower bounds from same-side chords (capped margins carry no slope information).
-            if feas.len() >= 2 && feas[1].1 < cap * (1.0 - 1e-5) && feas[1].1 > feas[0].1 {
-                if let Some(r) = root(feas[0], feas[1]) {
-                    lo_g = lo_g.max(r);
-                }
-            }
-            if infs.len() >= 2 && infs[1].1 > infs[0].1 {
-                if let Some(r) = root(infs[0], infs[1]) {
-                    lo_g = lo_g.max(r);
-                }
-            }
-            if lo_g >= hi_g || (hi_g / lo_g).sqrt() - 1.0 <= tol {
-                return Ok(best);
-            }
-            let mid = (lo_g * hi_g).sqrt();
-            let uncapped =
-                feas.len() >= 2 && feas[1].1 < cap * (1.0 - 1e-5) && feas[1].1 > feas[0].1;
-            // A capped margin says nothing about the distance to the root: bisect until uncapped.
-            let capped = feas.first().is_some_and(|f| f.1 >= cap * (1.0 - 1e-5));
-            let estimate = if capped || last_unknown {
-                None
-            } else if streak > 0 && uncapped {
-                // After a feasible trial: the feasible chord's root is a lower bound that is
-                // close to the optimum when t* is nearly linear there; step just above it.
-                root(feas[0], feas[1])
-            } else {
-                match (infs.last(), feas.first()) {
-                    (Some(&(gi, ti)), Some(&(gf, tf))) => {
-                        let wi = if streak > 1 {
-                            0.5f64.powi(streak - 1)
-                        } else {
-                            1.0
-                        };
-                        let wf = if streak < -1 {
-                            0.5f64.powi(-streak - 1)
-                        } else {
-                            1.0
-                        };
-                        root((gi, ti * wi), (gf, tf * wf))
-                    }
-                    _ => None,
-                }
-            };
-            let trial = match estimate.map(|r| r * (1.0 + tol)) {
-                Some(r) if r.is_finite() => {
-                    r.clamp(lo_g * (1.0 + 0.5 * tol), hi_g / (1.0 + 0.5 * tol))
-                }
-                _ => mid,
-            };
-            match self.evaluate(trial.sqrt(), eps)? {
-                Verdict::Feasible(c) => {
-                    hi_g = trial;
-                    feas.insert(0, (trial, c.margin));
-                    feas.truncate(2);
-                    best = c;
-                    last_unknown = false;
-                    streak = streak.max(0) + 1;
-                }
-                Verdict::Infeasible(t) => {
-                    lo_g = trial;
-                    if let Some(t) = t {
-                        infs.push((trial, t));
-                        if infs.len() > 2 {
-                            infs.remove(0);
-                        }
-                    }
-                    last_unknown = false;
-                    streak = streak.min(0) - 1;
-                }
-                Verdict::Unknown => {
-                    lo_g = trial;
-                    last_unknown = true;
-                    streak = 0;
-                }
-            }
-        }
-    }
-
-    /// Best certified γ at this ε strictly below `below` (or below gamma_max).
-    /// Returns the certificate and whether the top evaluation was a proven infeasibility.
-    fn gamma_for_eps(
-        &mut self,
-        eps: f64,
-        below: Option<f64>,
-    ) -> Result<(Option<Certificate>, bool), LmiError> {
-        if self.settings.method == GammaMethod::DirectThenBisection {
-            if let Some(c) = self.direct(eps)? {
-                let better = below.is_none_or(|b| c.gamma_s < b);
-                return Ok((better.then_some(c), false));
-            }
-        }
-        if let Some(b) = below {
-            let top = b / (1.0 + 2.0 * self.tol);
-            if top <= self.gamma_lo {
-                return Ok((None, false));
-            }
-            return match self.evaluate(top, eps)? {
-                Verdict::Feasible(c) => {
-                    Ok((Some(self.bisect(eps, self.gamma_lo, None, c)?), false))
-                }
-                Verdict::Infeasible(_) => Ok((None, true)),
-                Verdict::Unknown => Ok((None, false)),
-            };
-        }
-        // Bracket from below: γ = max(10 γ_lo, 1), ×10 per step up to gamma_max. Very large γ make
-        // the −γ² I block badly conditioned, so the smallest feasible rung is the best start.
-        let mut lo = self.gamma_lo;
-        let mut last_infeasible = None;
-        let mut all_proven = true;
-        let mut rung = (10.0 * self.gamma_lo).max(1.0).min(self.gamma_hi);
-        loop {
-            match self.evaluate(rung, eps)? {
-                Verdict::Feasible(c) => {
-                    return Ok((Some(self.bisect(eps, lo, last_infeasible, c)?), false))
-                }
-                Verdict::Infeasible(t) => {
-                    lo = lo.max(rung);
-                    last_infeasible = t.map(|t| (rung, t));
-                }
-                Verdict::Unknown => all_proven = false,
-            }
-            if rung >= self.gamma_hi {
-                return Ok((None, all_proven));
-            }
-            rung = (rung * 10.0).min(self.gamma_hi);
-        }
-    }
 }
 
 /// Designs a robust H∞ state-feedback gain `u = K x` for `plant` (physical units).
@@ -734,175 +428,4 @@ pub fn certify(
         });
     }
     search(plant, controller, force, settings, Some(gain))
-}
-
-fn search(
-    plant: &PolytopicPlant,
-    controller: Controller,
-    force: Option<&ForceLimit>,
-    settings: &SynthesisSettings,
-    gain: Option<&DMatrix<f64>>,
-) -> Result<Synthesis, LmiError> {
-    let started = Instant::now();
-    controller.validate()?;
-    settings.validate()?;
-    let nu = plant.n_inputs();
-    let sc = &settings.scaling;
-    let plant_s = plant.scaled(sc)?;
-    let bound = match force {
-        None => None,
-        Some(f) => {
-            if f.u_max.len() != nu {
-                return Err(LmiError::Shape {
-                    context: "force.u_max".into(),
-                    detail: format!("has {} entries, the plant has {nu} inputs", f.u_max.len()),
-                });
-            }
-            for (i, u) in f.u_max.iter().enumerate() {
-                require_positive(&format!("force.u_max[{i}]"), *u)?;
-            }
-            require_positive("force.rho", f.rho)?;
-            Some(ForceBound {
-                u_max: f.u_max.iter().map(|u| u / sc.input).collect(),
-                rho: f.rho,
-            })
-        }
-    };
-    let t0 = sc.time;
-    let structure = match controller {
-        Controller::NoDelay => Structure::NoDelay,
-        Controller::ConstantDelay { h } => Structure::Constant { h: h / t0 },
-        Controller::IntervalDelay { h1, h2 } => Structure::Interval {
-            h1: h1 / t0,
-            h2: h2 / t0,
-        },
-    };
-    // γ > σ_max(D11) is necessary (the (w, z) corner of every LMI).
-    let d11_norm = plant_s.d11().clone().singular_values().max();
-    let sw = sc.disturbance;
-    let st = sc.state_or_ones(plant.n_states());
-    // K_s = K diag(state scales) / input scale, the inverse of the unscaling below.
-    let fixed_gain = gain.map(|k| {
-        let mut ks = k / sc.input;
-        for (j, tj) in st.iter().enumerate() {
-            ks.column_mut(j).scale_mut(*tj);
-        }
-        ks
-    });
-    let mut search = Search {
-        plant_s,
-        structure,
-        bound,
-        settings,
-        fixed_gain,
-        gamma_lo: (settings.gamma_min * sw).max(d11_norm),
-        gamma_hi: settings.gamma_max * sw,
-        stats: SearchStats::default(),
-        evaluations: Vec::new(),
-        tol: settings.rel_tol,
-    };
-
-    let mut trace = Vec::new();
-    let mut best: Option<Certificate> = None;
-    let mut all_proven_infeasible = true;
-    let mut try_eps =
-        |search: &mut Search, eps: f64, best: &mut Option<Certificate>| -> Result<bool, LmiError> {
-            let (c, proven) = search.gamma_for_eps(eps, best.as_ref().map(|b| b.gamma_s))?;
-            trace.push((eps, c.as_ref().map(|c| c.gamma_s / sw)));
-            if best.is_none() && !proven {
-                all_proven_infeasible = false;
-            }
-            let improved = c.is_some();
-            if let Some(c) = c {
-                *best = Some(c);
-            }
-            Ok(improved)
-        };
-    match (&structure, &settings.eps) {
-        (Structure::NoDelay, _) => {
-            try_eps(&mut search, 1.0, &mut best)?;
-        }
-        (_, EpsSearch::Fixed(e)) => {
-            try_eps(&mut search, *e, &mut best)?;
-        }
-        (_, EpsSearch::Grid { values, refine }) => {
-            search.tol = settings.search_tol.max(settings.rel_tol);
-            for &e in values {
-                try_eps(&mut search, e, &mut best)?;
-            }
-            if let Some(b) = &best {
-                let mut centre = b.eps;
-                let mut sorted = values.clone();
-                sorted.sort_by(f64::total_cmp);
-                let ratio = sorted
-                    .windows(2)
-                    .map(|w| (w[1] / w[0]).ln())
-                    .fold(f64::INFINITY, f64::min);
-                let mut step = if ratio.is_finite() { ratio / 2.0 } else { 0.5 };
-                for _ in 0..*refine {
-                    for e in [centre * step.exp(), centre / step.exp()] {
-                        if try_eps(&mut search, e, &mut best)? {
-                            centre = e;
-                            break;
-                        }
-                    }
-                    step /= 2.0;
-                }
-            }
-            search.tol = settings.rel_tol;
-            if let Some(b) = best.take() {
-                // Refine the best ε to the final accuracy, starting from its coarse bracket.
-                let lo = (b.gamma_s / (1.0 + 2.0 * settings.search_tol)).max(search.gamma_lo);
-                let eps = b.eps;
-                best = Some(search.bisect(eps, lo, None, b)?);
-            }
-        }
-    }
-    if matches!(structure, Structure::NoDelay) {
-        // ε plays no role in Controller I.
-        trace.clear();
-    }
-    search.stats.wall_time_s = started.elapsed().as_secs_f64();
-    let stats = search.stats;
-    let evaluations = std::mem::take(&mut search.evaluations);
-
-    let Some(c) = best else {
-        return Ok(Synthesis {
-            status: if all_proven_infeasible {
-                SynthesisStatus::Infeasible
-            } else {
-                SynthesisStatus::Unknown
-            },
-            controller,
-            gamma: None,
-            gamma_scaled: None,
-            gain: None,
-            eps: None,
-            margin: None,
-            lmi_checks: Vec::new(),
-            energy_bound: None,
-            eps_trace: trace,
-            evaluations,
-            stats,
-        });
-    };
-    let mut k = c.k_s.clone() * sc.input;
-    for (j, tj) in st.iter().enumerate() {
-        k.column_mut(j).unscale_mut(*tj);
-    }
-    let energy_bound = force.map(|f| t0 * sw * sw * f.rho / (c.gamma_s * c.gamma_s));
-    Ok(Synthesis {
-        status: SynthesisStatus::Feasible,
-        controller,
-        gamma: Some(c.gamma_s / sw),
-        gamma_scaled: Some(c.gamma_s),
-        gain: Some(k),
-        eps: (!matches!(structure, Structure::NoDelay)).then_some(c.eps),
-        margin: Some(c.margin),
-        lmi_checks: c.checks,
-        energy_bound,
-        eps_trace: trace,
-        evaluations,
-        stats,
-    })
 }

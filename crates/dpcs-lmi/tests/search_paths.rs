@@ -1,0 +1,243 @@
+//! The γ search's paths and the compile-once solver: a re-solve after an in-place update equals
+//! a fresh solve, a direct γ is certified by the closed loop's frequency response,
+//! infeasibility stays infeasibility on every path, and the thread count changes nothing.
+
+use dpcs_lmi::synth::{
+    synthesise, verify, Controller, EpsSearch, GammaMethod, GammaPath, PolytopicPlant,
+    SynthesisSettings, SynthesisStatus, VerifySettings,
+};
+use dpcs_lmi::{Expr, LmiError, Margin, Problem, SolveSettings, SolveStatus, SolverSession};
+use nalgebra::{dmatrix, DMatrix};
+
+/// min tr(P) s.t. A'P + PA + c·I ⪯ 0, P ⪰ 0: the optimum is c times the Lyapunov solution, so
+/// the constant c sits in `b` only.
+fn lyapunov_problem(c: f64) -> (Problem, dpcs_lmi::Variable) {
+    let a = dmatrix![-1.0, 0.5, 0.0; 0.0, -2.0, 1.0; 0.3, 0.0, -3.0];
+    let mut p = Problem::new();
+    let pv = p.symmetric("P", 3);
+    let lyap = pv.expr().left_mul(&a.transpose()).he() + Expr::identity(3).scale(c);
+    p.negative_semidefinite("lyapunov", &lyap).unwrap();
+    p.positive_semidefinite("P >= 0", &pv.expr()).unwrap();
+    p.minimise(&pv.expr().trace()).unwrap();
+    (p, pv)
+}
+
+fn no_chordal() -> SolveSettings {
+    SolveSettings {
+        chordal_decomposition: false,
+        ..SolveSettings::default()
+    }
+}
+
+#[test]
+fn a_resolve_after_a_b_update_equals_a_fresh_solve() {
+    let (p1, _) = lyapunov_problem(1.0);
+    let (p3, _) = lyapunov_problem(3.0);
+    let c1 = p1.compile(Margin::Fixed(0.0)).unwrap();
+    let c3 = p3.compile(Margin::Fixed(0.0)).unwrap();
+    assert_eq!(c1.a_nzval, c3.a_nzval, "c enters b only");
+    let mut session = SolverSession::new(&p1, &c1, &no_chordal()).unwrap();
+    assert!(session.can_update());
+    let first = session.solve();
+    assert_eq!(first.status, SolveStatus::Solved);
+    session.update_b(&c3.b).unwrap();
+    let updated = session.solve();
+    let fresh = p3.solve_compiled(&c3, &no_chordal()).unwrap();
+    assert_eq!(updated.status, SolveStatus::Solved);
+    assert_eq!(fresh.status, SolveStatus::Solved);
+    let (xu, xf) = (
+        &updated.point.as_ref().unwrap().x,
+        &fresh.point.as_ref().unwrap().x,
+    );
+    let scale = xf.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (u, f) in xu.iter().zip(xf) {
+        assert!((u - f).abs() <= 1e-6 * scale, "updated {u} vs fresh {f}");
+    }
+    // The optimum scales with c: tr(P*(3)) = 3 tr(P*(1)).
+    let tr = |s: &dpcs_lmi::Solution| s.stats.objective;
+    assert!((tr(&updated) - 3.0 * tr(&first)).abs() < 1e-6 * tr(&updated));
+    // A wrong length is a typed error, not a silent truncation.
+    assert!(matches!(
+        session.update_b(&c3.b[1..]),
+        Err(LmiError::Shape { .. })
+    ));
+}
+
+/// An LMI with an arrow pattern (zeros off the first row and column and the diagonal): chordal
+/// decomposition splits it, and Clarabel then refuses in-place updates.
+#[test]
+fn an_update_refused_under_chordal_decomposition_is_a_typed_error() {
+    let n = 12;
+    let mut p = Problem::new();
+    let d = p.symmetric("D", n);
+    // D ⪰ I (dense) and a constant arrow-pattern LMI in the diagonal of D only.
+    p.positive_semidefinite("D - I >= 0", &(d.expr() - Expr::identity(n)))
+        .unwrap();
+    let mut arrow_expr = Expr::zeros(n, n);
+    for i in 1..n {
+        let mut e = DMatrix::zeros(n, n);
+        e[(0, i)] = 0.5;
+        e[(i, 0)] = 0.5;
+        arrow_expr = arrow_expr + Expr::constant(e);
+    }
+    let sparse_lmi = arrow_expr + Expr::identity(n).scale(2.0);
+    p.positive_semidefinite("arrow >= 0", &sparse_lmi).unwrap();
+    p.minimise(&d.expr().trace()).unwrap();
+    let conic = p.compile(Margin::Fixed(0.0)).unwrap();
+    let mut session = SolverSession::new(&p, &conic, &SolveSettings::default()).unwrap();
+    assert!(
+        !session.can_update(),
+        "Clarabel did not decompose the arrow LMI"
+    );
+    assert!(matches!(
+        session.update_b(&conic.b),
+        Err(LmiError::UpdateRefused(_))
+    ));
+    // The session still solves its original data; without chordal decomposition the same
+    // update is accepted.
+    assert_eq!(session.solve().status, SolveStatus::Solved);
+    let mut plain = SolverSession::new(&p, &conic, &no_chordal()).unwrap();
+    plain.update_b(&conic.b).unwrap();
+    assert_eq!(plain.solve().status, SolveStatus::Solved);
+}
+
+/// The Riccati test plant of `tests/synthesis.rs` (γ* ≈ 3.03): direct minimisation works here.
+fn riccati_plant() -> PolytopicPlant {
+    PolytopicPlant::new(
+        vec![dmatrix![0.5, 1.0, 0.0; 0.0, -1.0, 1.0; 1.0, 0.0, -2.0]],
+        vec![dmatrix![1.0; 0.0; 0.5]],
+        vec![dmatrix![1.0, 0.0, 0.0; 0.0, 1.0, 0.0; 0.0, 0.0, 0.0]],
+        dmatrix![0.0; 0.0; 1.0],
+        DMatrix::zeros(3, 1),
+        dmatrix![0.0; 0.0; 0.5],
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_direct_gamma_is_certified_and_its_closed_loop_peaks_below_it() {
+    let plant = riccati_plant();
+    let direct = synthesise(
+        &plant,
+        Controller::NoDelay,
+        None,
+        &SynthesisSettings {
+            method: GammaMethod::Direct,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(direct.status, SynthesisStatus::Feasible);
+    assert_eq!(direct.path, Some(GammaPath::Direct));
+    // One direct solve and one certifying solve.
+    assert_eq!(direct.stats.solves, 2, "{:?}", direct.stats);
+    let gamma = direct.gamma.unwrap();
+    let k = direct.gain.clone().unwrap();
+    // Independent: the frequency response of the closed loop peaks below γ and the loop is
+    // stable (no LMI involved).
+    let v = verify(
+        &plant,
+        &k,
+        gamma,
+        [0.0, 0.0],
+        None,
+        None,
+        &VerifySettings::default(),
+    );
+    assert!(v.spectral_abscissa[0] < 0.0 && v.peak_below_gamma, "{v:?}");
+    // And the bisection synthesis finds the same optimum.
+    let bis = synthesise(
+        &plant,
+        Controller::NoDelay,
+        None,
+        &SynthesisSettings::default(),
+    )
+    .unwrap();
+    let g_bis = bis.gamma.unwrap();
+    assert_eq!(bis.path, Some(GammaPath::Bisection));
+    assert!(
+        (gamma - g_bis).abs() <= 2e-5 * g_bis,
+        "direct {gamma} vs bisection {g_bis}"
+    );
+}
+
+#[test]
+fn an_unstabilisable_plant_gets_no_gain_on_any_path() {
+    // Unstable and B2 = 0: no state feedback stabilises it, whatever γ.
+    let plant = PolytopicPlant::new(
+        vec![dmatrix![1.0, 0.0; 0.0, -1.0]],
+        vec![dmatrix![1.0; 1.0]],
+        vec![dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]],
+        dmatrix![0.0; 0.0],
+        DMatrix::zeros(3, 1),
+        dmatrix![0.0; 0.0; 1.0],
+    )
+    .unwrap();
+    for method in [GammaMethod::Bisection, GammaMethod::Direct] {
+        for controller in [
+            Controller::NoDelay,
+            Controller::ConstantDelay { h: 0.1 },
+            Controller::IntervalDelay { h1: 0.0, h2: 0.1 },
+        ] {
+            let s = synthesise(
+                &plant,
+                controller,
+                None,
+                &SynthesisSettings {
+                    method,
+                    eps: EpsSearch::Fixed(0.5),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert_ne!(
+                s.status,
+                SynthesisStatus::Feasible,
+                "{method:?} {controller:?}"
+            );
+            assert!(s.gain.is_none() && s.gamma.is_none() && s.path.is_none());
+        }
+    }
+}
+
+#[test]
+fn the_direct_grid_gives_the_same_result_on_one_and_two_threads() {
+    // Fridman's interval-delay example (see the crate docs), ε from a grid.
+    let plant = PolytopicPlant::new(
+        vec![dmatrix![1.0, 0.5; 0.1, -1.0]],
+        vec![dmatrix![0.0; 1.0]],
+        vec![dmatrix![0.0, 1.0]],
+        dmatrix![1.3; -1.0],
+        dmatrix![0.0],
+        dmatrix![0.1],
+    )
+    .unwrap();
+    let run = |threads| {
+        synthesise(
+            &plant,
+            Controller::IntervalDelay { h1: 0.0, h2: 0.3 },
+            None,
+            &SynthesisSettings {
+                method: GammaMethod::Direct,
+                threads,
+                eps: EpsSearch::Grid {
+                    values: vec![0.3, 0.7, 1.5, 3.0],
+                    refine: 4,
+                },
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.status, SynthesisStatus::Feasible);
+    assert_eq!(one.gamma, two.gamma);
+    assert_eq!(one.gain, two.gain);
+    assert_eq!(one.eps_trace, two.eps_trace);
+    // Fridman's γ at ε = 0.7 is 1.06887; the searched ε can only do as well or better.
+    assert!(
+        one.gamma.unwrap() <= 1.06887 * (1.0 + 1e-3),
+        "{:?}",
+        one.gamma
+    );
+}

@@ -48,7 +48,9 @@ pub(crate) fn lmi_err(py: Python<'_>, e: LmiError) -> PyErr {
                 attr(py, "reason", msg.clone()),
             ],
         ),
-        LmiError::ForeignVariable { .. } | LmiError::Solver(_) => ("SolverError", vec![]),
+        LmiError::ForeignVariable { .. } | LmiError::Solver(_) | LmiError::UpdateRefused(_) => {
+            ("SolverError", vec![])
+        }
     };
     raise(
         py,

@@ -39,12 +39,14 @@ use std::sync::Mutex;
 use dpcs::cases::{
     run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
 };
-use dpcs::closed_loop::{EstimatorKind, LoopSettings};
+use dpcs::closed_loop::{EstimatorKind, FeedforwardLoop, LoopSettings};
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
 use dpcs::core::control_model::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
+use dpcs::feedforward::{FeedforwardSettings, HarmonicStatus, PathModel};
+use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings};
 use dpcs::lmi::synth::Controller;
 use serde_json::{json, Value};
 
@@ -130,7 +132,48 @@ struct CaseDef {
     speed: f64,
     delay: DelayModel,
     uncertainty: Option<&'static str>,
-    strategies: Vec<(&'static str, Design)>,
+    /// (name, design, with the learning feedforward).
+    strategies: Vec<(&'static str, Design, bool)>,
+}
+
+/// Identifies the contact point at each speed (probe passage minus passive), two at a time.
+fn identify_all(
+    cat: &Catenary,
+    p: &PantographParams,
+    speeds: &[f64],
+    k_spring: f64,
+) -> Result<Vec<ContactIdentification>, String> {
+    let settings = ProbeSettings {
+        k_spring,
+        ..Default::default()
+    };
+    let out = Mutex::new(Vec::new());
+    let err = Mutex::new(None::<String>);
+    for pair in speeds.chunks(2) {
+        std::thread::scope(|s| {
+            for &v in pair {
+                let (out, err, settings) = (&out, &err, &settings);
+                s.spawn(move || match identify_contact(cat, p, v, 8, settings) {
+                    Ok(id) => {
+                        if let Ok(mut o) = out.lock() {
+                            o.push(id);
+                        }
+                    }
+                    Err(e) => {
+                        if let Ok(mut g) = err.lock() {
+                            *g = Some(format!("identification at {v} km/h: {e}"));
+                        }
+                    }
+                });
+            }
+        });
+    }
+    if let Some(e) = err.into_inner().map_err(|e| e.to_string())? {
+        return Err(e);
+    }
+    let mut v = out.into_inner().map_err(|e| e.to_string())?;
+    v.sort_by(|a, b| b.speed_kmh.total_cmp(&a.speed_kmh));
+    Ok(v)
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
@@ -181,6 +224,107 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     } else {
         (None, None)
     };
+    // Identification of the contact point at every case speed, then the II/III designs on the
+    // spring+dashpot model (k range as before, c_w the identified mean).
+    let mut speeds: Vec<f64> = Vec::new();
+    for (c, v) in [
+        (2, 360.0),
+        (2, 340.0),
+        (3, 340.0),
+        (3, 360.0),
+        (4, 320.0),
+        (5, 300.0),
+        (6, 360.0),
+    ] {
+        if want(c) && !speeds.contains(&v) {
+            speeds.push(v);
+        }
+    }
+    let ff_enabled = !args.iter().any(|a| a == "--no-ff");
+    let ids = if ff_enabled && !speeds.is_empty() {
+        eprintln!("identifying the contact point at {speeds:?} km/h …");
+        identify_all(&cat, &nominal, &speeds, k_mean)?
+    } else {
+        Vec::new()
+    };
+    for id in &ids {
+        for (p, fit) in id.fits.iter().enumerate() {
+            eprintln!(
+                "identified {:.0} km/h {}: k = {:.0} N/m, c_w = {:.0} N·s/m",
+                id.speed_kmh,
+                ["LP", "TP"][p],
+                fit.k,
+                fit.c_w
+            );
+        }
+    }
+    let c_w = if ids.is_empty() {
+        0.0
+    } else {
+        let all: Vec<f64> = ids
+            .iter()
+            .flat_map(|id| id.fits.iter().map(|f| f.c_w))
+            .collect();
+        all.iter().sum::<f64>() / all.len() as f64
+    };
+    let k_id = if ids.is_empty() {
+        k_mean
+    } else {
+        let all: Vec<f64> = ids
+            .iter()
+            .flat_map(|id| id.fits.iter().map(|f| f.k))
+            .collect();
+        all.iter().sum::<f64>() / all.len() as f64
+    };
+    let mut damped = Designer::new(
+        nominal.clone(),
+        com.clone().with_contact_damping(c_w.max(0.0))?,
+        DesignSettings::default(),
+    )?;
+    let (e2_30, e3_30, e2_40, e3_40) = if ff_enabled {
+        let a = (want(2) || want(6))
+            .then(|| damped.design(Controller::ConstantDelay { h: 0.03 }, None))
+            .transpose()?;
+        let b = (want(3) || want(6))
+            .then(|| damped.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None))
+            .transpose()?;
+        let c = want(4)
+            .then(|| damped.design(Controller::ConstantDelay { h: 0.04 }, robust_box))
+            .transpose()?;
+        let d = want(5)
+            .then(|| damped.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, robust_box))
+            .transpose()?;
+        (a, b, c, d)
+    } else {
+        (None, None, None, None)
+    };
+    for d in damped.designs() {
+        eprintln!(
+            "design {:>3} {:?} on spring+dashpot (c_w = {c_w:.0}): γ = {:.4}, ‖K‖ = {:.3e}, K = {:?}, {:.1} s",
+            d.controller.label(),
+            d.controller.delay_range(),
+            d.gamma,
+            d.gain.iter().map(|g| g * g).sum::<f64>().sqrt(),
+            d.gain,
+            d.solve_s
+        );
+    }
+    let ff_settings = FeedforwardSettings::default();
+    let ff_loop = |speed: f64, nominal_delay: Option<f64>| -> Option<FeedforwardLoop> {
+        let id = ids.iter().find(|id| id.speed_kmh == speed)?;
+        Some(FeedforwardLoop {
+            settings: ff_settings.clone(),
+            span_length: cat.params.span_length,
+            model: PathModel::spring_dashpot(k_id, c_w.max(0.0)),
+            reference: id
+                .fits
+                .iter()
+                .map(|f| PathModel::Measured(f.impedance.clone()))
+                .collect(),
+            nominal_delay,
+            warm_start: Vec::new(),
+        })
+    };
     for d in designer.designs() {
         eprintln!(
             "design {:>3} {:?}: γ = {:.4}, ‖K‖ = {:.3e}, K = {:?}, {:.1} s",
@@ -212,7 +356,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             speed: v,
             delay: fixed(30.0),
             uncertainty: None,
-            strategies: vec![("I", d1.clone()), ("II", d2_30.clone())],
+            strategies: [
+                ("I", Some(d1.clone()), false),
+                ("II", Some(d2_30.clone()), false),
+                ("II+FF", e2_30.clone(), true),
+            ]
+            .into_iter()
+            .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
+            .collect(),
         });
     }
     for v in [340.0, 360.0] {
@@ -222,7 +373,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 speed: v,
                 delay,
                 uncertainty: None,
-                strategies: vec![("I", d1.clone()), ("III", d3_30.clone())],
+                strategies: [
+                    ("I", Some(d1.clone()), false),
+                    ("III", Some(d3_30.clone()), false),
+                    ("III+FF", e3_30.clone(), true),
+                ]
+                .into_iter()
+                .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
+                .collect(),
             });
         }
     }
@@ -233,7 +391,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 speed: 320.0,
                 delay: fixed(40.0),
                 uncertainty: Some(ex),
-                strategies: vec![("I", d1.clone()), ("II", d2.clone())],
+                strategies: [
+                    ("I", Some(d1.clone()), false),
+                    ("II", Some(d2.clone()), false),
+                    ("II+FF", e2_40.clone(), true),
+                ]
+                .into_iter()
+                .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
+                .collect(),
             });
         }
         for ex in ["example I", "example II", "example III"] {
@@ -243,7 +408,14 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     speed: 300.0,
                     delay,
                     uncertainty: Some(ex),
-                    strategies: vec![("I", d1.clone()), ("III", d3.clone())],
+                    strategies: [
+                        ("I", Some(d1.clone()), false),
+                        ("III", Some(d3.clone()), false),
+                        ("III+FF", e3_40.clone(), true),
+                    ]
+                    .into_iter()
+                    .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
+                    .collect(),
                 });
             }
         }
@@ -281,6 +453,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             ..base.clone()
         },
     };
+    let ctl_ff = |d: &Design, delay: DelayModel, speed: f64, nominal_delay: Option<f64>| {
+        let mut c = ctl(d, delay, base.estimator);
+        c.settings.feedforward = ff_loop(speed, nominal_delay);
+        c
+    };
     let robust = base.estimator;
     for c in &cases {
         let ex = c.uncertainty.unwrap_or("nominal");
@@ -289,11 +466,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             format!("passive {} {ex}", c.speed),
             passage(c.speed, c.uncertainty, None),
         );
-        for (name, d) in &c.strategies {
+        for (name, d, ff) in &c.strategies {
+            let control = if *ff {
+                ctl_ff(d, c.delay, c.speed, None)
+            } else {
+                ctl(d, c.delay, robust)
+            };
             add(
                 &mut jobs,
                 format!("{name} {} {ex} {:?}", c.speed, c.delay),
-                passage(c.speed, c.uncertainty, Some(ctl(d, c.delay, robust))),
+                passage(c.speed, c.uncertainty, Some(control)),
             );
         }
     }
@@ -318,6 +500,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     &mut jobs,
                     format!("sweep {name} {ms}"),
                     passage(360.0, None, Some(ctl(d, fixed(ms), robust))),
+                );
+            }
+            if let Some(d) = &e2_30 {
+                // The feedforward's loop-path model keeps the design delay (30 ms): the sweep shows
+                // its robustness to a wrong delay, and the divergence watch where it gives way.
+                add(
+                    &mut jobs,
+                    format!("sweep II+FF {ms}"),
+                    passage(360.0, None, Some(ctl_ff(d, fixed(ms), 360.0, Some(0.03)))),
                 );
             }
         }
@@ -364,15 +555,41 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "sd_reduction_pct": {"lp": 0.0, "tp": 0.0}, "u_max_abs": {"lp": 0.0, "tp": 0.0}})];
         println!("Case {} {:.0} km/h, {kind} {:?} ms, {}: passive σ LP {:.2} TP {:.2} N, mean LP {:.1} TP {:.1} N",
             c.case, c.speed, ms, ex, passive.force[0].std, passive.force[1].std, passive.force[0].mean, passive.force[1].mean);
-        for (name, _) in &c.strategies {
+        for (name, _, _) in &c.strategies {
             let Some(o) = get(&format!("{name} {} {ex} {:?}", c.speed, c.delay)) else {
                 continue;
             };
             let r = sd_red(passive, o);
             let shift = [0, 1]
                 .map(|p| 100.0 * (o.force[p].mean - passive.force[p].mean) / passive.force[p].mean);
-            println!("  {name:>3}: SD reduction LP {:5.1} % TP {:5.1} %, |u|max LP {:.1} TP {:.1} N, mean shift LP {:+.2} % TP {:+.2} %",
+            println!("  {name:>6}: SD reduction LP {:5.1} % TP {:5.1} %, |u|max LP {:.1} TP {:.1} N, mean shift LP {:+.2} % TP {:+.2} %",
                 r[0], r[1], o.u_max_abs[0], o.u_max_abs[1], shift[0], shift[1]);
+            for (p, f) in o.feedforward.iter().enumerate() {
+                let Some(f) = f else { continue };
+                let line: Vec<String> = f
+                    .harmonics
+                    .iter()
+                    .map(|h| {
+                        let st = match h.status {
+                            HarmonicStatus::Learning => "ok",
+                            HarmonicStatus::Dropped { .. } => "dropped",
+                            HarmonicStatus::Diverged { .. } => "DIVERGED",
+                        };
+                        format!(
+                            "{:.1} Hz margin {:.0}° |c| {:.1} N {st}",
+                            h.frequency_hz,
+                            h.phase_margin_deg,
+                            (h.coefficient[0].powi(2) + h.coefficient[1].powi(2)).sqrt()
+                        )
+                    })
+                    .collect();
+                println!(
+                    "          FF {}: {} (frozen {} steps)",
+                    ["LP", "TP"][p],
+                    line.join("; "),
+                    f.frozen_steps
+                );
+            }
             summary.push((c.case, c.speed, ex, *name, kind, r));
             strategies.push(
                 json!({"name": name, "lp": stats_json(&o.force[0]), "tp": stats_json(&o.force[1]),
@@ -380,6 +597,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 "u_max_abs": {"lp": o.u_max_abs[0], "tp": o.u_max_abs[1]},
                 "mean_shift_pct": {"lp": shift[0], "tp": shift[1]},
                 "real_time_factor": o.sim_s / o.wall_s,
+                "feedforward": o.feedforward,
                 "control_cost_pct": 100.0 * (o.wall_s / passive.wall_s - 1.0)}),
             );
             if c.case == 2 && c.speed == 360.0 {
@@ -398,7 +616,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         println!(
             "Delay sweep at 360 km/h (designs I, II@30 ms, III@[0,30] ms; fixed actual delay):"
         );
-        for name in ["I", "II", "III"] {
+        for name in ["I", "II", "III", "II+FF"] {
             let mut stop = None;
             let mut line = format!("  {name:>3}:");
             for &ms in &sweep_delays {
@@ -427,7 +645,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             })
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
-            "  case {case} {v:.0} km/h {ex:>11} {name:>3} {kind:>13}: {:5.1} / {:5.1}   {}",
+            "  case {case} {v:.0} km/h {ex:>11} {name:>6} {kind:>13}: {:5.1} / {:5.1}   {}",
             r[0],
             r[1],
             seed.map_or(String::new(), |s| format!("[{:.1} / {:.1}]", s[0], s[1]))
@@ -438,7 +656,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let doc = json!({"cases": cases_json, "delay_sweep": sweep_json, "case1": case1,
             "com": {"k_sampled": com.k_sampled, "k_range": com.k_range, "fit_rms_rel_residual": com.fit.rms_rel_residual,
                     "fit_max_rel_residual": com.fit.max_rel_residual, "harmonics": com.fit.harmonics},
-            "designs": designer.designs()});
+            "designs": designer.designs(), "designs_spring_dashpot": damped.designs(),
+            "identification": ids, "identified": {"k": k_id, "c_w": c_w}});
         println!("{doc}");
     }
     Ok(())

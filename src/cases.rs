@@ -140,6 +140,8 @@ pub struct PassageOutcome {
     pub control_s: f64,
     /// Loop warnings (delays outside the design range).
     pub warnings: Vec<String>,
+    /// The learning feedforward per pantograph at the end of the run (empty: passive or none).
+    pub feedforward: Vec<Option<crate::feedforward::FeedforwardReport>>,
 }
 
 /// Runs `passage` on `catenary` (two pantographs 150 m apart).
@@ -156,10 +158,10 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
         cfg.collector_variation = r.schedules(cfg.pantographs.len());
     }
     let model = Model::build(&cfg)?;
-    let (res, u_max_abs, estimation, control_s, warnings) = match &passage.control {
+    let (res, u_max_abs, estimation, control_s, warnings, feedforward) = match &passage.control {
         None => {
             let res = simulate_with(&model, &mut Passive)?;
-            (res, vec![0.0; 2], Vec::new(), 0.0, Vec::new())
+            (res, vec![0.0; 2], Vec::new(), 0.0, Vec::new(), Vec::new())
         }
         Some(c) => {
             let fr = passage.nominal.static_lift + passage.nominal.aero.force(passage.speed_kmh);
@@ -181,6 +183,7 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
                 cl.estimation_errors(),
                 cl.busy_s(),
                 cl.warnings().to_vec(),
+                cl.feedforward_reports(),
             )
         }
     };
@@ -214,5 +217,6 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
         wall_s: res.wall_s,
         control_s,
         warnings,
+        feedforward,
     })
 }

@@ -11,7 +11,9 @@
 //!    force that really acted) and updates with what arrived;
 //! 3. `ξ += (F_meas − F_r) T_c` with the last force reading that arrived (§F.5: the controller
 //!    integrates the measured force itself);
-//! 4. `u = u0 + K [x̂; ξ]` is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
+//! 4. `u = u0 + K [x̂; ξ] (+ v)` — `v` the position-indexed learning feedforward if
+//!    [`LoopSettings::feedforward`] is set ([`crate::feedforward`]; it adapts on arrived force
+//!    readings and freezes while the command saturates) — is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
 //!    delay, the per-step time-varying delay `u(t − τ(t))` ([`DelayModel::TimeVarying`], the
 //!    seed's) or the per-command random delay with newest-arrived semantics
 //!    ([`DelayModel::Interval`]); the design-range check uses the delay bounds of either.
@@ -46,6 +48,8 @@ use dpcs_core::{Actuation, Model, State};
 use dpcs_lmi::synth::Controller;
 use nalgebra::DMatrix;
 use serde::Serialize;
+
+use crate::feedforward::{FeedforwardReport, FeedforwardSettings, HarmonicLearner, PathModel};
 
 /// Why a closed loop could not be built or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -128,6 +132,27 @@ pub struct LoopSettings {
     pub delay_policy: DelayPolicy,
     /// Seed of the sensor noise, arrivals and random delays (pantograph p uses seed + 10 p).
     pub seed: u64,
+    /// Position-indexed learning feedforward added to the feedback; default none.
+    pub feedforward: Option<FeedforwardLoop>,
+}
+
+/// The learning feedforward of a closed loop ([`crate::feedforward`]): `u = K [x̂; ξ] + v`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FeedforwardLoop {
+    /// Learning settings.
+    pub settings: FeedforwardSettings,
+    /// Span length L of the phase φ = 2π·x/L [m] (x the contact point's absolute position).
+    pub span_length: f64,
+    /// The catenary model the loop path T̂ₙ is computed on (spring+dashpot).
+    pub model: PathModel,
+    /// Per pantograph, the impedance the phase check runs against (the FEM's, identified at that
+    /// pantograph); a pantograph without an entry is not checked.
+    pub reference: Vec<PathModel>,
+    /// Delay of the loop-path model [s]; default `None` = the middle of the actuator's delay
+    /// range; one control period (the hold) is added either way.
+    pub nominal_delay: Option<f64>,
+    /// Coefficients to start from, per pantograph (learning across passages); empty = zeros.
+    pub warm_start: Vec<Vec<[f64; 2]>>,
 }
 
 impl Default for LoopSettings {
@@ -143,6 +168,7 @@ impl Default for LoopSettings {
             model_stiffness: 4000.0,
             delay_policy: DelayPolicy::Warn,
             seed: 1,
+            feedforward: None,
         }
     }
 }
@@ -157,6 +183,13 @@ impl LoopSettings {
         require_positive("loop.model_stiffness", self.model_stiffness)?;
         if let EstimatorKind::Robust { lambda } = self.estimator {
             dpcs_core::error::require_non_negative("loop.estimator.lambda", lambda)?;
+        }
+        if let Some(ff) = &self.feedforward {
+            ff.settings.validate()?;
+            require_positive("control.feedforward.span_length", ff.span_length)?;
+            if let Some(d) = ff.nominal_delay {
+                dpcs_core::error::require_non_negative("control.feedforward.nominal_delay", d)?;
+            }
         }
         Ok(())
     }
@@ -216,6 +249,8 @@ pub struct LoopSnapshot {
     pub command: f64,
     /// The command after saturation `|u| ≤ u_max` [N].
     pub command_saturated: f64,
+    /// Feedforward part of the command `v = Σ Re(cₙ e^{jnφ})` [N] (0 without feedforward).
+    pub feedforward: f64,
     /// Delay drawn for this command [s].
     pub delay: f64,
     /// Actuator force acting over the latest plant step [N] (a delayed, saturated command).
@@ -241,6 +276,8 @@ struct PantographLoop {
     force_arrived: bool,
     command: f64,
     command_saturated: f64,
+    feedforward_part: f64,
+    learner: Option<HarmonicLearner>,
     applied: f64,
     sampled_at: f64,
     u_max_abs: f64,
@@ -333,7 +370,7 @@ impl ClosedLoop {
                     DelayPolicy::Warn => warnings.push(e.to_string()),
                 }
             }
-            loops.push(build_loop(p, spec, settings)?);
+            loops.push(build_loop(p, spec, settings, model.speed())?);
         }
         Ok(Self {
             loops,
@@ -402,9 +439,18 @@ impl ClosedLoop {
             xi: l.xi,
             command: l.command,
             command_saturated: l.command_saturated,
+            feedforward: l.feedforward_part,
             delay: l.actuator.last_delay(),
             applied: l.applied,
         })
+    }
+
+    /// The learning feedforward of each pantograph at this point of the run (`None` without).
+    pub fn feedforward_reports(&self) -> Vec<Option<FeedforwardReport>> {
+        self.loops
+            .iter()
+            .map(|l| l.learner.as_ref().map(FeedforwardReport::of))
+            .collect()
     }
 
     /// Number of pantograph loops.
@@ -471,7 +517,18 @@ impl ClosedLoop {
             for (g, x) in l.gain.iter().zip(xh) {
                 u += g * x;
             }
+            let x_contact = state.contacts[p].x;
+            if let Some(learner) = &l.learner {
+                l.feedforward_part = learner.output(x_contact);
+                u += l.feedforward_part;
+            }
             let sat = l.actuator.command(state.time, u);
+            if let Some(learner) = &mut l.learner {
+                // Anti-windup: no learning while the command is at its bound.
+                let saturated = sat != u;
+                let reading = (state.step > 0 && af[0]).then_some(yf[0]);
+                learner.update(x_contact, state.time, reading, saturated);
+            }
             l.u_max_abs = l.u_max_abs.max(sat.abs());
             l.force_y = yf[0];
             l.force_arrived = af[0];
@@ -487,6 +544,7 @@ fn build_loop(
     p: usize,
     spec: PantographLoopSpec,
     settings: &LoopSettings,
+    speed: f64,
 ) -> Result<PantographLoop, LoopError> {
     let seed = settings.seed.wrapping_add(10 * p as u64);
     let n = &spec.nominal;
@@ -535,6 +593,29 @@ fn build_loop(
             &p0,
         )?),
     };
+    let learner = match &settings.feedforward {
+        None => None,
+        Some(ff) => {
+            let (lo, hi) = settings.delay.range();
+            let delay = ff.nominal_delay.unwrap_or(0.5 * (lo + hi)) + settings.control_period;
+            let mut learner = HarmonicLearner::new(
+                &ff.settings,
+                settings.u_max,
+                n,
+                &spec.gain,
+                delay,
+                speed,
+                ff.span_length,
+                settings.control_period,
+                &ff.model,
+                ff.reference.get(p),
+            )?;
+            if let Some(c) = ff.warm_start.get(p) {
+                learner.warm_start(c);
+            }
+            Some(learner)
+        }
+    };
     Ok(PantographLoop {
         gain: spec.gain,
         fr: spec.reference_force,
@@ -560,6 +641,8 @@ fn build_loop(
         force_arrived: false,
         command: 0.0,
         command_saturated: 0.0,
+        feedforward_part: 0.0,
+        learner,
         applied: 0.0,
         sampled_at: f64::NAN,
         u_max_abs: 0.0,

@@ -24,7 +24,9 @@
 //! ```
 
 use dpcs_core::catenary::Catenary;
-use dpcs_core::control_model::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
+use dpcs_core::control_model::{
+    box_vertices_with_damping, stiffness_vertices_with_damping, OutputWeights, UncertaintyBox,
+};
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::static_stiffness::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
@@ -74,6 +76,10 @@ pub struct ControlOrientedModel {
     pub k_mean: f64,
     /// Relative margin applied on each side of the sampled range.
     pub margin: f64,
+    /// Wire damping `c_w` at the contact point [N·s/m] (`F = k ỹ1 + c_w ỹ1'`); 0 = spring only
+    /// (the seed's model). Set it with [`ControlOrientedModel::with_contact_damping`] from an
+    /// identification ([`crate::identify`]); see `docs/learning-feedforward.md` §1.
+    pub contact_damping: f64,
 }
 
 impl ControlOrientedModel {
@@ -120,7 +126,15 @@ impl ControlOrientedModel {
             margin,
             fit,
             profile,
+            contact_damping: 0.0,
         })
+    }
+
+    /// The same model with the wire's damping `c_w` [N·s/m] (finite, ≥ 0; field `com.contact_damping`).
+    pub fn with_contact_damping(mut self, c_w: f64) -> Result<Self, DesignError> {
+        dpcs_core::error::require_non_negative("com.contact_damping", c_w)?;
+        self.contact_damping = c_w;
+        Ok(self)
     }
 }
 
@@ -274,10 +288,11 @@ impl Designer {
             return Ok(d.clone());
         }
         let [kmin, kmax] = self.com.k_range;
+        let cw = self.com.contact_damping;
         let w = &self.settings.weights;
         let vertices = match &uncertainty {
-            None => stiffness_vertices(&self.pantograph, kmin, kmax, w)?,
-            Some(b) => box_vertices(&self.pantograph, kmin, kmax, b, w)?,
+            None => stiffness_vertices_with_damping(&self.pantograph, kmin, kmax, cw, w)?,
+            Some(b) => box_vertices_with_damping(&self.pantograph, kmin, kmax, cw, b, w)?,
         };
         let first = &vertices[0].plant;
         let plant = PolytopicPlant::new(

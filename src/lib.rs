@@ -10,6 +10,8 @@ pub use dpcs_lmi as lmi;
 pub mod cases;
 pub mod closed_loop;
 pub mod design;
+pub mod feedforward;
+pub mod identify;
 pub mod run;
 pub mod run_log;
 pub mod scenario;

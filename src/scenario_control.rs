@@ -495,6 +495,7 @@ impl ControlSection {
                 DelayPolicySetting::Reject => DelayPolicy::Reject,
             },
             seed: s.seed,
+            feedforward: None,
         })
     }
 

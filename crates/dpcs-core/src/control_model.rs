@@ -237,7 +237,7 @@ fn check_stiffness(field: &str, k: f64) -> Result<(), ConfigError> {
     require_positive(field, k)
 }
 
-fn build(n: &ChainNumbers, k: f64, w: &OutputWeights) -> AugmentedPlant {
+fn build(n: &ChainNumbers, k: f64, c_w: f64, w: &OutputWeights) -> AugmentedPlant {
     let ChainNumbers {
         inv_m1,
         c1,
@@ -252,7 +252,7 @@ fn build(n: &ChainNumbers, k: f64, w: &OutputWeights) -> AugmentedPlant {
     let mut a = DMatrix::zeros(N_STATES, N_STATES);
     a[(0, 1)] = 1.0;
     a[(1, 0)] = -(k1 + k) * inv_m1;
-    a[(1, 1)] = -c1 * inv_m1;
+    a[(1, 1)] = -(c1 + c_w) * inv_m1;
     a[(1, 2)] = k1 * inv_m1;
     a[(1, 3)] = c1 * inv_m1;
     a[(2, 3)] = 1.0;
@@ -268,6 +268,7 @@ fn build(n: &ChainNumbers, k: f64, w: &OutputWeights) -> AugmentedPlant {
     a[(5, 4)] = -(k2 + k3) / m3;
     a[(5, 5)] = -(c2 + c3) / m3;
     a[(XI_INDEX, 0)] = k;
+    a[(XI_INDEX, 1)] = c_w;
 
     let mut b1 = DMatrix::zeros(N_STATES, 1);
     b1[(1, 0)] = inv_m1;
@@ -277,6 +278,7 @@ fn build(n: &ChainNumbers, k: f64, w: &OutputWeights) -> AugmentedPlant {
 
     let mut c1m = DMatrix::zeros(3, N_STATES);
     c1m[(0, 0)] = w.q_force * k;
+    c1m[(0, 1)] = w.q_force * c_w;
     c1m[(1, XI_INDEX)] = w.q_integral;
     let mut d11 = DMatrix::zeros(3, 1);
     d11[(0, 0)] = -w.q_force;
@@ -305,7 +307,24 @@ pub fn augmented_plant(
     let n = chain_numbers(p)?;
     check_stiffness("stiffness", k)?;
     weights.validate()?;
-    Ok(build(&n, k, weights))
+    Ok(build(&n, k, 0.0, weights))
+}
+
+/// [`augmented_plant`] on a spring+dashpot catenary `F = k ỹ1 + c_w ỹ1'`: the wire radiates
+/// waves, so its point impedance has a dashpot `c_w` [N·s/m] (≈ 2√(T·ρ) of the contact wire; identify
+/// it from the FEM with `dpcs::identify`). The head row gets `−(k ỹ1 + c_w ỹ1')/m1`, the force output
+/// and the ξ row `+ c_w ỹ1'`. Errors as [`augmented_plant`], and `c_w` not finite and ≥ 0 (`c_w`).
+pub fn augmented_plant_with_damping(
+    p: &PantographParams,
+    k: f64,
+    c_w: f64,
+    weights: &OutputWeights,
+) -> Result<AugmentedPlant, ConfigError> {
+    let n = chain_numbers(p)?;
+    check_stiffness("stiffness", k)?;
+    require_non_negative("c_w", c_w)?;
+    weights.validate()?;
+    Ok(build(&n, k, c_w, weights))
 }
 
 /// The vector `h` of `A(k) = A(0) + k h e1'` (7×1): `[0, −1/m1, 0, 0, 0, 0, 1]'`.
@@ -366,7 +385,7 @@ pub fn plant_derivatives(
 ) -> Result<Vec<PlantDerivative>, ConfigError> {
     let n = chain_numbers(p)?;
     check_stiffness("stiffness", k)?;
-    let plant = build(&n, k, &OutputWeights::default());
+    let plant = build(&n, k, 0.0, &OutputWeights::default());
     let zero_a = || DMatrix::<f64>::zeros(N_STATES, N_STATES);
     let zero_b = || DMatrix::<f64>::zeros(N_STATES, 1);
     let mut out = Vec::with_capacity(4);
@@ -427,8 +446,21 @@ pub fn stiffness_vertices(
     k_max: f64,
     weights: &OutputWeights,
 ) -> Result<Vec<PlantVertex>, ConfigError> {
+    stiffness_vertices_with_damping(p, k_min, k_max, 0.0, weights)
+}
+
+/// [`stiffness_vertices`] on the spring+dashpot catenary (wire damping `c_w` [N·s/m], ≥ 0, the same
+/// at both vertices; see [`augmented_plant_with_damping`]).
+pub fn stiffness_vertices_with_damping(
+    p: &PantographParams,
+    k_min: f64,
+    k_max: f64,
+    c_w: f64,
+    weights: &OutputWeights,
+) -> Result<Vec<PlantVertex>, ConfigError> {
     let n = chain_numbers(p)?;
     check_range(k_min, k_max)?;
+    require_non_negative("c_w", c_w)?;
     weights.validate()?;
     Ok([k_min, k_max]
         .into_iter()
@@ -437,7 +469,7 @@ pub fn stiffness_vertices(
             c1: n.c1,
             k1: n.k1,
             k,
-            plant: build(&n, k, weights),
+            plant: build(&n, k, c_w, weights),
         })
         .collect())
 }
@@ -453,8 +485,21 @@ pub fn box_vertices(
     uncertainty: &UncertaintyBox,
     weights: &OutputWeights,
 ) -> Result<Vec<PlantVertex>, ConfigError> {
+    box_vertices_with_damping(p, k_min, k_max, 0.0, uncertainty, weights)
+}
+
+/// [`box_vertices`] on the spring+dashpot catenary (wire damping `c_w` [N·s/m], ≥ 0).
+pub fn box_vertices_with_damping(
+    p: &PantographParams,
+    k_min: f64,
+    k_max: f64,
+    c_w: f64,
+    uncertainty: &UncertaintyBox,
+    weights: &OutputWeights,
+) -> Result<Vec<PlantVertex>, ConfigError> {
     let n = chain_numbers(p)?;
     check_range(k_min, k_max)?;
+    require_non_negative("c_w", c_w)?;
     uncertainty.validate()?;
     weights.validate()?;
     let m1 = 1.0 / n.inv_m1;
@@ -482,7 +527,7 @@ pub fn box_vertices(
                 c1: numbers.c1,
                 k1: numbers.k1,
                 k,
-                plant: build(&numbers, k, weights),
+                plant: build(&numbers, k, c_w, weights),
             }
         })
         .collect())
@@ -525,6 +570,27 @@ mod tests {
             let diff = (&a - (&a0 + &h * &e1 * k)).abs().max();
             assert!(diff < 1e-9, "k = {k}: {diff}");
         }
+    }
+
+    #[test]
+    fn wire_damping_enters_the_head_row_the_force_output_and_xi() {
+        let w = OutputWeights::default();
+        let (k, c_w) = (4000.0, 350.0);
+        let g0 = augmented_plant(&p(), k, &w).unwrap();
+        let g = augmented_plant_with_damping(&p(), k, c_w, &w).unwrap();
+        let m1 = p().stages[0].mass;
+        // A(k, c_w) − A(k, 0) = c_w · h · e2' with h = [0, −1/m1, 0, 0, 0, 0, 1]'.
+        let h = stiffness_direction(&p()).unwrap();
+        let mut e2 = DMatrix::zeros(1, 7);
+        e2[(0, 1)] = 1.0;
+        assert!((&g.a - &g0.a - &h * &e2 * c_w).abs().max() < 1e-12);
+        assert!((g.a[(1, 1)] + (p().stages[0].damping + c_w) / m1).abs() < 1e-12);
+        assert_eq!(g.c1[(0, 1)], w.q_force * c_w);
+        assert_eq!(g.b1, g0.b1);
+        let v = stiffness_vertices_with_damping(&p(), 3000.0, 5000.0, c_w, &w).unwrap();
+        assert_eq!(v[1].plant.a[(XI_INDEX, 1)], c_w);
+        let e = augmented_plant_with_damping(&p(), k, -1.0, &w).unwrap_err();
+        assert!(matches!(e, ConfigError::OutOfRange { ref field, .. } if field == "c_w"));
     }
 
     #[test]

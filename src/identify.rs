@@ -1,0 +1,590 @@
+//! Identification of the catenary at the contact point from the FEM: the point impedance
+//! `Z(jω) = F/y1` the pantograph head sees, and its spring+dashpot fit `Z ≈ k + jω·c_w`.
+//!
+//! A probe passage drives each actuator with band-limited random noise ([`ProbeNoise`], tens of
+//! N, 1–20 Hz, independent per pantograph); the passive run of the same scenario and seed is
+//! subtracted, leaving the contact force's response to `u` alone. Welch cross-spectra give
+//! `H(jω) = S_uF/S_uu` and the coherence `γ² = |S_uF|²/(S_uu·S_FF)` ([`welch_frf`]). The
+//! pantograph's own dynamics are known, so each frequency yields an impedance: with `G_u = y1/u`
+//! and `G_F = y1/F` of the free three-stage pantograph (head force downwards),
+//! `H = Z·G_u/(1 + Z·G_F)`, i.e. `Z = H/(G_u − H·G_F)` ([`impedance_from_frf`]). The fit of `k`
+//! and `c_w` is weighted least squares on `Z` with weights `γ²·|∂H/∂Z|²` (the `H`-space error to
+//! first order, re-weighted once at the fit) ([`fit_spring_dashpot`]). Maths:
+//! `docs/learning-feedforward.md` §3.
+//!
+//! ```no_run
+//! # fn demo() -> Result<(), Box<dyn std::error::Error>> {
+//! use dpcs::identify::{identify_contact, ProbeSettings};
+//! let cat = dpcs::core::catenary::CatenaryParams::wuhan_guangzhou().build()?;
+//! let p = dpcs::core::pantograph::PantographParams::sss400plus();
+//! let id = identify_contact(&cat, &p, 360.0, 8, &ProbeSettings::default())?;
+//! for (i, fit) in id.fits.iter().enumerate() {
+//!     println!("pantograph {i}: k = {:.0} N/m, c_w = {:.0} N·s/m", fit.k, fit.c_w);
+//! }
+//! # Ok(()) }
+//! ```
+
+use std::f64::consts::PI;
+
+use dpcs_core::catenary::Catenary;
+use dpcs_core::error::{require_positive, ConfigError};
+use dpcs_core::pantograph::PantographParams;
+use dpcs_core::passage::{train_on_catenary, window_indices};
+use dpcs_core::{simulate_with, Actuation, Model, Passive, State, StepError};
+use nalgebra::{Complex, DMatrix};
+use serde::Serialize;
+
+use crate::feedforward::ImpedancePoint;
+
+/// Why an identification failed.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// Bad input.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The plant diverged.
+    #[error(transparent)]
+    Step(#[from] StepError),
+}
+
+/// Band-limited Gaussian noise: white noise at the sample rate through a 2nd-order Butterworth
+/// high-pass and low-pass, scaled to an RMS. Deterministic for a seed (SplitMix64 + Box–Muller).
+#[derive(Debug, Clone)]
+pub struct ProbeNoise {
+    state: u64,
+    hp: Biquad,
+    lp: Biquad,
+    gain: f64,
+    spare: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Biquad {
+    b: [f64; 3],
+    a: [f64; 2],
+    z: [f64; 2],
+}
+
+impl Biquad {
+    /// RBJ cookbook Butterworth (Q = 1/√2) low- or high-pass at `f0` for sample rate `fs`.
+    fn butterworth(f0: f64, fs: f64, high: bool) -> Self {
+        let w0 = 2.0 * PI * f0 / fs;
+        let alpha = w0.sin() / (2.0 * std::f64::consts::FRAC_1_SQRT_2);
+        let c = w0.cos();
+        let a0 = 1.0 + alpha;
+        let (b0, b1) = if high {
+            ((1.0 + c) / 2.0, -(1.0 + c))
+        } else {
+            ((1.0 - c) / 2.0, 1.0 - c)
+        };
+        Self {
+            b: [b0 / a0, b1 / a0, b0 / a0],
+            a: [-2.0 * c / a0, (1.0 - alpha) / a0],
+            z: [0.0; 2],
+        }
+    }
+
+    fn step(&mut self, x: f64) -> f64 {
+        // Transposed direct form II.
+        let y = self.b[0] * x + self.z[0];
+        self.z[0] = self.b[1] * x - self.a[0] * y + self.z[1];
+        self.z[1] = self.b[2] * x - self.a[1] * y;
+        y
+    }
+
+    /// |H(e^{jω})|² at normalised frequency `w` [rad/sample].
+    fn power(&self, w: f64) -> f64 {
+        let z1 = Complex::new(0.0, -w).exp();
+        let z2 = z1 * z1;
+        let num = z1 * self.b[1] + z2 * self.b[2] + self.b[0];
+        let den = z1 * self.a[0] + z2 * self.a[1] + 1.0;
+        (num / den).norm_sqr()
+    }
+}
+
+impl ProbeNoise {
+    /// Noise band `[f_lo, f_hi]` [Hz] at sample rate `fs` [Hz], RMS `rms` [N], seeded.
+    /// Errors: non-positive values, `f_hi ≤ f_lo` or `f_hi ≥ fs/2` (`probe.*`).
+    pub fn new(f_lo: f64, f_hi: f64, fs: f64, rms: f64, seed: u64) -> Result<Self, ConfigError> {
+        require_positive("probe.f_lo_hz", f_lo)?;
+        require_positive("probe.sample_rate", fs)?;
+        require_positive("probe.rms_n", rms)?;
+        if !(f_hi > f_lo && f_hi < fs / 2.0) {
+            return Err(ConfigError::out_of_range(
+                "probe.f_hi_hz",
+                f_hi,
+                format!("in ({f_lo}, {}) (above f_lo, below Nyquist)", fs / 2.0),
+            ));
+        }
+        let hp = Biquad::butterworth(f_lo, fs, true);
+        let lp = Biquad::butterworth(f_hi, fs, false);
+        // Output variance of unit white noise through both filters: (1/π)∫₀^π |H|² dw.
+        let n = 20_000;
+        let var: f64 = (0..n)
+            .map(|i| {
+                let w = PI * (i as f64 + 0.5) / n as f64;
+                hp.power(w) * lp.power(w)
+            })
+            .sum::<f64>()
+            / n as f64;
+        Ok(Self {
+            state: seed ^ 0x9e37_79b9_7f4a_7c15,
+            hp,
+            lp,
+            gain: rms / var.sqrt(),
+            spare: None,
+        })
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    fn gaussian(&mut self) -> f64 {
+        if let Some(s) = self.spare.take() {
+            return s;
+        }
+        let (u1, u2) = (self.uniform(), self.uniform());
+        let r = (-2.0 * u1.ln()).sqrt();
+        self.spare = Some(r * (2.0 * PI * u2).sin());
+        r * (2.0 * PI * u2).cos()
+    }
+
+    /// The next sample [N].
+    pub fn next_sample(&mut self) -> f64 {
+        let w = self.gaussian();
+        self.gain * self.lp.step(self.hp.step(w))
+    }
+}
+
+/// The probe as an [`Actuation`]: one [`ProbeNoise`] per pantograph, a new sample every plant step.
+#[derive(Debug, Clone)]
+pub struct ProbeActuation {
+    noise: Vec<ProbeNoise>,
+}
+
+impl ProbeActuation {
+    /// One noise source per pantograph.
+    pub fn new(noise: Vec<ProbeNoise>) -> Self {
+        Self { noise }
+    }
+}
+
+impl Actuation for ProbeActuation {
+    fn actuate(&mut self, _model: &Model, _state: &State, forces: &mut [f64]) {
+        for (n, f) in self.noise.iter_mut().zip(forces.iter_mut()) {
+            *f = n.next_sample();
+        }
+    }
+}
+
+/// An estimated frequency response with its coherence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Frf {
+    /// Frequencies [Hz].
+    pub frequency_hz: Vec<f64>,
+    /// H = S_uy/S_uu (re, im).
+    pub h: Vec<[f64; 2]>,
+    /// Coherence γ² ∈ [0, 1].
+    pub coherence: Vec<f64>,
+}
+
+impl Frf {
+    /// H at index `i` as a complex number.
+    pub fn at(&self, i: usize) -> Complex<f64> {
+        Complex::new(self.h[i][0], self.h[i][1])
+    }
+}
+
+/// Welch estimate of the response of `y` to `u` (both sampled at `fs` [Hz]): Hann segments of
+/// `segment` samples, 50 % overlap, `H = S_uy/S_uu`, `γ² = |S_uy|²/(S_uu S_yy)`, at the bins in
+/// `[f_lo, f_hi]` [Hz]. Errors: unequal lengths (`u`), fewer than two segments (`segment`).
+pub fn welch_frf(
+    u: &[f64],
+    y: &[f64],
+    fs: f64,
+    segment: usize,
+    f_lo: f64,
+    f_hi: f64,
+) -> Result<Frf, ConfigError> {
+    if u.len() != y.len() {
+        return Err(ConfigError::invalid(
+            "u",
+            format!("{} samples against {} of y", u.len(), y.len()),
+        ));
+    }
+    require_positive("fs", fs)?;
+    let hop = segment / 2;
+    if segment < 8 || u.len() < segment + hop {
+        return Err(ConfigError::out_of_range(
+            "segment",
+            segment as f64,
+            format!("≥ 8 and ≤ 2/3 of the {} samples (two segments)", u.len()),
+        ));
+    }
+    let window: Vec<f64> = (0..segment)
+        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / segment as f64).cos())
+        .collect();
+    let df = fs / segment as f64;
+    let bins: Vec<usize> = (1..segment / 2)
+        .filter(|&b| {
+            let f = b as f64 * df;
+            f >= f_lo - 1e-9 && f <= f_hi + 1e-9
+        })
+        .collect();
+    let mut suu = vec![0.0; bins.len()];
+    let mut syy = vec![0.0; bins.len()];
+    let mut suy = vec![Complex::new(0.0, 0.0); bins.len()];
+    // Twiddles per bin, reused for every segment (direct DFT at the needed bins only).
+    let mut start = 0;
+    let (mut us, mut ys) = (vec![0.0; segment], vec![0.0; segment]);
+    while start + segment <= u.len() {
+        let mu = u[start..start + segment].iter().sum::<f64>() / segment as f64;
+        let my = y[start..start + segment].iter().sum::<f64>() / segment as f64;
+        for i in 0..segment {
+            us[i] = (u[start + i] - mu) * window[i];
+            ys[i] = (y[start + i] - my) * window[i];
+        }
+        for (k, &b) in bins.iter().enumerate() {
+            let step = Complex::new(0.0, -2.0 * PI * b as f64 / segment as f64).exp();
+            let mut rot = Complex::new(1.0, 0.0);
+            let (mut fu, mut fy) = (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
+            for i in 0..segment {
+                fu += rot * us[i];
+                fy += rot * ys[i];
+                rot *= step;
+            }
+            suu[k] += fu.norm_sqr();
+            syy[k] += fy.norm_sqr();
+            suy[k] += fu.conj() * fy;
+        }
+        start += hop;
+    }
+    let mut out = Frf {
+        frequency_hz: Vec::with_capacity(bins.len()),
+        h: Vec::with_capacity(bins.len()),
+        coherence: Vec::with_capacity(bins.len()),
+    };
+    for (k, &b) in bins.iter().enumerate() {
+        let h = suy[k] / suu[k];
+        out.frequency_hz.push(b as f64 * df);
+        out.h.push([h.re, h.im]);
+        out.coherence
+            .push((suy[k].norm_sqr() / (suu[k] * syy[k])).clamp(0.0, 1.0));
+    }
+    Ok(out)
+}
+
+/// `(G_u, G_F)` of the free three-stage pantograph `p` at `omega` [rad/s]: head displacement per
+/// unit actuator force on the last stage and per unit downward force on the head.
+pub fn pantograph_receptances(
+    p: &PantographParams,
+    omega: f64,
+) -> Result<(Complex<f64>, Complex<f64>), ConfigError> {
+    let plant = dpcs_core::control_model::augmented_plant(
+        p,
+        1.0,
+        &dpcs_core::control_model::OutputWeights::default(),
+    )?;
+    let m1 = p.stages[0].mass;
+    let n = 6;
+    let mut m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| Complex::new(-plant.a[(i, j)], 0.0));
+    // Remove the 1 N/m catenary the plant was built with.
+    m[(1, 0)] -= Complex::new(1.0 / m1, 0.0);
+    for i in 0..n {
+        m[(i, i)] += Complex::new(0.0, omega);
+    }
+    let mut rhs = DMatrix::<Complex<f64>>::zeros(n, 2);
+    rhs[(5, 0)] = Complex::new(plant.b2[(5, 0)], 0.0);
+    rhs[(1, 1)] = Complex::new(-1.0 / m1, 0.0);
+    let x = m.lu().solve(&rhs).ok_or_else(|| {
+        ConfigError::out_of_range(
+            "omega",
+            omega,
+            "a frequency where the pantograph is regular",
+        )
+    })?;
+    Ok((x[(0, 0)], x[(0, 1)]))
+}
+
+/// `dF/du` of pantograph `p` pressed against the point impedance `z` at `omega`:
+/// `Z·G_u/(1 + Z·G_F)`.
+pub fn force_response(
+    p: &PantographParams,
+    z: Complex<f64>,
+    omega: f64,
+) -> Result<Complex<f64>, ConfigError> {
+    let (gu, gf) = pantograph_receptances(p, omega)?;
+    Ok(z * gu / (z * gf + 1.0))
+}
+
+/// The point impedance `Z = H/(G_u − H·G_F)` at each frequency of `frf` (an `F/u` response of
+/// pantograph `p`).
+pub fn impedance_from_frf(
+    p: &PantographParams,
+    frf: &Frf,
+) -> Result<Vec<ImpedancePoint>, ConfigError> {
+    let mut out = Vec::with_capacity(frf.h.len());
+    for (i, f) in frf.frequency_hz.iter().enumerate() {
+        let (gu, gf) = pantograph_receptances(p, 2.0 * PI * f)?;
+        let h = frf.at(i);
+        let z = h / (gu - h * gf);
+        out.push(ImpedancePoint {
+            frequency_hz: *f,
+            re: z.re,
+            im: z.im,
+        });
+    }
+    Ok(out)
+}
+
+/// A spring+dashpot fit of a point impedance and its error per frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactFit {
+    /// Stiffness k [N/m].
+    pub k: f64,
+    /// Damping c_w [N·s/m].
+    pub c_w: f64,
+    /// Per frequency: FEM vs spring-only (`k_spring`) vs spring+dashpot.
+    pub points: Vec<FitPoint>,
+    /// The identified impedance (for the learning's phase check).
+    pub impedance: Vec<ImpedancePoint>,
+}
+
+/// One frequency of a [`ContactFit`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FitPoint {
+    /// Frequency [Hz].
+    pub frequency_hz: f64,
+    /// Coherence of the FEM estimate.
+    pub coherence: f64,
+    /// |dF/du| of the FEM [N/N].
+    pub fem_gain: f64,
+    /// arg dF/du of the FEM [deg].
+    pub fem_phase_deg: f64,
+    /// |dF/du| of the spring-only model [N/N].
+    pub spring_gain: f64,
+    /// Phase of the spring-only model [deg].
+    pub spring_phase_deg: f64,
+    /// |dF/du| of the spring+dashpot fit [N/N].
+    pub fit_gain: f64,
+    /// Phase of the spring+dashpot fit [deg].
+    pub fit_phase_deg: f64,
+    /// Gain error of the spring-only model, model/FEM − 1 [%].
+    pub spring_gain_error_pct: f64,
+    /// Phase error of the spring-only model, arg(model/FEM) [deg].
+    pub spring_phase_error_deg: f64,
+    /// Gain error of the fit [%].
+    pub fit_gain_error_pct: f64,
+    /// Phase error of the fit [deg].
+    pub fit_phase_error_deg: f64,
+}
+
+/// Fits `Z ≈ k + jω·c_w` to the `F/u` response `frf` of pantograph `p` (bins with coherence ≥
+/// `min_coherence`); `k_spring` [N/m] is the spring-only model the fit is compared with (e.g. the
+/// control-oriented model's mean stiffness). Errors: fewer than two usable bins (`frf`).
+pub fn fit_spring_dashpot(
+    p: &PantographParams,
+    frf: &Frf,
+    k_spring: f64,
+    min_coherence: f64,
+) -> Result<ContactFit, ConfigError> {
+    let impedance = impedance_from_frf(p, frf)?;
+    let used: Vec<usize> = (0..frf.h.len())
+        .filter(|&i| frf.coherence[i] >= min_coherence && impedance[i].re.is_finite())
+        .collect();
+    if used.len() < 2 {
+        return Err(ConfigError::invalid(
+            "frf",
+            format!("only {} bins with coherence ≥ {min_coherence}", used.len()),
+        ));
+    }
+    // Weighted least squares on Re Z = k, Im Z = ω c_w (they decouple); weights γ²|∂H/∂Z|²,
+    // evaluated at the measured Z, then once more at the fit.
+    let mut fit = (k_spring, 0.0);
+    for pass in 0..2 {
+        let (mut sk, mut wk, mut sc, mut wc) = (0.0, 0.0, 0.0, 0.0);
+        for &i in &used {
+            let omega = 2.0 * PI * frf.frequency_hz[i];
+            let (gu, gf) = pantograph_receptances(p, omega)?;
+            let z_at = if pass == 0 {
+                Complex::new(impedance[i].re, impedance[i].im)
+            } else {
+                Complex::new(fit.0, omega * fit.1)
+            };
+            let dh = gu / ((z_at * gf + 1.0) * (z_at * gf + 1.0));
+            let w = frf.coherence[i] * dh.norm_sqr();
+            sk += w * impedance[i].re;
+            wk += w;
+            sc += w * omega * impedance[i].im;
+            wc += w * omega * omega;
+        }
+        fit = (sk / wk, sc / wc);
+    }
+    let (k, c_w) = fit;
+    let mut points = Vec::with_capacity(frf.h.len());
+    for i in 0..frf.h.len() {
+        let omega = 2.0 * PI * frf.frequency_hz[i];
+        let fem = frf.at(i);
+        let spring = force_response(p, Complex::new(k_spring, 0.0), omega)?;
+        let model = force_response(p, Complex::new(k, omega * c_w), omega)?;
+        points.push(FitPoint {
+            frequency_hz: frf.frequency_hz[i],
+            coherence: frf.coherence[i],
+            fem_gain: fem.norm(),
+            fem_phase_deg: fem.arg().to_degrees(),
+            spring_gain: spring.norm(),
+            spring_phase_deg: spring.arg().to_degrees(),
+            fit_gain: model.norm(),
+            fit_phase_deg: model.arg().to_degrees(),
+            spring_gain_error_pct: 100.0 * (spring.norm() / fem.norm() - 1.0),
+            spring_phase_error_deg: (spring / fem).arg().to_degrees(),
+            fit_gain_error_pct: 100.0 * (model.norm() / fem.norm() - 1.0),
+            fit_phase_error_deg: (model / fem).arg().to_degrees(),
+        });
+    }
+    Ok(ContactFit {
+        k,
+        c_w,
+        points,
+        impedance,
+    })
+}
+
+/// Settings of a probe passage.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProbeSettings {
+    /// RMS of the probe force [N]; default 20.
+    pub rms_n: f64,
+    /// Probe band [Hz]; default [1, 20].
+    pub band_hz: [f64; 2],
+    /// Welch segment length [s]; default 2 (0.5 Hz bins).
+    pub segment_s: f64,
+    /// Seed of the probe noise (pantograph p uses seed + p); default 7.
+    pub seed: u64,
+    /// Bins below this coherence are left out of the fit; default 0.5.
+    pub min_coherence: f64,
+    /// Spring-only stiffness to compare with [N/m]; default 0 = the FEM's static mean from the
+    /// control-oriented model of two central spans.
+    pub k_spring: f64,
+}
+
+impl Default for ProbeSettings {
+    fn default() -> Self {
+        Self {
+            rms_n: 20.0,
+            band_hz: [1.0, 20.0],
+            segment_s: 2.0,
+            seed: 7,
+            min_coherence: 0.5,
+            k_spring: 0.0,
+        }
+    }
+}
+
+/// The identification of each pantograph of a passage.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactIdentification {
+    /// Train speed [km/h].
+    pub speed_kmh: f64,
+    /// Per pantograph, the measured response.
+    pub frf: Vec<Frf>,
+    /// Per pantograph, the fit.
+    pub fits: Vec<ContactFit>,
+}
+
+/// `dF/du` of a simulated plant from a probe run minus a passive run: [`welch_frf`] of the
+/// applied forces against the force difference over `range` of the samples.
+pub fn frf_from_runs(
+    u: &[f64],
+    f_probe: &[f64],
+    f_passive: &[f64],
+    range: std::ops::Range<usize>,
+    fs: f64,
+    settings: &ProbeSettings,
+) -> Result<Frf, ConfigError> {
+    let df: Vec<f64> = f_probe[range.clone()]
+        .iter()
+        .zip(&f_passive[range.clone()])
+        .map(|(a, b)| a - b)
+        .collect();
+    let segment = (settings.segment_s * fs).round() as usize;
+    welch_frf(
+        &u[range],
+        &df,
+        fs,
+        segment,
+        settings.band_hz[0],
+        settings.band_hz[1],
+    )
+}
+
+/// Probe passage of two pantographs 150 m apart on `catenary` at `speed_kmh`, statistics window
+/// the middle `analysed_spans` spans; identifies `dF/du` and fits `k`, `c_w` per pantograph.
+pub fn identify_contact(
+    catenary: &Catenary,
+    pantograph: &PantographParams,
+    speed_kmh: f64,
+    analysed_spans: usize,
+    settings: &ProbeSettings,
+) -> Result<ContactIdentification, IdentifyError> {
+    let (cfg, plan) = train_on_catenary(
+        catenary,
+        pantograph,
+        &[0.0, 150.0],
+        analysed_spans,
+        speed_kmh,
+    )?;
+    let model = Model::build(&cfg)?;
+    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let passive = simulate_with(&model, &mut Passive)?;
+    let noise = (0..model.n_pantographs())
+        .map(|p| {
+            ProbeNoise::new(
+                settings.band_hz[0],
+                settings.band_hz[1],
+                1.0 / model.dt(),
+                settings.rms_n,
+                settings.seed.wrapping_add(p as u64),
+            )
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let probe = simulate_with(&model, &mut ProbeActuation::new(noise))?;
+    let k_spring = if settings.k_spring > 0.0 {
+        settings.k_spring
+    } else {
+        crate::design::ControlOrientedModel::from_catenary(catenary, 2, 0.0)
+            .map_err(|e| ConfigError::invalid("probe.k_spring", e.to_string()))?
+            .k_mean
+    };
+    let mut frf = Vec::new();
+    let mut fits = Vec::new();
+    for (p, win) in plan.windows.iter().enumerate() {
+        let range = window_indices(&probe.time, *win);
+        let h = frf_from_runs(
+            &probe.pantographs[p].actuator,
+            &probe.pantographs[p].contact_force,
+            &passive.pantographs[p].contact_force,
+            range,
+            fs,
+            settings,
+        )?;
+        fits.push(fit_spring_dashpot(
+            pantograph,
+            &h,
+            k_spring,
+            settings.min_coherence,
+        )?);
+        frf.push(h);
+    }
+    Ok(ContactIdentification {
+        speed_kmh,
+        frf,
+        fits,
+    })
+}

@@ -6,7 +6,7 @@
 //! subtracted, leaving the contact force's response to `u` alone. Welch cross-spectra give
 //! `H(jω) = S_uF/S_uu` and the coherence `γ² = |S_uF|²/(S_uu·S_FF)` ([`welch_frf`]). The
 //! pantograph's own dynamics are known, so each frequency yields an impedance: with `G_u = y1/u`
-//! and `G_F = y1/F` of the free three-stage pantograph (head force downwards),
+//! and the head receptance `G_F` of the free three-stage pantograph (`y1 = G_u·u − G_F·F`),
 //! `H = Z·G_u/(1 + Z·G_F)`, i.e. `Z = H/(G_u − H·G_F)` ([`impedance_from_frf`]). The fit of `k`
 //! and `c_w` is weighted least squares on `Z` with weights `γ²·|∂H/∂Z|²` (the `H`-space error to
 //! first order, re-weighted once at the fit) ([`fit_spring_dashpot`]). Maths:
@@ -281,7 +281,8 @@ pub fn welch_frf(
 }
 
 /// `(G_u, G_F)` of the free three-stage pantograph `p` at `omega` [rad/s]: head displacement per
-/// unit actuator force on the last stage and per unit downward force on the head.
+/// unit actuator force on the last stage and per unit upward force on the head (the head
+/// receptance), so that `y1 = G_u·u − G_F·F` under the contact force `F` (downwards on the head).
 pub fn pantograph_receptances(
     p: &PantographParams,
     omega: f64,
@@ -301,7 +302,7 @@ pub fn pantograph_receptances(
     }
     let mut rhs = DMatrix::<Complex<f64>>::zeros(n, 2);
     rhs[(5, 0)] = Complex::new(plant.b2[(5, 0)], 0.0);
-    rhs[(1, 1)] = Complex::new(-1.0 / m1, 0.0);
+    rhs[(1, 1)] = Complex::new(1.0 / m1, 0.0);
     let x = m.lu().solve(&rhs).ok_or_else(|| {
         ConfigError::out_of_range(
             "omega",

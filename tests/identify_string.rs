@@ -10,12 +10,12 @@ use dpcs::core::config::PantographSetup;
 use dpcs::core::pantograph::{AeroUplift, PantographParams};
 use dpcs::core::{simulate_with, Integrator, Model, Passive, Rayleigh, SimConfig};
 use dpcs::identify::{
-    fit_spring_dashpot, frf_from_runs, impedance_from_frf, ProbeActuation, ProbeNoise,
-    ProbeSettings,
+    fit_spring_dashpot, force_response, frf_from_runs, impedance_from_frf, ProbeActuation,
+    ProbeNoise, ProbeSettings,
 };
 use nalgebra::Complex;
 
-const LENGTH: f64 = 600.0;
+const LENGTH: f64 = 1600.0;
 const TENSION: f64 = 20_000.0;
 const DENSITY: f64 = 1.35;
 const CONTACT: f64 = 1.0e6;
@@ -24,7 +24,7 @@ const CONTACT: f64 = 1.0e6;
 fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
     let mesh = SingleWire {
         length: LENGTH,
-        n_elements: 1200,
+        n_elements: 3200,
         ei: 0.0,
         tension: TENSION,
         density: DENSITY,
@@ -35,7 +35,7 @@ fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
     p.static_lift = 20.0;
     p.aero = AeroUplift::NONE;
     let wave = (TENSION / DENSITY).sqrt();
-    // Reflections from the ends reach the middle after LENGTH / wave = 4.93 s.
+    // Reflections from the ends reach the middle after LENGTH / wave = 13.1 s.
     let t_back = LENGTH / wave;
     let duration = t_back - 0.1;
     let mut cfg = SimConfig::new(
@@ -59,7 +59,7 @@ fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
         "contact held"
     );
     let settings = ProbeSettings {
-        segment_s: 1.0,
+        segment_s: 2.0,
         ..Default::default()
     };
     let start = probe.time.iter().position(|t| *t >= 0.3).unwrap();
@@ -74,24 +74,45 @@ fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
     )
     .unwrap();
     let z = impedance_from_frf(&p, &frf).unwrap();
+    let n = probe.time.len() - start;
+    let seg = (settings.segment_s / model.dt()).round() as usize;
+    let segments = (n - seg) / (seg / 2) + 1;
     let c_exact = 2.0 * (TENSION * DENSITY).sqrt();
-    let mut checked = 0;
+    // H = dF/du is what the probe measures; Z follows by inverting the pantograph, which amplifies
+    // the estimate's error where F is insensitive to Z (near the frame's anti-resonances).
+    let (mut checked, mut z_errors) = (0, Vec::new());
     for (i, zi) in z.iter().enumerate() {
         let omega = 2.0 * PI * zi.frequency_hz;
         let wire = Complex::new(0.0, omega * c_exact);
         let exact = wire * CONTACT / (wire + CONTACT);
         let got = Complex::new(zi.re, zi.im);
-        let err = (got - exact).norm() / exact.norm();
+        let z_err = (got - exact).norm() / exact.norm();
+        let h_exact = force_response(&p, exact, omega).unwrap();
+        let h_err = (frf.at(i) - h_exact).norm() / h_exact.norm();
         println!(
-            "{:5.1} Hz: γ² {:.3}, Z = {:8.0} {:+8.0}j, exact {:8.0} {:+8.0}j, error {:.3}",
-            zi.frequency_hz, frf.coherence[i], got.re, got.im, exact.re, exact.im, err
+            "{:5.1} Hz: γ² {:.3}, H error {:.3}; Z = {:8.0} {:+8.0}j, exact {:6.0} {:+8.0}j, error {:.3}",
+            zi.frequency_hz, frf.coherence[i], h_err, got.re, got.im, exact.re, exact.im, z_err
         );
-        if frf.coherence[i] > 0.9 && zi.frequency_hz <= 15.0 {
-            assert!(err < 0.1, "{} Hz: {got} vs {exact}", zi.frequency_hz);
+        // Normalised random error of an H1 estimate from n_d segments (Bendat & Piersol):
+        // ε = √(1 − γ²)/(γ·√(2 n_d)); allow 3ε plus 1 % for the hold's half-step lag.
+        let g2 = frf.coherence[i];
+        let eps = ((1.0 - g2) / (2.0 * segments as f64 * g2)).sqrt();
+        if g2 > 0.9 {
+            assert!(
+                h_err < 3.0 * eps + 0.01,
+                "{} Hz: H {} vs {h_exact} (3ε = {:.3})",
+                zi.frequency_hz,
+                frf.at(i),
+                3.0 * eps
+            );
             checked += 1;
         }
+        z_errors.push(z_err);
     }
-    assert!(checked >= 10, "only {checked} coherent bins");
+    assert!(checked >= 30, "only {checked} coherent bins");
+    z_errors.sort_by(f64::total_cmp);
+    let median = z_errors[z_errors.len() / 2];
+    assert!(median < 0.06, "median impedance error {median}");
     let fit = fit_spring_dashpot(&p, &frf, 1.0, 0.9).unwrap();
     println!(
         "fit k = {:.1} N/m, c_w = {:.1} N·s/m, exact 0 and {c_exact:.1}",
@@ -103,5 +124,5 @@ fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
         fit.c_w
     );
     // No stiffness before the reflections: |k| well under the dashpot's ω·c at 1 Hz (2060 N/m).
-    assert!(fit.k.abs() < 200.0, "k = {}", fit.k);
+    assert!(fit.k.abs() < 100.0, "k = {}", fit.k);
 }

@@ -65,10 +65,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             fit.k,
             fit.c_w
         );
-        println!("   f Hz    γ²  |FEM|  ∠FEM° | |spring| ∠° err% err° | |fit| ∠° err% err°");
-        for q in &fit.points {
+        println!("   f Hz    γ²  |FEM|  ∠FEM° | |spring| ∠° err% err° | |fit| ∠° err% err° | FEM Re Z [N/m], Im Z/ω [N·s/m]");
+        for (q, z) in fit.points.iter().zip(&fit.impedance) {
             println!(
-                "  {:5.1} {:5.2} {:6.3} {:6.0} | {:6.3} {:5.0} {:+5.0} {:+5.0} | {:6.3} {:5.0} {:+5.0} {:+5.0}",
+                "  {:5.1} {:5.2} {:6.3} {:6.0} | {:6.3} {:5.0} {:+5.0} {:+5.0} | {:6.3} {:5.0} {:+5.0} {:+5.0} | {:7.0} {:6.0}",
                 q.frequency_hz,
                 q.coherence,
                 q.fem_gain,
@@ -80,7 +80,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 q.fit_gain,
                 q.fit_phase_deg,
                 q.fit_gain_error_pct,
-                q.fit_phase_error_deg
+                q.fit_phase_error_deg,
+                z.re,
+                z.im / (2.0 * std::f64::consts::PI * z.frequency_hz)
             );
         }
     }

@@ -8,8 +8,8 @@
 //! pantograph's own dynamics are known, so each frequency yields an impedance: with `G_u = y1/u`
 //! and the head receptance `G_F` of the free three-stage pantograph (`y1 = G_u·u − G_F·F`),
 //! `H = Z·G_u/(1 + Z·G_F)`, i.e. `Z = H/(G_u − H·G_F)` ([`impedance_from_frf`]). The fit of `k`
-//! and `c_w` is weighted least squares on `Z` with weights `γ²·|∂H/∂Z|²` (the `H`-space error to
-//! first order, re-weighted once at the fit) ([`fit_spring_dashpot`]). Maths:
+//! and `c_w` minimises `Σ γ²·|H_model/H − 1|²` (gain and phase errors alike) by a grid search and a
+//! pattern search ([`fit_spring_dashpot`]). Maths:
 //! `docs/learning-feedforward.md` §3.
 //!
 //! ```no_run
@@ -405,28 +405,55 @@ pub fn fit_spring_dashpot(
             format!("only {} bins with coherence ≥ {min_coherence}", used.len()),
         ));
     }
-    // Weighted least squares on Re Z = k, Im Z = ω c_w (they decouple); weights γ²|∂H/∂Z|²,
-    // evaluated at the measured Z, then once more at the fit.
-    let mut fit = (k_spring, 0.0);
-    for pass in 0..2 {
-        let (mut sk, mut wk, mut sc, mut wc) = (0.0, 0.0, 0.0, 0.0);
-        for &i in &used {
+    // Least squares on the relative error of dF/du, Σ γ²·|H_model/H − 1|² (gain and phase errors
+    // alike), over a log grid in k and a linear grid in c_w, then a shrinking pattern search.
+    let bins: Vec<(f64, Complex<f64>, Complex<f64>, Complex<f64>, f64)> = used
+        .iter()
+        .map(|&i| {
             let omega = 2.0 * PI * frf.frequency_hz[i];
             let (gu, gf) = pantograph_receptances(p, omega)?;
-            let z_at = if pass == 0 {
-                Complex::new(impedance[i].re, impedance[i].im)
-            } else {
-                Complex::new(fit.0, omega * fit.1)
-            };
-            let dh = gu / ((z_at * gf + 1.0) * (z_at * gf + 1.0));
-            let w = frf.coherence[i] * dh.norm_sqr();
-            sk += w * impedance[i].re;
-            wk += w;
-            sc += w * omega * impedance[i].im;
-            wc += w * omega * omega;
+            Ok((omega, frf.at(i), gu, gf, frf.coherence[i]))
+        })
+        .collect::<Result<_, ConfigError>>()?;
+    let cost = |k: f64, c: f64| -> f64 {
+        bins.iter()
+            .map(|(omega, h, gu, gf, g2)| {
+                let z = Complex::new(k, omega * c);
+                let hm = z * gu / (z * gf + 1.0);
+                g2 * (hm / h - 1.0).norm_sqr()
+            })
+            .sum()
+    };
+    let mut best = (f64::INFINITY, k_spring.max(1.0), 0.0);
+    for i in 0..=80 {
+        let k = 100.0 * (1e3f64).powf(i as f64 / 80.0); // 100 N/m … 100 kN/m
+        for j in 0..=80 {
+            let c = 2000.0 * j as f64 / 80.0; // 0 … 2000 N·s/m
+            let v = cost(k, c);
+            if v < best.0 {
+                best = (v, k, c);
+            }
         }
-        fit = (sk / wk, sc / wc);
     }
+    let (mut dk, mut dc) = (0.1 * best.1, 25.0);
+    for _ in 0..60 {
+        let mut moved = false;
+        for (sk, sc) in [(dk, 0.0), (-dk, 0.0), (0.0, dc), (0.0, -dc)] {
+            let (k, c) = (best.1 + sk, (best.2 + sc).max(0.0));
+            if k > 0.0 {
+                let v = cost(k, c);
+                if v < best.0 {
+                    best = (v, k, c);
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            dk *= 0.5;
+            dc *= 0.5;
+        }
+    }
+    let fit = (best.1, best.2);
     let (k, c_w) = fit;
     let mut points = Vec::with_capacity(frf.h.len());
     for i in 0..frf.h.len() {

@@ -31,6 +31,17 @@
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
+//! * Issue 11 rows (`--no-ff` leaves them out): the contact point is identified from the FEM at
+//!   every case speed (`dpcs::identify`: probe passage minus passive, Welch, spring+dashpot fit);
+//!   II and III are designed again on the spring+dashpot model (k range as before, c_w the mean
+//!   identified damping): rows `II/sd`, `III/sd`; and with the position-indexed learning
+//!   feedforward on top (`dpcs::feedforward`, loop-path model on the identified mean k and c_w,
+//!   phase check against each pantograph's identified impedance, defaults of
+//!   `FeedforwardSettings`, overridable with `--ff-max-hz`, `--ff-mu`, `--ff-cap`): rows `II+FF`
+//!   (cases 2, 4) and `III+FF` (cases 3, 5), and `II+FF` in the delay sweep (its loop-path model
+//!   keeps the 30 ms design delay). Each FF row prints per harmonic its phase margin against the
+//!   identified response, |cₙ| and status. Case 1 gains `+d` rows: the estimators with the
+//!   white-equivalent wire-force σ of 160 N (`docs/learning-feedforward.md` §6).
 //!
 //! Passages run on two threads.
 
@@ -49,6 +60,10 @@ use dpcs::feedforward::{FeedforwardSettings, HarmonicStatus, PathModel};
 use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings};
 use dpcs::lmi::synth::Controller;
 use serde_json::{json, Value};
+
+/// Case 1 "after": the estimator's white-equivalent wire-force σ [N] (`+d` rows; the plain rows
+/// keep the library's 20 N).
+const CASE1_DISTURBANCE_STD: f64 = 160.0;
 
 const SEED: [(u32, f64, [f64; 2], [f64; 2]); 3] = [
     (2, 360.0, [6.5, 10.2], [15.5, 19.2]),
@@ -309,7 +324,17 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             d.solve_s
         );
     }
-    let ff_settings = FeedforwardSettings::default();
+    let mut ff_settings = FeedforwardSettings::default();
+    if let Some(v) = value("--ff-max-hz") {
+        ff_settings.max_frequency_hz = v.parse()?;
+    }
+    if let Some(v) = value("--ff-mu") {
+        ff_settings.learning_rate = v.parse()?;
+    }
+    if let Some(v) = value("--ff-cap") {
+        ff_settings.coefficient_cap_n = v.parse()?;
+    }
+    ff_settings.validate()?;
     let ff_loop = |speed: f64, nominal_delay: Option<f64>| -> Option<FeedforwardLoop> {
         let id = ids.iter().find(|id| id.speed_kmh == speed)?;
         Some(FeedforwardLoop {
@@ -359,6 +384,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             strategies: [
                 ("I", Some(d1.clone()), false),
                 ("II", Some(d2_30.clone()), false),
+                ("II/sd", e2_30.clone(), false),
                 ("II+FF", e2_30.clone(), true),
             ]
             .into_iter()
@@ -376,6 +402,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 strategies: [
                     ("I", Some(d1.clone()), false),
                     ("III", Some(d3_30.clone()), false),
+                    ("III/sd", e3_30.clone(), false),
                     ("III+FF", e3_30.clone(), true),
                 ]
                 .into_iter()
@@ -394,6 +421,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 strategies: [
                     ("I", Some(d1.clone()), false),
                     ("II", Some(d2.clone()), false),
+                    ("II/sd", e2_40.clone(), false),
                     ("II+FF", e2_40.clone(), true),
                 ]
                 .into_iter()
@@ -411,6 +439,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     strategies: [
                         ("I", Some(d1.clone()), false),
                         ("III", Some(d3.clone()), false),
+                        ("III/sd", e3_40.clone(), false),
                         ("III+FF", e3_40.clone(), true),
                     ]
                     .into_iter()
@@ -486,6 +515,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 format!("case1 {name}"),
                 passage(380.0, None, Some(ctl(&d2_30, fixed(30.0), est))),
             );
+            // The estimator's disturbance model: the white-equivalent of the FEM's wire force
+            // (σ_d ≈ 40 N, 20 Hz band: σ_d·√(2τ_c/T_c) ≈ 160 N) instead of the library's 20 N.
+            let mut c = ctl(&d2_30, fixed(30.0), est);
+            c.settings.disturbance_std = CASE1_DISTURBANCE_STD;
+            add(
+                &mut jobs,
+                format!("case1 {name}+d"),
+                passage(380.0, None, Some(c)),
+            );
         }
     }
     if !sweep_delays.is_empty() {
@@ -524,11 +562,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             "Case 1: estimation RMSE at 380 km/h (Controller II, 30 ms, γ̄ = {}):",
             base.arrival_probability
         );
-        for name in ["robust", "kalman"] {
+        for name in ["robust", "kalman", "robust+d", "kalman+d"] {
             if let Some(o) = get(&format!("case1 {name}")) {
                 for (p, e) in o.estimation.iter().enumerate() {
                     let r = e.rmse();
-                    println!("  {name:>6} {}: y1 {:.3} mm, y1' {:.4} m/s, y2 {:.3} mm, y2' {:.4} m/s, y3 {:.3} mm, y3' {:.4} m/s",
+                    println!("  {name:>8} {}: y1 {:.3} mm, y1' {:.4} m/s, y2 {:.3} mm, y2' {:.4} m/s, y3 {:.3} mm, y3' {:.4} m/s",
                         ["LP", "TP"][p], r[0] * 1e3, r[1], r[2] * 1e3, r[3], r[4] * 1e3, r[5]);
                     let pan = ["LP", "TP"][p];
                     case1.push(json!({"estimator": name, "pantograph": pan, "rmse": r}));

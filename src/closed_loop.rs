@@ -128,6 +128,12 @@ pub struct LoopSettings {
     pub arrival_probability: f64,
     /// Catenary stiffness the estimator assumes [N/m]; default 4000 (set it to the COM mean).
     pub model_stiffness: f64,
+    /// Standard deviation of the unknown wire force d in the estimator's process model, white and
+    /// held over each control period [N]; default 20 (the estimator library's). A slow
+    /// disturbance of RMS σ_d and correlation time τ_c has the low-frequency power of a white
+    /// one of σ_d·√(2τ_c/T_c) per sample: ≈ 160 N for σ_d ≈ 40 N and a 20 Hz band
+    /// (`docs/learning-feedforward.md` §6); > 0.
+    pub disturbance_std: f64,
     /// Behaviour for delays outside the design range; default warn.
     pub delay_policy: DelayPolicy,
     /// Seed of the sensor noise, arrivals and random delays (pantograph p uses seed + 10 p).
@@ -166,6 +172,7 @@ impl Default for LoopSettings {
             force_noise_std: 2.0,
             arrival_probability: 0.9,
             model_stiffness: 4000.0,
+            disturbance_std: 20.0,
             delay_policy: DelayPolicy::Warn,
             seed: 1,
             feedforward: None,
@@ -181,6 +188,7 @@ impl LoopSettings {
         self.delay.validate("loop.delay")?;
         require_positive("loop.force_noise_std", self.force_noise_std)?;
         require_positive("loop.model_stiffness", self.model_stiffness)?;
+        require_positive("loop.disturbance_std", self.disturbance_std)?;
         if let EstimatorKind::Robust { lambda } = self.estimator {
             dpcs_core::error::require_non_negative("loop.estimator.lambda", lambda)?;
         }
@@ -571,6 +579,7 @@ fn build_loop(
         &PantographModelConfig {
             sample_time: settings.control_period,
             stiffness: settings.model_stiffness,
+            disturbance_std: settings.disturbance_std,
             ..Default::default()
         },
     )?;

@@ -188,7 +188,9 @@ impl PathModel {
                     ));
                 }
                 for (i, w) in points.windows(2).enumerate() {
-                    if !(w[1].frequency_hz > w[0].frequency_hz) {
+                    if w[1].frequency_hz.partial_cmp(&w[0].frequency_hz)
+                        != Some(std::cmp::Ordering::Greater)
+                    {
                         return Err(ConfigError::invalid(
                             format!("{field}[{}].frequency_hz", i + 1),
                             "frequencies must increase strictly",

@@ -407,7 +407,9 @@ pub fn fit_spring_dashpot(
     }
     // Least squares on the relative error of dF/du, Σ γ²·|H_model/H − 1|² (gain and phase errors
     // alike), over a log grid in k and a linear grid in c_w, then a shrinking pattern search.
-    let bins: Vec<(f64, Complex<f64>, Complex<f64>, Complex<f64>, f64)> = used
+    // Per bin: (ω, H, G_u, G_F, γ²).
+    type Bin = (f64, Complex<f64>, Complex<f64>, Complex<f64>, f64);
+    let bins: Vec<Bin> = used
         .iter()
         .map(|&i| {
             let omega = 2.0 * PI * frf.frequency_hz[i];

@@ -106,6 +106,9 @@ pub struct PantographControlReport {
     /// Estimation RMSE over the pantograph's analysed window, `[y1, y1', y2, y2', y3, y3']`
     /// [m, m/s].
     pub estimation_rmse: [f64; 6],
+    /// The learning feedforward at the end of the run (per harmonic: loop-path model, phase
+    /// margin, coefficient, status); `None` without `[control.feedforward]`.
+    pub feedforward: Option<crate::feedforward::FeedforwardReport>,
 }
 
 /// The closed loop of a controlled run.
@@ -126,6 +129,7 @@ impl ControlReport {
         let u = cl.u_max_abs();
         let sat = cl.saturation_counts();
         let est = cl.estimation_errors();
+        let ff = cl.feedforward_reports();
         ControlReport {
             pantographs: scenario_loop
                 .designs
@@ -139,6 +143,7 @@ impl ControlReport {
                     saturated_commands: sat[p].0,
                     commands: sat[p].1,
                     estimation_rmse: est[p].rmse(),
+                    feedforward: ff.get(p).cloned().flatten(),
                 })
                 .collect(),
             loop_wall_s: cl.busy_s(),

@@ -94,6 +94,9 @@ pub struct LoopControl {
     pub applied_n: f64,
     /// Delay drawn for the latest command [s].
     pub delay_s: f64,
+    /// Learning-feedforward part of the command `Σ Re(cₙ e^{jnφ})` [N] (0 without
+    /// `[control.feedforward]`).
+    pub feedforward_n: f64,
 }
 
 impl RecordMessage for LoopControl {
@@ -106,6 +109,7 @@ impl RecordMessage for LoopControl {
                 "saturated_n": number("command after saturation [N]"),
                 "applied_n": number("actuator force over the step from this time, delayed and saturated [N]"),
                 "delay_s": number("delay drawn for the latest command [s]"),
+                "feedforward_n": number("learning-feedforward part of the command [N]"),
             }),
         )
     }
@@ -248,6 +252,7 @@ impl RunLog {
                     saturated_n: s.command_saturated,
                     applied_n: s.applied,
                     delay_s: s.delay,
+                    feedforward_n: s.feedforward,
                 },
             )?;
         }

@@ -16,6 +16,9 @@
 //! arrival_probability = 0.9
 //! [control.estimator]
 //! kind = "robust"               # robust (λ = `lambda`) | kalman
+//! [control.feedforward]         # position-indexed learning feedforward (absent: none)
+//! max_frequency_hz = 12.0       # harmonics n·v/L up to this
+//! learning_rate = 1.0           # μ [1/s]
 //! ```
 //!
 //! Every key has a default: the library's ([`LoopSettings::default`],
@@ -31,10 +34,12 @@ use dpcs_core::{ConfigError, Model};
 use dpcs_lmi::synth::{Controller, DelayBound};
 use serde::{Deserialize, Serialize};
 
+use crate::closed_loop::FeedforwardLoop;
 use crate::closed_loop::{
     ClosedLoop, DelayPolicy, EstimatorKind, LoopError, LoopSettings, PantographLoopSpec,
 };
 use crate::design::{ControlOrientedModel, Design, DesignError, DesignSettings, Designer};
+use crate::feedforward::{FeedforwardSettings, PathModel};
 use crate::run::RunError;
 use crate::run_log::pantograph_prefix;
 use crate::scenario::{pantograph_preset, Scenario};
@@ -201,6 +206,10 @@ pub struct EstimatorSection {
     /// the control-oriented model of the scenario's catenary (the value the seed's design uses;
     /// the library's bare default of 4000 N/m is only a placeholder for it); > 0.
     pub model_stiffness_n_m: Option<f64>,
+    /// Standard deviation of the unknown wire force in the estimator's process model, white per
+    /// control period [N]; default 20 (the library's; ≈ 160 is the white equivalent of the FEM's
+    /// wire force, see `docs/learning-feedforward.md` §6); > 0.
+    pub disturbance_std_n: Option<f64>,
 }
 
 impl Default for EstimatorSection {
@@ -209,6 +218,7 @@ impl Default for EstimatorSection {
             kind: EstimatorChoice::Robust,
             lambda: None,
             model_stiffness_n_m: None,
+            disturbance_std_n: None,
         }
     }
 }
@@ -269,6 +279,102 @@ impl Default for UncertaintySection {
     }
 }
 
+/// The position-indexed learning feedforward of every pantograph (`docs/learning-feedforward.md`):
+/// `u = K [x̂; ξ] + Σₙ Re(cₙ e^{jnφ})`, φ = 2π·x/L with L the scenario's span length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedforwardSection {
+    /// Highest adapted harmonic n·v/L [Hz]; default 12; in (0, 50].
+    pub max_frequency_hz: f64,
+    /// Learning rate μ [1/s]; default 1; in (0, 100].
+    pub learning_rate: f64,
+    /// Cap on each |cₙ| [N]; default 40; > 0.
+    pub coefficient_cap_n: f64,
+    /// Harmonics whose loop-path model is off by more than this in phase are not adapted [deg];
+    /// default 60; in (0, 90]. Checked only against an identified reference (not in a scenario
+    /// run, which has none: the model is then trusted).
+    pub max_phase_error_deg: f64,
+    /// A harmonic whose span error grows past this factor × its first spans' is stopped;
+    /// default 3; > 1.
+    pub divergence_factor: f64,
+    /// Σ|cₙ| ≤ budget_fraction · u_max_n; default 0.8; in (0, 1].
+    pub budget_fraction: f64,
+    /// Catenary stiffness of the loop-path model [N/m]; default: the control-oriented model's
+    /// mean static stiffness; > 0.
+    pub contact_stiffness_n_m: Option<f64>,
+    /// Wire damping of the loop-path model [N·s/m]; default 2√(T·ρ) of the contact wire (the
+    /// tensioned-string value; the FEM identification at 360 km/h gives 356/401 N·s/m LP/TP on
+    /// the Wuhan–Guangzhou preset against 402); ≥ 0.
+    pub contact_damping_n_s_m: Option<f64>,
+    /// Delay of the loop-path model [ms]; default the middle of the actuator's delay range; ≥ 0.
+    pub nominal_delay_ms: Option<f64>,
+}
+
+impl Default for FeedforwardSection {
+    fn default() -> Self {
+        let d = FeedforwardSettings::default();
+        Self {
+            max_frequency_hz: d.max_frequency_hz,
+            learning_rate: d.learning_rate,
+            coefficient_cap_n: d.coefficient_cap_n,
+            max_phase_error_deg: d.max_phase_error_deg,
+            divergence_factor: d.divergence_factor,
+            budget_fraction: d.budget_fraction,
+            contact_stiffness_n_m: None,
+            contact_damping_n_s_m: None,
+            nominal_delay_ms: None,
+        }
+    }
+}
+
+impl FeedforwardSection {
+    /// The learning settings (errors name `control.feedforward.*`).
+    pub fn settings(&self) -> Result<FeedforwardSettings, ConfigError> {
+        let s = FeedforwardSettings {
+            max_frequency_hz: self.max_frequency_hz,
+            learning_rate: self.learning_rate,
+            coefficient_cap_n: self.coefficient_cap_n,
+            max_phase_error_deg: self.max_phase_error_deg,
+            divergence_factor: self.divergence_factor,
+            budget_fraction: self.budget_fraction,
+        };
+        s.validate()?;
+        if let Some(k) = self.contact_stiffness_n_m {
+            require_positive("control.feedforward.contact_stiffness_n_m", k)?;
+        }
+        if let Some(c) = self.contact_damping_n_s_m {
+            require_non_negative("control.feedforward.contact_damping_n_s_m", c)?;
+        }
+        if let Some(d) = self.nominal_delay_ms {
+            require_non_negative("control.feedforward.nominal_delay_ms", d)?;
+        }
+        Ok(s)
+    }
+
+    /// The feedforward of a loop on a catenary of span `span_length` [m], contact-wire tension
+    /// `tension` [N] and density `density` [kg/m], COM mean stiffness `k_mean` [N/m].
+    pub fn feedforward_loop(
+        &self,
+        span_length: f64,
+        tension: f64,
+        density: f64,
+        k_mean: f64,
+    ) -> Result<FeedforwardLoop, ConfigError> {
+        let settings = self.settings()?;
+        let c_w = self
+            .contact_damping_n_s_m
+            .unwrap_or(2.0 * (tension * density).sqrt());
+        Ok(FeedforwardLoop {
+            settings,
+            span_length,
+            model: PathModel::spring_dashpot(self.contact_stiffness_n_m.unwrap_or(k_mean), c_w),
+            reference: Vec::new(),
+            nominal_delay: self.nominal_delay_ms.map(|ms| ms * 1e-3),
+            warm_start: Vec::new(),
+        })
+    }
+}
+
 /// Active control of every pantograph: design and closed loop.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -323,6 +429,8 @@ pub struct ControlSection {
     pub nominal_preset: Option<String>,
     /// Explicit parameters of the assumed pantograph (as `[[pantographs]] params`); default none.
     pub nominal_params: Option<PantographParams>,
+    /// Learning feedforward added to the feedback; default none.
+    pub feedforward: Option<FeedforwardSection>,
 }
 
 impl Default for ControlSection {
@@ -350,6 +458,7 @@ impl Default for ControlSection {
             uncertainty: None,
             nominal_preset: None,
             nominal_params: None,
+            feedforward: None,
         }
     }
 }
@@ -438,6 +547,9 @@ impl ControlSection {
         }
         self.uncertainty_box()?;
         self.nominal_override()?;
+        if let Some(ff) = &self.feedforward {
+            ff.settings()?;
+        }
         // Any positive stiffness stands in for the catenary's here.
         self.loop_settings(1.0).map(|_| ())
     }
@@ -480,6 +592,11 @@ impl ControlSection {
         }
         let k = self.estimator.model_stiffness_n_m.unwrap_or(k_mean);
         require_positive("control.estimator.model_stiffness_n_m", k)?;
+        let disturbance_std = self
+            .estimator
+            .disturbance_std_n
+            .unwrap_or(LoopSettings::default().disturbance_std);
+        require_positive("control.estimator.disturbance_std_n", disturbance_std)?;
         let (d, v) = (s.displacement_noise_m, s.velocity_noise_m_s);
         Ok(LoopSettings {
             control_period: self.control_period_ms * 1e-3,
@@ -490,6 +607,7 @@ impl ControlSection {
             force_noise_std: s.force_noise_n,
             arrival_probability: p,
             model_stiffness: k,
+            disturbance_std,
             delay_policy: match self.delay_policy {
                 DelayPolicySetting::Warn => DelayPolicy::Warn,
                 DelayPolicySetting::Reject => DelayPolicy::Reject,
@@ -647,7 +765,16 @@ pub fn closed_loop_for(
     // Cheap checks first: a bad loop setting should not cost a design.
     control.validate()?;
     let com = scenario_com(scenario)?;
-    let settings = control.loop_settings(com.k_mean)?;
+    let mut settings = control.loop_settings(com.k_mean)?;
+    if let Some(ff) = &control.feedforward {
+        let cat = scenario.catenary_params()?;
+        settings.feedforward = Some(ff.feedforward_loop(
+            cat.span_length,
+            cat.contact_wire.tension,
+            cat.contact_wire.density,
+            com.k_mean,
+        )?);
+    }
     let designs = design_with(scenario, &com)?;
     let mut specs = Vec::with_capacity(designs.len());
     let mut reference_force = Vec::with_capacity(designs.len());

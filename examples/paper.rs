@@ -374,6 +374,19 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         min: 0.0,
         max: ms * 1e-3,
     };
+    // The feedback under the feedforward: the spring+dashpot design (default) or, with
+    // `--ff-base spring`, the spring-only one. The loop-path model is spring+dashpot either way.
+    // Measured on case 2 (360/340 km/h): 38.9/36.2 and 30.8/9.7 % on the spring+dashpot K,
+    // 43.6/6.8 and 3.3/−49.0 % on the spring-only K (its TP saturates and a harmonic diverges).
+    let ff_on_sd = value("--ff-base").as_deref() != Some("spring");
+    let ff_base = |spring: &Design, sd: &Option<Design>| -> Option<Design> {
+        sd.as_ref()?;
+        if ff_on_sd {
+            sd.clone()
+        } else {
+            Some(spring.clone())
+        }
+    };
     let mut cases = Vec::new();
     for v in [360.0, 340.0] {
         cases.push(CaseDef {
@@ -385,7 +398,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 ("I", Some(d1.clone()), false),
                 ("II", Some(d2_30.clone()), false),
                 ("II/sd", e2_30.clone(), false),
-                ("II+FF", e2_30.clone(), true),
+                ("II+FF", ff_base(&d2_30, &e2_30), true),
             ]
             .into_iter()
             .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
@@ -403,7 +416,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     ("I", Some(d1.clone()), false),
                     ("III", Some(d3_30.clone()), false),
                     ("III/sd", e3_30.clone(), false),
-                    ("III+FF", e3_30.clone(), true),
+                    ("III+FF", ff_base(&d3_30, &e3_30), true),
                 ]
                 .into_iter()
                 .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
@@ -422,7 +435,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     ("I", Some(d1.clone()), false),
                     ("II", Some(d2.clone()), false),
                     ("II/sd", e2_40.clone(), false),
-                    ("II+FF", e2_40.clone(), true),
+                    ("II+FF", ff_base(d2, &e2_40), true),
                 ]
                 .into_iter()
                 .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
@@ -440,7 +453,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                         ("I", Some(d1.clone()), false),
                         ("III", Some(d3.clone()), false),
                         ("III/sd", e3_40.clone(), false),
-                        ("III+FF", e3_40.clone(), true),
+                        ("III+FF", ff_base(d3, &e3_40), true),
                     ]
                     .into_iter()
                     .filter_map(|(n, d, f)| d.map(|d| (n, d, f)))
@@ -540,13 +553,13 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                     passage(360.0, None, Some(ctl(d, fixed(ms), robust))),
                 );
             }
-            if let Some(d) = &e2_30 {
+            if let Some(d) = ff_base(&d2_30, &e2_30) {
                 // The feedforward's loop-path model keeps the design delay (30 ms): the sweep shows
                 // its robustness to a wrong delay, and the divergence watch where it gives way.
                 add(
                     &mut jobs,
                     format!("sweep II+FF {ms}"),
-                    passage(360.0, None, Some(ctl_ff(d, fixed(ms), 360.0, Some(0.03)))),
+                    passage(360.0, None, Some(ctl_ff(&d, fixed(ms), 360.0, Some(0.03)))),
                 );
             }
         }

@@ -409,3 +409,27 @@ fn anti_windup_holds_the_command_at_the_bound() {
         freeze_only.max_command
     );
 }
+
+#[test]
+fn a_warm_start_carries_the_learning_across_passages() {
+    let s = FeedforwardSettings::default();
+    let model = PathModel::spring_dashpot(K, CW);
+    let first = run(learner(&s, &model, None), 16, 1.0, 100.0, true);
+    let mut second = learner(&s, &model, None);
+    second.warm_start(&first.learner.coefficients());
+    let r = run(second, 4, 1.0, 100.0, true);
+    let cold = run(learner(&s, &model, None), 4, 1.0, 100.0, true);
+    println!(
+        "first two spans: cold {:.3} N, warm {:.3} N",
+        cold.rms_first, r.rms_first
+    );
+    // The second passage starts near where the first ended; its first two spans still carry the
+    // pantograph's start transient (state at rest, feedforward at full amplitude): measured 1.05 N
+    // warm against 4.39 N cold.
+    assert!(
+        r.rms_first < 0.3 * cold.rms_first,
+        "warm {} vs cold {}",
+        r.rms_first,
+        cold.rms_first
+    );
+}

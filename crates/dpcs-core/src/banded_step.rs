@@ -17,7 +17,6 @@
 
 use crate::band::{predictor_matvec, BandError, BandLdl, BandSym};
 use crate::contact::ContactVector;
-use crate::dense;
 use crate::influence::{Influence, TRUNCATION};
 use crate::model::{DropperVec, Model, StepCoefficients};
 use crate::sparse::SymPattern;
@@ -386,41 +385,7 @@ pub(crate) fn solve(
             _ => zy(h),
         };
     }
-    let max_it = model.config.max_active_set_iterations;
-    let mut it = 0;
-    let mut settled = false;
-    while it < max_it {
-        it += 1;
-        ws.set.clear();
-        for i in 0..ws.in_set.len() {
-            if ws.in_set[i] {
-                ws.set.push(i);
-            }
-        }
-        let m = ws.set.len();
-        for a in 0..m {
-            let (kt, hk) = crate::integrator::candidate_coefs(model, ws, ws.set[a]);
-            for b in 0..m {
-                ws.cap[a * m + b] = w * gram(model, ws, ws.set[a], ws.set[b]);
-            }
-            ws.cap[a * m + a] += 1.0 / kt;
-            ws.phi[a] = ws.vz[ws.set[a]] + hk;
-        }
-        if !dense::solve_in_place(&mut ws.cap[..m * m], m, &mut ws.phi[..m]) {
-            return None;
-        }
-        for i in 0..ws.g.len() {
-            let mut g = ws.vz[i];
-            for b in 0..m {
-                g -= w * gram(model, ws, i, ws.set[b]) * ws.phi[b];
-            }
-            ws.g[i] = g;
-        }
-        if !crate::integrator::update_set(model, ws) {
-            settled = true;
-            break;
-        }
-    }
+    let (it, settled) = crate::integrator::active_set_iterations(model, ws, w, gram)?;
     for b in 0..ws.set.len() {
         let j = ws.set[b];
         let f = -w * ws.phi[b];

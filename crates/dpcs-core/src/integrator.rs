@@ -414,35 +414,16 @@ fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
 
 /// Low-rank (Woodbury) active-set solve; writes `q_{n+1}` into `ws.p`. `None` if the small
 /// system is singular.
-fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
-    let np = ws.cv.len();
-    let n = model.n_dof;
-    let w = 1.0 + model.coef.alpha;
-    {
-        let mut rhs = ws.rhs.as_mut();
-        rhs.fill(0.0);
-    }
-    ws.rhs.col_as_slice_mut(0).copy_from_slice(&ws.b);
-    for p in 0..np {
-        let v = ws.cv[p];
-        v.axpy(1.0, ws.rhs.col_as_slice_mut(1 + p));
-    }
-    model
-        .factor
-        .solve_in_place(ws.rhs.as_mut(), MemStack::new(&mut ws.buf));
-    {
-        let z = ws.rhs.col_as_slice(0);
-        for p in 0..np {
-            ws.vz[p] = ws.cv[p].dot(z);
-        }
-        for (k, d) in model.droppers.iter().enumerate() {
-            ws.vz[np + k] = d.dot(z);
-        }
-        let nd = model.droppers.len();
-        for k in 0..ws.collector_beta.len() {
-            ws.vz[np + nd + k] = collector_dot(model, k, z);
-        }
-    }
+/// The active-set iteration shared by the sparse and the banded low-rank solves: with
+/// `ws.vz = vᵢᵀz` and `gram(model, ws, i, j) = vᵢᵀA⁻¹vⱼ`, solves the capacitance system of the
+/// current set, updates the gaps `ws.g` and the set until it settles or the iteration limit.
+/// Returns `(iterations, settled)`, or `None` when the capacitance system is singular.
+pub(crate) fn active_set_iterations(
+    model: &Model,
+    ws: &mut Workspace,
+    w: f64,
+    gram: impl Fn(&Model, &Workspace, usize, usize) -> f64,
+) -> Option<(usize, bool)> {
     let max_it = model.config.max_active_set_iterations;
     let mut it = 0;
     let mut settled = false;
@@ -478,6 +459,39 @@ fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
             break;
         }
     }
+    Some((it, settled))
+}
+
+fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
+    let np = ws.cv.len();
+    let n = model.n_dof;
+    let w = 1.0 + model.coef.alpha;
+    {
+        let mut rhs = ws.rhs.as_mut();
+        rhs.fill(0.0);
+    }
+    ws.rhs.col_as_slice_mut(0).copy_from_slice(&ws.b);
+    for p in 0..np {
+        let v = ws.cv[p];
+        v.axpy(1.0, ws.rhs.col_as_slice_mut(1 + p));
+    }
+    model
+        .factor
+        .solve_in_place(ws.rhs.as_mut(), MemStack::new(&mut ws.buf));
+    {
+        let z = ws.rhs.col_as_slice(0);
+        for p in 0..np {
+            ws.vz[p] = ws.cv[p].dot(z);
+        }
+        for (k, d) in model.droppers.iter().enumerate() {
+            ws.vz[np + k] = d.dot(z);
+        }
+        let nd = model.droppers.len();
+        for k in 0..ws.collector_beta.len() {
+            ws.vz[np + nd + k] = collector_dot(model, k, z);
+        }
+    }
+    let (it, settled) = active_set_iterations(model, ws, w, gram)?;
     ws.p.copy_from_slice(ws.rhs.col_as_slice(0));
     for b in 0..ws.set.len() {
         let j = ws.set[b];

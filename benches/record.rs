@@ -77,14 +77,18 @@ impl Run {
                 )
                 .unwrap();
                 let y = Measurement {
-                    arrived: k % 5 != 0,
                     y: vec![f, t],
+                    arrived: vec![k % 5 != 0; 2],
+                    force_n: f,
+                    force_arrived: k % 5 != 0,
                 };
                 rec.write(ch.measurement, t, &y).unwrap();
                 let u = Control {
                     command_n: -0.1 * f,
+                    saturated_n: -0.1 * f,
                     applied_n: -0.09 * f,
                     delay_s: 0.03,
+                    feedforward_n: 0.0,
                 };
                 rec.write(ch.control, t, &u).unwrap();
             }
@@ -141,14 +145,18 @@ fn bench_record(c: &mut Criterion) {
                     )
                     .unwrap();
                     let y = Measurement {
-                        arrived: k % 5 != 0,
                         y: vec![f, t],
+                        arrived: vec![k % 5 != 0; 2],
+                        force_n: f,
+                        force_arrived: k % 5 != 0,
                     };
                     serde_json::to_writer(&mut buf, &y).unwrap();
                     let u = Control {
                         command_n: -0.1 * f,
+                        saturated_n: -0.1 * f,
                         applied_n: -0.09 * f,
                         delay_s: 0.03,
+                        feedforward_n: 0.0,
                     };
                     serde_json::to_writer(&mut buf, &u).unwrap();
                     black_box(&buf);

@@ -11,10 +11,11 @@
 //! ```
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use dpcs::design::{design_scaling, polytopic_plant};
 use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, Scaling, SynthesisSettings,
+    synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, SynthesisSettings,
 };
 use std::hint::black_box;
 use std::time::Duration;
@@ -23,26 +24,12 @@ fn plant() -> PolytopicPlant {
     let params = PantographParams::sss400plus();
     let vertices = stiffness_vertices(&params, 3000.0, 5000.0, &OutputWeights::default())
         .expect("valid preset");
-    let first = &vertices[0].plant;
-    PolytopicPlant::new(
-        vertices.iter().map(|v| v.plant.a.clone()).collect(),
-        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
-        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
-        first.b2.clone(),
-        first.d11.clone(),
-        first.d12.clone(),
-    )
-    .expect("consistent plant")
+    polytopic_plant(&vertices).expect("consistent plant")
 }
 
 fn settings() -> SynthesisSettings {
     SynthesisSettings {
-        scaling: Scaling {
-            state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
-            input: 100.0,
-            disturbance: 10.0,
-            time: 0.01,
-        },
+        scaling: design_scaling(100.0),
         eps: EpsSearch::Grid {
             values: vec![1.0, 3.0, 10.0, 30.0],
             refine: 3,

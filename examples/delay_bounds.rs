@@ -26,10 +26,11 @@
 //! with 1 refinement (errata 8). The frequency check (`verify`) sweeps constant delays over the
 //! design range at every vertex; `peak/γ` ≤ 1 is necessary for the certificate.
 
+use dpcs::design::{design_scaling, polytopic_plant};
 use dpcs_core::control_model::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Scaling,
+    synthesise, verify, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant,
     SynthesisSettings, VerifySettings,
 };
 use serde_json::{json, Value};
@@ -54,15 +55,7 @@ fn plant_for(
         None => stiffness_vertices(params, K_RANGE[0], K_RANGE[1], &w)?,
         Some(b) => box_vertices(params, K_RANGE[0], K_RANGE[1], b, &w)?,
     };
-    let first = &vertices[0].plant;
-    Ok(PolytopicPlant::new(
-        vertices.iter().map(|v| v.plant.a.clone()).collect(),
-        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
-        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
-        first.b2.clone(),
-        first.d11.clone(),
-        first.d12.clone(),
-    )?)
+    Ok(polytopic_plant(&vertices)?)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -118,12 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let params = PantographParams::sss400plus();
     let base = SynthesisSettings {
-        scaling: Scaling {
-            state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
-            input: U_MAX,
-            disturbance: 10.0,
-            time: 0.01,
-        },
+        scaling: design_scaling(U_MAX),
         eps: EpsSearch::Grid {
             values: eps_grid,
             refine,

@@ -19,11 +19,12 @@
 //! "K","delay_s","eps","lmi_max_eig","verify","solve_s",…}]}`, matrices as row-major nested lists in
 //! SI units; `A`, `B1`, `C1` list one matrix per vertex (k_min first).
 
+use dpcs::design::{design_scaling, polytopic_plant};
 use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant, Scaling,
-    Synthesis, SynthesisSettings, VerifySettings,
+    synthesise, verify, Controller, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant, Synthesis,
+    SynthesisSettings, VerifySettings,
 };
 use dpcs_lmi::SolveSettings;
 use nalgebra::DMatrix;
@@ -107,22 +108,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let params = PantographParams::sss400plus();
     let vertices = stiffness_vertices(&params, K_RANGE[0], K_RANGE[1], &OutputWeights::default())?;
-    let first = &vertices[0].plant;
-    let plant = PolytopicPlant::new(
-        vertices.iter().map(|v| v.plant.a.clone()).collect(),
-        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
-        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
-        first.b2.clone(),
-        first.d11.clone(),
-        first.d12.clone(),
-    )?;
+    let plant = polytopic_plant(&vertices)?;
     let settings = SynthesisSettings {
-        scaling: Scaling {
-            state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
-            input: 100.0,
-            disturbance: 10.0,
-            time: 0.01,
-        },
+        scaling: design_scaling(100.0),
         // ε in units of T0 = 10 ms; the optimum for h = 30 ms lies near 15.
         eps: EpsSearch::Grid {
             values: vec![1.0, 3.0, 10.0, 30.0],

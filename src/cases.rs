@@ -11,13 +11,12 @@ use dpcs_core::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::metrics::{boxplot_stats, low_pass_zero_phase, MetricsError, EN50318_CUTOFF_HZ};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::{train_on_catenary, window_indices};
-use dpcs_core::{simulate_with, Model, Passive, StepError};
+use dpcs_core::{Model, NoObserver};
 use dpcs_lmi::synth::Controller;
 use serde::Serialize;
 
-use crate::closed_loop::{
-    ClosedLoop, EstimationErrorStats, LoopError, LoopSettings, PantographLoopSpec,
-};
+use crate::closed_loop::{ClosedLoop, EstimationErrorStats, LoopSettings, PantographLoopSpec};
+use crate::run::{Run, RunError};
 
 /// Why a passage failed.
 #[derive(Debug, thiserror::Error)]
@@ -25,12 +24,9 @@ pub enum CaseError {
     /// Bad input.
     #[error(transparent)]
     Config(#[from] dpcs_core::error::ConfigError),
-    /// The plant diverged or failed.
+    /// The run failed (the plant diverged, the closed loop failed): when and where.
     #[error(transparent)]
-    Step(#[from] StepError),
-    /// The closed loop failed.
-    #[error(transparent)]
-    Loop(#[from] LoopError),
+    Run(#[from] RunError),
     /// The statistics could not be computed.
     #[error(transparent)]
     Metrics(#[from] MetricsError),
@@ -158,11 +154,8 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
         cfg.collector_variation = r.schedules(cfg.pantographs.len());
     }
     let model = Model::build(&cfg)?;
-    let (res, u_max_abs, estimation, control_s, warnings, feedforward) = match &passage.control {
-        None => {
-            let res = simulate_with(&model, &mut Passive)?;
-            (res, vec![0.0; 2], Vec::new(), 0.0, Vec::new(), Vec::new())
-        }
+    let control = match &passage.control {
+        None => None,
         Some(c) => {
             let fr = passage.nominal.static_lift + passage.nominal.aero.force(passage.speed_kmh);
             let spec = PantographLoopSpec {
@@ -171,22 +164,28 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
                 controller: c.controller,
                 reference_force: fr,
             };
-            let mut cl = ClosedLoop::new(&model, vec![spec.clone(), spec], &c.settings)?;
+            let mut cl = ClosedLoop::new(&model, vec![spec.clone(), spec], &c.settings)
+                .map_err(RunError::from)?;
             for (p, w) in plan.windows.iter().enumerate() {
                 cl.set_error_window(p, *w);
             }
-            let res = simulate_with(&model, &mut cl)?;
-            cl.check()?;
-            (
-                res,
-                cl.u_max_abs(),
-                cl.estimation_errors(),
-                cl.busy_s(),
-                cl.warnings().to_vec(),
-                cl.feedforward_reports(),
-            )
+            Some(cl)
         }
     };
+    let mut run = Run::new(model, control, None);
+    run.advance(u64::MAX, &mut NoObserver)?;
+    let (u_max_abs, estimation, control_s, warnings, feedforward) = match run.closed_loop() {
+        None => (vec![0.0; 2], Vec::new(), 0.0, Vec::new(), Vec::new()),
+        Some(cl) => (
+            cl.u_max_abs(),
+            cl.estimation_errors(),
+            cl.busy_s(),
+            cl.warnings().to_vec(),
+            cl.feedforward_reports(),
+        ),
+    };
+    let model = run.model();
+    let res = run.result();
     let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
     let mut force = Vec::new();
     let mut u_applied_max_abs = Vec::new();

@@ -67,6 +67,21 @@ pub enum LoopError {
         /// The failure.
         source: EstimationError,
     },
+    /// A measurement that reached the loop is not finite (a failed sensor, or a plant state
+    /// that is no longer finite); the loop stops before using it.
+    #[error(
+        "pantograph {pantograph} at t = {time:.4} s: measured {channel} is not finite ({value})"
+    )]
+    NonFiniteMeasurement {
+        /// Pantograph index.
+        pantograph: usize,
+        /// Simulation time [s].
+        time: f64,
+        /// Which channel (`y1`, `y1'`, …, `contact force`).
+        channel: &'static str,
+        /// The value read.
+        value: f64,
+    },
     /// The actuator's delay range is outside the range the controller was designed for (only
     /// with [`DelayPolicy::Reject`]).
     #[error("pantograph {pantograph}: actuator delay [{lo_ms}, {hi_ms}] ms is outside controller {controller}'s design range [{design_lo_ms}, {design_hi_ms}] ms")]
@@ -264,6 +279,9 @@ pub struct LoopSnapshot {
     /// Actuator force acting over the latest plant step [N] (a delayed, saturated command).
     pub applied: f64,
 }
+
+/// Names of the six state channels, in measurement order.
+const STATE_CHANNELS: [&str; 6] = ["y1", "y1'", "y2", "y2'", "y3", "y3'"];
 
 struct PantographLoop {
     gain: [f64; 7],
@@ -471,7 +489,7 @@ impl ClosedLoop {
         self.loops.iter().map(|l| l.errors).collect()
     }
 
-    fn control(&mut self, model: &Model, state: &State) -> Result<(), (usize, EstimationError)> {
+    fn control(&mut self, model: &Model, state: &State) -> Result<(), LoopError> {
         let ts = self.period;
         for (p, l) in self.loops.iter_mut().enumerate() {
             let mut truth = [0.0; 6];
@@ -489,12 +507,32 @@ impl ClosedLoop {
             let force_dev = state.contacts[p].force - l.fr;
             let mut yf = [0.0];
             let mut af = [false];
+            let failed = |e: EstimationError| LoopError::Estimation {
+                pantograph: p,
+                time: state.time,
+                source: e,
+            };
             l.sensor
                 .measure(&truth, force_dev, &mut l.y, &mut l.arrived)
-                .map_err(|e| (p, e.into()))?;
+                .map_err(|e| failed(e.into()))?;
             l.force_sensor
                 .measure(&truth, force_dev, &mut yf, &mut af)
-                .map_err(|e| (p, e.into()))?;
+                .map_err(|e| failed(e.into()))?;
+            let readings = l.y.iter().zip(&l.arrived).zip(STATE_CHANNELS);
+            let force_reading = (&yf[0], &af[0]);
+            for ((value, _), channel) in readings
+                .chain(std::iter::once((force_reading, "contact force")))
+                .filter(|((_, arrived), _)| **arrived)
+            {
+                if !value.is_finite() {
+                    return Err(LoopError::NonFiniteMeasurement {
+                        pantograph: p,
+                        time: state.time,
+                        channel,
+                        value: *value,
+                    });
+                }
+            }
             if state.step > 0 {
                 let u_avg = if l.applied_n > 0 {
                     l.applied_sum / l.applied_n as f64
@@ -503,7 +541,7 @@ impl ClosedLoop {
                 };
                 l.estimator
                     .step(&[u_avg], &l.y, Arrival::Channels(&l.arrived))
-                    .map_err(|e| (p, e))?;
+                    .map_err(failed)?;
                 if af[0] {
                     l.last_force = yf[0];
                 }
@@ -660,16 +698,36 @@ fn build_loop(
     })
 }
 
-impl Actuation for ClosedLoop {
-    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+impl ClosedLoop {
+    /// The loop's part of one plant step: at a control instant, sense, estimate and command
+    /// (every pantograph); then the force each actuator applies over the step from `state.time`
+    /// into `forces`. An estimator failure stops here with the pantograph and time, before the
+    /// step ([`crate::run::Run`] ends the run there).
+    pub fn try_actuate(
+        &mut self,
+        model: &Model,
+        state: &State,
+        forces: &mut [f64],
+    ) -> Result<(), LoopError> {
         let t0 = Instant::now();
-        if self.error.is_none() && state.time >= self.next_control - 1e-9 {
-            if let Err((p, e)) = self.control(model, state) {
-                self.error = Some(LoopError::Estimation {
-                    pantograph: p,
-                    time: state.time,
-                    source: e,
-                });
+        let outcome = self.actuate_timed(model, state, forces);
+        self.busy_s += t0.elapsed().as_secs_f64();
+        outcome
+    }
+
+    fn actuate_timed(
+        &mut self,
+        model: &Model,
+        state: &State,
+        forces: &mut [f64],
+    ) -> Result<(), LoopError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        if state.time >= self.next_control - 1e-9 {
+            if let Err(e) = self.control(model, state) {
+                self.error = Some(e.clone());
+                return Err(e);
             }
             // Next instant on the grid j·T_c (no drift from repeated addition).
             let j = ((state.time + 1e-9) / self.period).floor() + 1.0;
@@ -683,6 +741,22 @@ impl Actuation for ClosedLoop {
             l.applied = u;
             *f = u;
         }
-        self.busy_s += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+}
+
+/// For the library's infallible runners ([`dpcs_core::simulate_with`]): a failure is latched,
+/// the actuators keep their last commands, and [`ClosedLoop::check`] reports it after the run.
+impl Actuation for ClosedLoop {
+    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+        // A failure is kept in `self.error` for `check`; from then on the commands are held.
+        if self.error.is_none() && self.try_actuate(model, state, forces).is_ok() {
+            return;
+        }
+        for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
+            let u = l.actuator.applied(state.time + model.dt() - 1e-12);
+            l.applied = u;
+            *f = u;
+        }
     }
 }

@@ -25,7 +25,8 @@
 
 use dpcs_core::catenary::Catenary;
 use dpcs_core::control_model::{
-    box_vertices_with_damping, stiffness_vertices_with_damping, OutputWeights, UncertaintyBox,
+    box_vertices_with_damping, stiffness_vertices_with_damping, OutputWeights, PlantVertex,
+    UncertaintyBox,
 };
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
@@ -36,6 +37,37 @@ use dpcs_lmi::synth::{
 };
 use dpcs_lmi::LmiError;
 use serde::Serialize;
+
+/// The plant of the LMI syntheses from the control-oriented model's vertices: each vertex's
+/// `A`, `B1`, `C1`; `B2`, `D11`, `D12` (the same at every vertex) from the first.
+///
+/// Errors: no vertices, inconsistent shapes ([`LmiError::Shape`]).
+pub fn polytopic_plant(vertices: &[PlantVertex]) -> Result<PolytopicPlant, LmiError> {
+    let shared = |f: fn(&PlantVertex) -> &nalgebra::DMatrix<f64>| {
+        vertices
+            .first()
+            .map_or_else(|| nalgebra::DMatrix::zeros(0, 0), |v| f(v).clone())
+    };
+    PolytopicPlant::new(
+        vertices.iter().map(|v| v.plant.a.clone()).collect(),
+        vertices.iter().map(|v| v.plant.b1.clone()).collect(),
+        vertices.iter().map(|v| v.plant.c1.clone()).collect(),
+        shared(|v| &v.plant.b2),
+        shared(|v| &v.plant.d11),
+        shared(|v| &v.plant.d12),
+    )
+}
+
+/// The scaling of the syntheses (`docs`: mm, 0.1 m/s, `u_max`, 10 N, 10 ms), which keeps the
+/// LMI entries within a few decades of one.
+pub fn design_scaling(u_max: f64) -> Scaling {
+    Scaling {
+        state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
+        input: u_max,
+        disturbance: 10.0,
+        time: 0.01,
+    }
+}
 
 /// Why a design could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -91,20 +123,10 @@ impl ControlOrientedModel {
         margin: f64,
     ) -> Result<Self, DesignError> {
         let l = catenary.params.span_length;
-        let n = catenary.params.n_spans;
-        if spans == 0 || spans > n {
-            return Err(ConfigError::out_of_range(
-                "com.spans",
-                spans as f64,
-                format!("in [1, {n}] (spans of the catenary)"),
-            )
-            .into());
-        }
+        let (x0, _) = catenary.params.central_spans("com.spans", spans)?;
         if !(margin.is_finite() && (0.0..0.5).contains(&margin)) {
             return Err(ConfigError::out_of_range("com.margin", margin, "in [0, 0.5)").into());
         }
-        let first = (n - spans) / 2;
-        let x0 = first as f64 * l;
         let samples = (spans as f64 * l / 0.25).round() as usize;
         let xs: Vec<f64> = (0..=samples)
             .map(|i| x0 + i as f64 * spans as f64 * l / samples as f64)
@@ -294,23 +316,9 @@ impl Designer {
             None => stiffness_vertices_with_damping(&self.pantograph, kmin, kmax, cw, w)?,
             Some(b) => box_vertices_with_damping(&self.pantograph, kmin, kmax, cw, b, w)?,
         };
-        let first = &vertices[0].plant;
-        let plant = PolytopicPlant::new(
-            vertices.iter().map(|v| v.plant.a.clone()).collect(),
-            vertices.iter().map(|v| v.plant.b1.clone()).collect(),
-            vertices.iter().map(|v| v.plant.c1.clone()).collect(),
-            first.b2.clone(),
-            first.d11.clone(),
-            first.d12.clone(),
-        )?;
+        let plant = polytopic_plant(&vertices)?;
         let settings = SynthesisSettings {
-            // §A.6 scaling (mm, 0.1 m/s, 100 N, 10 N, 10 ms), as in `design_controllers`.
-            scaling: Scaling {
-                state: vec![1e-3, 1e-1, 1e-3, 1e-1, 1e-3, 1e-1, 1.0],
-                input: self.settings.u_max,
-                disturbance: 10.0,
-                time: 0.01,
-            },
+            scaling: design_scaling(self.settings.u_max),
             eps: self.eps_search(controller, key),
             rel_tol: 1e-3,
             delay_bound: self.settings.delay_bound,

@@ -9,10 +9,13 @@ pub use dpcs_lmi as lmi;
 
 pub mod cases;
 pub mod closed_loop;
+pub mod control_setup;
 pub mod design;
 pub mod feedforward;
 pub mod identify;
+pub mod presets;
 pub mod run;
+pub mod run_error;
 pub mod run_log;
 pub mod scenario;
 pub mod scenario_control;

@@ -1,80 +1,413 @@
-//! Running a [`Scenario`]: build, simulate — passive, or in closed loop when the scenario has a
-//! `[control]` section ([`closed_loop_for`]) — optionally logging to MCAP and reporting
-//! progress, and compute each pantograph's EN 50318 statistics over its own passage.
+//! Running: [`Run`], the one run engine — a model, its state, the closed loop if any, and the
+//! sinks (the in-memory record and optionally the MCAP run log) — advanced in chunks with a
+//! fallible step; and [`ScenarioRun`], a [`Scenario`] compiled onto a `Run`, with its report.
+//!
+//! Every entry point drives the same engine: `dpcs run` ([`ScenarioRun::run_to_end`]), the
+//! Python `Simulation` (chunks with the GIL released), the seed's cases
+//! ([`crate::cases::run_passage`]) and the examples. A failure — divergence, an estimator fault —
+//! stops the run at its step: the record up to there stays in the `Run`, the MCAP log is closed
+//! as `*.partial.mcap` with the reason, and the error says when and where. A [`Checkpoint`]
+//! (serde) taken between chunks resumes bit-identically.
+//!
+//! ```no_run
+//! # fn demo() -> Result<(), dpcs::run::RunError> {
+//! use dpcs::run::ScenarioRun;
+//! let mut run = ScenarioRun::new(dpcs::scenario::Scenario::default(), None)?;
+//! while !run.run().progress().is_done() {
+//!     run.advance(10_000, &mut dpcs::core::NoObserver)?; // a chunk; look at run.run().state() here
+//! }
+//! let report = run.finish()?;
+//! println!("σ LP {:.1} N", report.pantographs[0].metrics.std_dev);
+//! # Ok(()) }
+//! ```
 
-use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 
-use dpcs_core::metrics::{En50318Metrics, MetricsError};
+use dpcs_core::metrics::En50318Metrics;
 use dpcs_core::passage::passage_metrics;
 use dpcs_core::record::{PantographMetrics, RecordError, RunMetrics};
 use dpcs_core::{
-    simulate_observed, Actuation, ConfigError, Model, NoObserver, Observer, Passive, SimResult,
-    State, StepError,
+    advance, AdvanceError, ConfigError, Driver, Model, NoObserver, Observer, SimResult, State,
+    Workspace,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{ClosedLoop, LoopError};
-use crate::design::{Design, DesignError};
+use crate::closed_loop::{ClosedLoop, LoopError, LoopSettings};
+use crate::control_setup::{closed_loop_for_built, PantographDesign, ScenarioLoop};
+use crate::design::Design;
+pub use crate::run_error::RunError;
 use crate::run_log::{pantograph_prefix, RunLog};
 use crate::scenario::{BuiltScenario, Scenario};
-use crate::scenario_control::{closed_loop_for, ScenarioLoop};
 
-/// Why a run failed.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The scenario is out of range (bad input).
-    #[error(transparent)]
-    Config(#[from] ConfigError),
-    /// The simulation stopped (divergence, non-finite state). `log` is the partial run log, if
-    /// one was being written.
-    #[error("{source}{}", log.as_ref().map(|p| format!(" (partial run log: {})", p.display())).unwrap_or_default())]
-    Step {
-        /// What stopped it, when and where.
-        source: StepError,
-        /// The readable partial MCAP file.
-        log: Option<PathBuf>,
-    },
-    /// The run log could not be written.
-    #[error("run log: {0}")]
-    Record(#[from] RecordError),
-    /// The statistics could not be computed (e.g. a run too short for its analysed window).
-    #[error("metrics: {0}")]
-    Metrics(#[from] MetricsError),
-    /// The controller design of the `[control]` section failed.
-    #[error("control design: {0}")]
-    Design(#[from] DesignError),
-    /// The closed loop could not be built (delay outside the design range with
-    /// `delay_policy = "reject"`) or failed during the run (estimator). `log` is the partial
-    /// run log, if one was being written.
-    #[error("closed loop: {source}{}", log.as_ref().map(|p| format!(" (partial run log: {})", p.display())).unwrap_or_default())]
-    Loop {
-        /// What failed, when and where.
-        source: LoopError,
-        /// The readable partial MCAP file.
-        log: Option<PathBuf>,
-    },
+/// Where a run stands.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Progress {
+    /// Steps taken.
+    pub step: u64,
+    /// Steps of the whole run.
+    pub n_steps: u64,
+    /// Simulated time [s].
+    pub time_s: f64,
 }
 
-impl From<LoopError> for RunError {
-    fn from(source: LoopError) -> Self {
-        RunError::Loop { source, log: None }
+impl Progress {
+    /// Whether the run has reached its configured duration.
+    pub fn is_done(&self) -> bool {
+        self.step >= self.n_steps
     }
 }
 
-impl RunError {
-    /// True if the failure is the input's fault (exit code 2), false if the run failed (1).
-    pub fn is_bad_input(&self) -> bool {
-        matches!(
-            self,
-            RunError::Config(_)
-                | RunError::Design(DesignError::Config(_))
-                | RunError::Loop {
-                    source: LoopError::Config(_) | LoopError::DelayOutsideDesign { .. },
-                    ..
+/// A run's plant state and record between chunks, serialisable (JSON via serde): resuming from
+/// it on the same model continues bit-identically. The closed loop's estimator, sensors and
+/// actuator buffers are not part of it yet, so only a passive run can be checkpointed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The plant state.
+    pub state: State,
+    /// The record up to `state`.
+    pub result: SimResult,
+}
+
+/// The one run engine (MuJoCo's model/data split carried to a run): the immutable [`Model`],
+/// the mutable [`State`] and step [`Workspace`], the closed loop (none: passive pantographs)
+/// and the sinks. [`advance`](Self::advance) takes steps in chunks; between chunks the caller
+/// reads the state, reports progress, checks for Ctrl-C or takes a [`Checkpoint`].
+pub struct Run {
+    model: Model,
+    state: State,
+    ws: Workspace,
+    forces: Vec<f64>,
+    result: SimResult,
+    control: Option<ClosedLoop>,
+    log: Option<RunLog>,
+}
+
+impl std::fmt::Debug for Run {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Run")
+            .field("step", &self.state.step)
+            .field("n_steps", &self.model.n_steps())
+            .field("controlled", &self.control.is_some())
+            .field("logging", &self.log.is_some())
+            .finish()
+    }
+}
+
+/// The closed loop and the sinks around each plant step.
+struct Sinks<'a> {
+    control: Option<&'a mut ClosedLoop>,
+    log: Option<&'a mut RunLog>,
+    progress: &'a mut dyn Observer,
+}
+
+impl Driver for Sinks<'_> {
+    type Error = LoopError;
+    fn actuate(
+        &mut self,
+        model: &Model,
+        state: &State,
+        forces: &mut [f64],
+    ) -> Result<(), LoopError> {
+        match self.control.as_deref_mut() {
+            None => forces.fill(0.0),
+            Some(cl) => {
+                cl.try_actuate(model, state, forces)?;
+                if let Some(l) = self.log.as_deref_mut() {
+                    l.observe_loop(state, cl);
                 }
-        )
+            }
+        }
+        Ok(())
     }
+    fn observe(&mut self, model: &Model, state: &State) {
+        if let Some(l) = self.log.as_deref_mut() {
+            l.observe(model, state);
+        }
+        self.progress.observe(model, state);
+    }
+}
+
+/// Forces given by the caller, held over the steps (the closed loop does not see them).
+struct HeldForces<'a> {
+    forces: &'a [f64],
+    log: Option<&'a mut RunLog>,
+}
+
+impl Driver for HeldForces<'_> {
+    // Never produced; the closed loop's error type keeps one failure path for both drivers.
+    type Error = LoopError;
+    fn actuate(&mut self, _: &Model, _: &State, forces: &mut [f64]) -> Result<(), Self::Error> {
+        forces.copy_from_slice(self.forces);
+        Ok(())
+    }
+    fn observe(&mut self, model: &Model, state: &State) {
+        if let Some(l) = self.log.as_deref_mut() {
+            l.observe(model, state);
+        }
+    }
+}
+
+impl Run {
+    /// A run of `model` from its configured initial condition, actuated by `control` (none:
+    /// passive) and logging to `log` (none: in memory only); records the initial sample.
+    pub fn new(model: Model, control: Option<ClosedLoop>, log: Option<RunLog>) -> Self {
+        let state = State::new(&model);
+        Self::from_state(model, state, SimResult::default(), control, log, true)
+    }
+
+    /// A passive run continuing from `checkpoint` (taken on a run of the same model), logging
+    /// to `log` from there on.
+    ///
+    /// Errors: a checkpoint whose sizes do not match `model` (`checkpoint.state.*`).
+    pub fn resume(
+        model: Model,
+        checkpoint: Checkpoint,
+        log: Option<RunLog>,
+    ) -> Result<Self, RunError> {
+        let s = &checkpoint.state;
+        let n = model.n_dof();
+        let p = model.n_pantographs();
+        for (field, len, want) in [
+            ("checkpoint.state.q", s.q.len(), n),
+            ("checkpoint.state.qd", s.qd.len(), n),
+            ("checkpoint.state.qdd", s.qdd.len(), n),
+            ("checkpoint.state.contacts", s.contacts.len(), p),
+            ("checkpoint.state.actuator", s.actuator.len(), p),
+            (
+                "checkpoint.result.pantographs",
+                checkpoint.result.pantographs.len(),
+                p,
+            ),
+        ] {
+            if len != want {
+                return Err(ConfigError::invalid(
+                    field,
+                    format!("has {len} entries, the model needs {want}"),
+                )
+                .into());
+            }
+        }
+        if s.step > model.n_steps() {
+            return Err(ConfigError::out_of_range(
+                "checkpoint.state.step",
+                s.step as f64,
+                format!("≤ {} (the model's steps)", model.n_steps()),
+            )
+            .into());
+        }
+        Ok(Self::from_state(
+            model,
+            checkpoint.state,
+            checkpoint.result,
+            None,
+            log,
+            false,
+        ))
+    }
+
+    fn from_state(
+        model: Model,
+        state: State,
+        mut result: SimResult,
+        control: Option<ClosedLoop>,
+        mut log: Option<RunLog>,
+        first_sample: bool,
+    ) -> Self {
+        let ws = Workspace::new(&model);
+        if first_sample {
+            result = SimResult::new(&model);
+            result.record(&model, &state);
+        }
+        if let Some(l) = log.as_mut() {
+            l.observe(&model, &state);
+        }
+        Self {
+            forces: vec![0.0; model.n_pantographs()],
+            model,
+            state,
+            ws,
+            result,
+            control,
+            log,
+        }
+    }
+
+    /// Takes up to `n` steps (never past the configured duration), calling `progress` after
+    /// each. A failure stops the run at its step: the record and the state stay as they were
+    /// before it, the run log (if any) is closed as `*.partial.mcap` with the reason, and the
+    /// error names when and where (and the partial file).
+    pub fn advance(&mut self, n: u64, progress: &mut dyn Observer) -> Result<Progress, RunError> {
+        let mut sinks = Sinks {
+            control: self.control.as_mut(),
+            log: self.log.as_mut(),
+            progress,
+        };
+        let outcome = advance(
+            &self.model,
+            &mut self.state,
+            &mut self.ws,
+            &mut self.forces,
+            &mut self.result,
+            n,
+            &mut sinks,
+        );
+        self.settle(outcome)
+    }
+
+    /// The progress after a chunk, or its failure with the run log closed as partial.
+    fn settle(
+        &mut self,
+        outcome: Result<u64, AdvanceError<LoopError>>,
+    ) -> Result<Progress, RunError> {
+        match outcome {
+            Ok(_) => Ok(self.progress()),
+            Err(AdvanceError::Step(source)) => {
+                let log = self.abort(&source.to_string())?;
+                Err(RunError::Step { source, log })
+            }
+            Err(AdvanceError::Driver(source)) => {
+                let log = self.abort(&format!("closed loop: {source}"))?;
+                Err(RunError::Loop { source, log })
+            }
+        }
+    }
+
+    /// Takes up to `n` steps with the actuator forces `forces` [N] (one per pantograph) held on
+    /// each, instead of the closed loop's (which does not see these steps) — a caller's own
+    /// controller. Failures as for [`advance`](Self::advance).
+    pub fn advance_with_forces(&mut self, n: u64, forces: &[f64]) -> Result<Progress, RunError> {
+        if forces.len() != self.forces.len() {
+            return Err(ConfigError::invalid(
+                "actuator_forces",
+                format!(
+                    "needs one force per pantograph ({}), got {}",
+                    self.forces.len(),
+                    forces.len()
+                ),
+            )
+            .into());
+        }
+        let mut held = HeldForces {
+            forces,
+            log: self.log.as_mut(),
+        };
+        let outcome = advance(
+            &self.model,
+            &mut self.state,
+            &mut self.ws,
+            &mut self.forces,
+            &mut self.result,
+            n,
+            &mut held,
+        );
+        self.settle(outcome)
+    }
+
+    /// Where the run stands.
+    pub fn progress(&self) -> Progress {
+        Progress {
+            step: self.state.step,
+            n_steps: self.model.n_steps(),
+            time_s: self.state.time,
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The state, to edit between chunks (a kick to a stage velocity, an injected fault): the
+    /// next step starts from it as it is left. The record keeps what was recorded before.
+    pub fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
+    /// The record so far (decimated signals; `wall_s` is the time spent stepping).
+    pub fn result(&self) -> &SimResult {
+        &self.result
+    }
+
+    /// The closed loop, for a controlled run.
+    pub fn closed_loop(&self) -> Option<&ClosedLoop> {
+        self.control.as_ref()
+    }
+
+    /// Whether a run log is open.
+    pub fn is_logging(&self) -> bool {
+        self.log.is_some()
+    }
+
+    /// Opens `log` as the run's log from the current state on (its first sample); replaces no
+    /// open log.
+    ///
+    /// Errors: a log is already open (`mcap`).
+    pub fn attach_log(&mut self, mut log: RunLog) -> Result<(), RunError> {
+        if self.log.is_some() {
+            return Err(ConfigError::invalid("mcap", "a run log is already open").into());
+        }
+        log.observe(&self.model, &self.state);
+        self.log = Some(log);
+        Ok(())
+    }
+
+    /// A checkpoint of the plant between chunks.
+    ///
+    /// Errors: a controlled run (its loop state is not serialisable yet: `control`).
+    pub fn checkpoint(&self) -> Result<Checkpoint, RunError> {
+        if self.control.is_some() {
+            return Err(ConfigError::invalid(
+                "control",
+                "a closed-loop run cannot be checkpointed (the estimator, sensor and actuator \
+                 states are not serialised yet); checkpoint passive runs",
+            )
+            .into());
+        }
+        Ok(Checkpoint {
+            state: self.state.clone(),
+            result: self.result.clone(),
+        })
+    }
+
+    /// Closes the run log, if any, as aborted with `reason`; returns its `*.partial.mcap`.
+    pub fn abort(&mut self, reason: &str) -> Result<Option<PathBuf>, RecordError> {
+        match self.log.take() {
+            Some(l) => l.abort(reason).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Completes the run log, if any, with `/run/metrics` under its requested name, which is
+    /// returned.
+    pub fn finish_log(&mut self, metrics: &RunMetrics) -> Result<Option<PathBuf>, RecordError> {
+        match self.log.take() {
+            Some(l) => l
+                .finish(self.state.step as f64 * self.model.dt(), metrics)
+                .map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The record, taking it out of the run.
+    pub fn into_result(self) -> SimResult {
+        self.result
+    }
+}
+
+/// What a controlled scenario's loop was built from (the design side of [`ScenarioLoop`]).
+#[derive(Debug, Clone)]
+pub struct LoopDesign {
+    /// Per pantograph: the gain and γ.
+    pub designs: Vec<PantographDesign>,
+    /// The loop settings (SI).
+    pub settings: LoopSettings,
+    /// Reference contact force per pantograph, `F_l + F_aero(v)` [N].
+    pub reference_force: Vec<f64>,
 }
 
 /// One pantograph's outcome.
@@ -123,22 +456,21 @@ pub struct ControlReport {
 }
 
 impl ControlReport {
-    /// The report of a closed loop (after or during its run).
-    pub fn of(scenario_loop: &ScenarioLoop) -> Self {
-        let cl = &scenario_loop.closed_loop;
+    /// The report of `closed_loop` (after or during its run), built from `design`.
+    pub fn of(design: &LoopDesign, cl: &ClosedLoop) -> Self {
         let u = cl.u_max_abs();
         let sat = cl.saturation_counts();
         let est = cl.estimation_errors();
         let ff = cl.feedforward_reports();
         ControlReport {
-            pantographs: scenario_loop
+            pantographs: design
                 .designs
                 .iter()
                 .enumerate()
                 .map(|(p, d)| PantographControlReport {
                     label: d.label.clone(),
                     design: d.design.clone(),
-                    reference_force_n: scenario_loop.reference_force[p],
+                    reference_force_n: design.reference_force[p],
                     u_max_abs_n: u[p],
                     saturated_commands: sat[p].0,
                     commands: sat[p].1,
@@ -197,21 +529,7 @@ fn scenario_field(config_field: &str) -> String {
 }
 
 fn rename_field(e: ConfigError) -> ConfigError {
-    match e {
-        ConfigError::OutOfRange {
-            field,
-            value,
-            expected,
-        } => ConfigError::OutOfRange {
-            field: scenario_field(&field),
-            value,
-            expected,
-        },
-        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
-            field: scenario_field(&field),
-            reason,
-        },
-    }
+    e.map_field(scenario_field)
 }
 
 /// Builds the simulator model of a compiled scenario; errors name scenario keys.
@@ -219,164 +537,242 @@ pub fn build_model(built: &BuiltScenario) -> Result<Model, ConfigError> {
     Model::build(&built.config).map_err(rename_field)
 }
 
-/// The run log (if any) and the progress report, in turn.
-struct LogAndProgress<'a> {
-    log: Option<&'a RefCell<RunLog>>,
-    progress: &'a mut dyn Observer,
+/// A [`Scenario`] compiled onto a [`Run`]: the catenary built once, the model, the closed loop
+/// of a `[control]` section (designed on that catenary), the run log of `recording.mcap` or the
+/// given path, and what the report needs.
+#[derive(Debug)]
+pub struct ScenarioRun {
+    scenario: Scenario,
+    built: BuiltScenario,
+    design: Option<LoopDesign>,
+    run: Run,
+    build_s: f64,
 }
 
-impl Observer for LogAndProgress<'_> {
-    fn observe(&mut self, model: &Model, state: &State) {
-        if let Some(l) = self.log {
-            l.borrow_mut().observe(model, state);
+impl ScenarioRun {
+    /// Compiles and builds `scenario` (shape-finding, the model, and for a controlled scenario
+    /// the controller design: seconds to a minute), logging to `mcap` if given, else to the
+    /// scenario's `recording.mcap` if set. Errors name scenario keys.
+    pub fn new(scenario: Scenario, mcap: Option<&Path>) -> Result<Self, RunError> {
+        let mut out = Self::without_log(scenario)?;
+        if let Some(path) = out.log_path(mcap.map(Path::to_path_buf)) {
+            out.start_log(&path)?;
         }
-        self.progress.observe(model, state);
+        Ok(out)
+    }
+
+    /// [`new`](Self::new) without opening a run log ([`start_log`](Self::start_log) opens one
+    /// later, from the state it is called at).
+    pub fn without_log(scenario: Scenario) -> Result<Self, RunError> {
+        let t0 = std::time::Instant::now();
+        let built = scenario.build()?;
+        let model = build_model(&built)?;
+        let (control, design) = match closed_loop_for_built(&scenario, &built, &model)? {
+            None => (None, None),
+            Some(ScenarioLoop {
+                closed_loop,
+                designs,
+                settings,
+                reference_force,
+            }) => (
+                Some(closed_loop),
+                Some(LoopDesign {
+                    designs,
+                    settings,
+                    reference_force,
+                }),
+            ),
+        };
+        let build_s = t0.elapsed().as_secs_f64();
+        Ok(Self {
+            run: Run::new(model, control, None),
+            scenario,
+            built,
+            design,
+            build_s,
+        })
+    }
+
+    /// The run log path a run uses: `mcap` if given, else the scenario's `recording.mcap`.
+    pub fn log_path(&self, mcap: Option<PathBuf>) -> Option<PathBuf> {
+        mcap.or_else(|| self.scenario.recording.mcap.clone())
+    }
+
+    /// Opens the MCAP run log at `path` (written under a temporary name until finished) from
+    /// the current state on.
+    ///
+    /// Errors: the file cannot be created; a log is already open.
+    pub fn start_log(&mut self, path: &Path) -> Result<(), RunError> {
+        let mut log = RunLog::create(
+            path,
+            &self.scenario.to_json(),
+            self.run.model(),
+            self.scenario.recording.decimation,
+        )?;
+        if let Some(d) = &self.design {
+            log.add_loop_channels(&d.reference_force)?;
+        }
+        self.run.attach_log(log)
+    }
+
+    /// [`Run::advance`].
+    pub fn advance(&mut self, n: u64, progress: &mut dyn Observer) -> Result<Progress, RunError> {
+        self.run.advance(n, progress)
+    }
+
+    /// Runs to the end in chunks of `chunk` steps, calling `progress` after every step and
+    /// `between(progress)` after each chunk; `between` returning false stops the run there
+    /// (its log closed as partial with "interrupted") with [`RunError::Interrupted`].
+    pub fn run_to_end(
+        &mut self,
+        chunk: u64,
+        progress: &mut dyn Observer,
+        mut between: impl FnMut(&Progress) -> bool,
+    ) -> Result<(), RunError> {
+        while !self.run.progress().is_done() {
+            let p = self.run.advance(chunk.max(1), progress)?;
+            if !between(&p) {
+                let log = self.run.abort(&format!(
+                    "interrupted at step {} (t = {:.4} s)",
+                    p.step, p.time_s
+                ))?;
+                return Err(RunError::Interrupted {
+                    step: p.step,
+                    time: p.time_s,
+                    log,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The engine.
+    pub fn run(&self) -> &Run {
+        &self.run
+    }
+
+    /// The engine, to step it directly ([`Run::advance_with_forces`], [`Run::abort`]).
+    pub fn run_mut(&mut self) -> &mut Run {
+        &mut self.run
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The compiled scenario (passage plan, names, the built catenary).
+    pub fn built(&self) -> &BuiltScenario {
+        &self.built
+    }
+
+    /// Seconds spent building the catenary, the model and the closed loop.
+    pub fn build_s(&self) -> f64 {
+        self.build_s
+    }
+
+    /// The closed loop's report so far, for a controlled scenario.
+    pub fn control_report(&self) -> Option<ControlReport> {
+        Some(ControlReport::of(
+            self.design.as_ref()?,
+            self.run.closed_loop()?,
+        ))
+    }
+
+    /// EN 50318 statistics of each pantograph over its own passage of the analysed section;
+    /// needs the run to have passed the end of the section.
+    pub fn metrics(&self) -> Result<Vec<En50318Metrics>, RunError> {
+        Ok(passage_metrics(
+            self.run.model(),
+            &self.built.plan,
+            self.run.result(),
+        )?)
+    }
+
+    /// The statistics, or the run log closed as partial with the reason they could not be
+    /// computed.
+    fn metrics_or_abort(&mut self) -> Result<Vec<PantographReport>, RunError> {
+        match self.metrics() {
+            Ok(m) => Ok(m
+                .iter()
+                .enumerate()
+                .map(|(i, m)| PantographReport {
+                    label: pantograph_prefix(i),
+                    name: self.built.pantograph_names[i].clone(),
+                    metrics: *m,
+                })
+                .collect()),
+            Err(e) => {
+                self.run.abort(&format!("metrics: {e}"))?;
+                Err(e)
+            }
+        }
+    }
+
+    fn run_metrics(&self, pantographs: &[PantographReport]) -> RunMetrics {
+        let result = self.run.result();
+        RunMetrics {
+            sim_s: result.steps as f64 * self.run.model().dt(),
+            wall_s: result.wall_s,
+            steps: result.steps,
+            pantographs: pantographs
+                .iter()
+                .map(|p| PantographMetrics {
+                    pantograph: p.label.clone(),
+                    metrics: p.metrics,
+                })
+                .collect(),
+        }
+    }
+
+    /// Completes the run log, if one is open, with `/run/metrics` (computed here) under its
+    /// requested name, which is returned.
+    pub fn finish_log(&mut self) -> Result<Option<PathBuf>, RunError> {
+        if !self.run.is_logging() {
+            return Ok(None);
+        }
+        let pantographs = self.metrics_or_abort()?;
+        let m = self.run_metrics(&pantographs);
+        Ok(self.run.finish_log(&m)?)
+    }
+
+    /// At the end of the run: the statistics, the closed loop's report and the finished run
+    /// log (with `/run/metrics`). A failure to compute the statistics closes the log as partial.
+    pub fn finish(&mut self) -> Result<RunReport, RunError> {
+        let pantographs = self.metrics_or_abort()?;
+        let run_metrics = self.run_metrics(&pantographs);
+        let mcap = self.run.finish_log(&run_metrics)?;
+        let result = self.run.result().clone();
+        Ok(RunReport {
+            catenary: self.built.catenary_name.clone(),
+            speed_kmh: self.scenario.speed_kmh,
+            sim_s: run_metrics.sim_s,
+            steps: result.steps,
+            unsettled_steps: result.unsettled_steps,
+            dofs: self.run.model().n_dof(),
+            wall_s: result.wall_s,
+            pantographs,
+            control: self.control_report(),
+            mcap,
+            result,
+        })
     }
 }
 
-/// The closed loop, with its topics logged right after it acts on each state.
-struct LoggedLoop<'a> {
-    closed_loop: &'a mut ClosedLoop,
-    log: Option<&'a RefCell<RunLog>>,
-}
+/// Steps per chunk of [`run_scenario`] (tens of milliseconds of stepping).
+const CHUNK: u64 = 1024;
 
-impl Actuation for LoggedLoop<'_> {
-    fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
-        self.closed_loop.actuate(model, state, forces);
-        if let Some(l) = self.log {
-            l.borrow_mut().observe_loop(state, self.closed_loop);
-        }
-    }
-}
-
-/// Runs `scenario` (passive, or in closed loop with a `[control]` section), logging to `mcap` if given (else to the scenario's
-/// `recording.mcap`, if set) and calling `progress` after every step.
+/// Runs `scenario` to the end (passive, or in closed loop with a `[control]` section), logging
+/// to `mcap` if given (else to the scenario's `recording.mcap`, if set) and calling `progress`
+/// after every step.
 pub fn run_scenario(
     scenario: &Scenario,
     mcap: Option<&Path>,
     progress: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
-    let built = scenario.build()?;
-    let model = build_model(&built)?;
-    run_model(scenario, &built, &model, mcap, progress)
-}
-
-/// [`run_scenario`] on an already built model (lets a caller report the model size first).
-pub fn run_model(
-    scenario: &Scenario,
-    built: &BuiltScenario,
-    model: &Model,
-    mcap: Option<&Path>,
-    progress: &mut dyn Observer,
-) -> Result<RunReport, RunError> {
-    let mut control = closed_loop_for(scenario, model)?;
-    if let Some(c) = control.as_mut() {
-        for (p, w) in built.plan.windows.iter().enumerate() {
-            c.closed_loop.set_error_window(p, *w);
-        }
-    }
-    let mcap = mcap.or(scenario.recording.mcap.as_deref());
-    let log = match mcap {
-        Some(path) => {
-            let mut l = RunLog::create(
-                path,
-                &scenario.to_json(),
-                model,
-                scenario.recording.decimation,
-            )?;
-            if let Some(c) = &control {
-                l.add_loop_channels(&c.reference_force)?;
-            }
-            Some(RefCell::new(l))
-        }
-        None => None,
-    };
-    let outcome = {
-        let mut observer = LogAndProgress {
-            log: log.as_ref(),
-            progress,
-        };
-        match control.as_mut() {
-            None => simulate_observed(model, &mut Passive, &mut observer),
-            Some(c) => simulate_observed(
-                model,
-                &mut LoggedLoop {
-                    closed_loop: &mut c.closed_loop,
-                    log: log.as_ref(),
-                },
-                &mut observer,
-            ),
-        }
-    };
-    let log = log.map(RefCell::into_inner);
-    let result = match outcome {
-        Ok(r) => r,
-        Err(source) => {
-            let log = match log {
-                Some(l) => Some(l.abort(&source.to_string())?),
-                None => None,
-            };
-            return Err(RunError::Step { source, log });
-        }
-    };
-    if let Some(Err(source)) = control.as_ref().map(|c| c.closed_loop.check()) {
-        let log = match log {
-            Some(l) => Some(l.abort(&format!("closed loop: {source}"))?),
-            None => None,
-        };
-        return Err(RunError::Loop { source, log });
-    }
-    let metrics = match passage_metrics(model, &built.plan, &result) {
-        Ok(m) => m,
-        Err(e) => {
-            if let Some(l) = log {
-                l.abort(&format!("metrics: {e}"))?;
-            }
-            return Err(e.into());
-        }
-    };
-    let pantographs: Vec<PantographReport> = metrics
-        .iter()
-        .enumerate()
-        .map(|(i, m)| PantographReport {
-            label: pantograph_prefix(i),
-            name: built.pantograph_names[i].clone(),
-            metrics: *m,
-        })
-        .collect();
-    let control = control.as_ref().map(ControlReport::of);
-    let sim_s = result.steps as f64 * model.dt();
-    let path = match log {
-        Some(l) => {
-            let run_metrics = RunMetrics {
-                sim_s,
-                wall_s: result.wall_s,
-                steps: result.steps,
-                pantographs: pantographs
-                    .iter()
-                    .map(|p| PantographMetrics {
-                        pantograph: p.label.clone(),
-                        metrics: p.metrics,
-                    })
-                    .collect(),
-            };
-            Some(l.finish(sim_s, &run_metrics)?)
-        }
-        None => None,
-    };
-    Ok(RunReport {
-        catenary: built.catenary_name.clone(),
-        speed_kmh: scenario.speed_kmh,
-        sim_s,
-        steps: result.steps,
-        unsettled_steps: result.unsettled_steps,
-        dofs: model.n_dof(),
-        wall_s: result.wall_s,
-        pantographs,
-        control,
-        mcap: path,
-        result,
-    })
+    let mut run = ScenarioRun::new(scenario.clone(), mcap)?;
+    run.run_to_end(CHUNK, progress, |_| true)?;
+    run.finish()
 }
 
 /// [`run_scenario`] without progress reporting.

@@ -8,8 +8,8 @@
 //! state included), so a run of `n` steps has `n / d + 1` messages per signal topic.
 //!
 //! A controlled run ([`RunLog::add_loop_channels`]) adds per pantograph `<prefix>/estimate`
-//! ([`Estimate`]: `[x̂; ξ]`), `<prefix>/measurement` ([`LoopMeasurement`], with the arrival
-//! flags) and `<prefix>/control` ([`LoopControl`]: command, saturated, applied, delay), written
+//! ([`Estimate`]: `[x̂; ξ]`), `<prefix>/measurement` ([`Measurement`], with the arrival
+//! flags) and `<prefix>/control` ([`Control`]: command, saturated, applied, delay), written
 //! by [`RunLog::observe_loop`] when the loop acts, before each step `k = 0, d, 2d, … < n`:
 //! `⌈n / d⌉` messages each, stamped with the time of the state the loop read (between control
 //! instants, when `control_period_ms` exceeds the time step, the latest instant's values, held).
@@ -20,100 +20,12 @@
 use std::path::{Path, PathBuf};
 
 use dpcs_core::record::{
-    CatenaryUplift, ChannelId, ContactForce, Estimate, PantographState, RecordError, RecordMessage,
-    Recorder, RunMetrics, LEADING_PREFIX, TRAILING_PREFIX, UPLIFT_TOPIC,
+    CatenaryUplift, ChannelId, ContactForce, Control, Estimate, Measurement, PantographState,
+    RecordError, Recorder, RunMetrics, LEADING_PREFIX, TRAILING_PREFIX, UPLIFT_TOPIC,
 };
 use dpcs_core::{Model, Observer, State};
-use serde::{Deserialize, Serialize};
-use serde_json::{json, Value};
 
 use crate::closed_loop::ClosedLoop;
-
-/// `<prefix>/measurement`: what the loop's sensors read, in the intermittent-observation form
-/// `y = η·x + v` (deviation coordinates about the static start; a lost channel, η = 0, carries
-/// its noise `v` only).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LoopMeasurement {
-    /// Measured `[y1, y1', y2, y2', y3, y3']` (head first) [m, m/s].
-    pub y: [f64; 6],
-    /// Whether each state channel reached the estimator (η_k = 1).
-    pub arrived: [bool; 6],
-    /// Measured contact force `F_r + η·(F − F_r) + v` [N] (`F_r` + noise when lost; the loop
-    /// uses it less its reference force `F_r`).
-    pub force_n: f64,
-    /// Whether the force reading reached the controller.
-    pub force_arrived: bool,
-}
-
-fn schema(title: &str, properties: Value) -> Value {
-    let required: Vec<String> = properties
-        .as_object()
-        .map(|m| m.keys().cloned().collect())
-        .unwrap_or_default();
-    json!({
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "title": title,
-        "type": "object",
-        "properties": properties,
-        "required": required,
-    })
-}
-
-fn number(description: &str) -> Value {
-    json!({ "type": "number", "description": description })
-}
-
-fn array(item: &str, description: &str) -> Value {
-    json!({ "type": "array", "items": { "type": item }, "minItems": 6, "maxItems": 6,
-            "description": description })
-}
-
-impl RecordMessage for LoopMeasurement {
-    const SCHEMA_NAME: &'static str = "dpcs.LoopMeasurement";
-    fn json_schema() -> Value {
-        schema(
-            Self::SCHEMA_NAME,
-            json!({
-                "y": array("number", "measured eta*x + v, x = [y1, y1', y2, y2', y3, y3'] about the static start, head first [m, m/s]; noise only where not arrived"),
-                "arrived": array("boolean", "whether each state channel reached the estimator"),
-                "force_n": number("measured contact force F_r + eta*(F - F_r) + v [N]"),
-                "force_arrived": { "type": "boolean", "description": "whether the force reading reached the controller" },
-            }),
-        )
-    }
-}
-
-/// `<prefix>/control`: the controller's command and the actuator's force.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LoopControl {
-    /// Controller output before saturation [N].
-    pub command_n: f64,
-    /// The command after saturation `|u| ≤ u_max` [N].
-    pub saturated_n: f64,
-    /// Actuator force acting over the step from this time (a delayed, saturated command) [N].
-    pub applied_n: f64,
-    /// Delay drawn for the latest command [s].
-    pub delay_s: f64,
-    /// Learning-feedforward part of the command `Σ Re(cₙ e^{jnφ})` [N] (0 without
-    /// `[control.feedforward]`).
-    pub feedforward_n: f64,
-}
-
-impl RecordMessage for LoopControl {
-    const SCHEMA_NAME: &'static str = "dpcs.LoopControl";
-    fn json_schema() -> Value {
-        schema(
-            Self::SCHEMA_NAME,
-            json!({
-                "command_n": number("controller output before saturation [N]"),
-                "saturated_n": number("command after saturation [N]"),
-                "applied_n": number("actuator force over the step from this time, delayed and saturated [N]"),
-                "delay_s": number("delay drawn for the latest command [s]"),
-                "feedforward_n": number("learning-feedforward part of the command [N]"),
-            }),
-        )
-    }
-}
 
 struct LoopTopics {
     estimate: ChannelId,
@@ -147,6 +59,7 @@ pub struct RunLog {
     state_msg: PantographState,
     uplift_msg: CatenaryUplift,
     estimate_msg: Estimate,
+    measurement_msg: Measurement,
     /// The first write error; writing stops after it.
     error: Option<RecordError>,
 }
@@ -189,6 +102,12 @@ impl RunLog {
             estimate_msg: Estimate {
                 state: Vec::with_capacity(7),
             },
+            measurement_msg: Measurement {
+                y: Vec::with_capacity(6),
+                arrived: Vec::with_capacity(6),
+                force_n: 0.0,
+                force_arrived: false,
+            },
             error: None,
         })
     }
@@ -204,10 +123,10 @@ impl RunLog {
                     .channel_for::<Estimate>(&format!("{prefix}/estimate"))?,
                 measurement: self
                     .recorder
-                    .channel_for::<LoopMeasurement>(&format!("{prefix}/measurement"))?,
+                    .channel_for::<Measurement>(&format!("{prefix}/measurement"))?,
                 control: self
                     .recorder
-                    .channel_for::<LoopControl>(&format!("{prefix}/control"))?,
+                    .channel_for::<Control>(&format!("{prefix}/control"))?,
                 reference_force: *fr,
             });
         }
@@ -234,20 +153,19 @@ impl RunLog {
             self.estimate_msg.state.push(s.xi);
             self.recorder
                 .write(topics.estimate, t, &self.estimate_msg)?;
-            self.recorder.write(
-                topics.measurement,
-                t,
-                &LoopMeasurement {
-                    y: s.y,
-                    arrived: s.arrived,
-                    force_n: topics.reference_force + s.force_y,
-                    force_arrived: s.force_arrived,
-                },
-            )?;
+            let m = &mut self.measurement_msg;
+            m.y.clear();
+            m.y.extend_from_slice(&s.y);
+            m.arrived.clear();
+            m.arrived.extend_from_slice(&s.arrived);
+            m.force_n = topics.reference_force + s.force_y;
+            m.force_arrived = s.force_arrived;
+            self.recorder
+                .write(topics.measurement, t, &self.measurement_msg)?;
             self.recorder.write(
                 topics.control,
                 t,
-                &LoopControl {
+                &Control {
                     command_n: s.command,
                     saturated_n: s.command_saturated,
                     applied_n: s.applied,

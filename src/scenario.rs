@@ -29,6 +29,10 @@ use dpcs_core::{
 };
 use serde::{Deserialize, Serialize};
 
+pub use crate::presets::{
+    catenary_preset, pantograph_preset, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
+};
+
 /// A run, as written in a scenario file. Field names carry their unit where they have one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -459,17 +463,9 @@ impl Scenario {
             .collect::<Result<Vec<_>, _>>()?;
         let catenary = self.catenary_params()?.build().map_err(catenary_field)?;
         let span = catenary.params.span_length;
-        let n = catenary.params.n_spans;
-        let a = self.passage.analysed_spans;
-        if a == 0 || a > n {
-            return Err(ConfigError::out_of_range(
-                "passage.analysed_spans",
-                a as f64,
-                format!("in [1, {n}] (spans in the model)"),
-            ));
-        }
-        let first = (n - a) / 2;
-        let section = (first as f64 * span, (first + a) as f64 * span);
+        let section = catenary
+            .params
+            .central_spans("passage.analysed_spans", self.passage.analysed_spans)?;
         let offsets: Vec<f64> = self.pantographs.iter().map(|p| p.offset_m).collect();
         for (i, o) in offsets.iter().enumerate() {
             dpcs_core::error::require_non_negative(&format!("pantographs[{i}].offset_m"), *o)?;
@@ -539,6 +535,7 @@ impl Scenario {
             plan,
             catenary_name: catenary.params.name.clone(),
             pantograph_names: pantos.into_iter().map(|p| p.name).collect(),
+            catenary,
         })
     }
 }
@@ -554,13 +551,16 @@ pub struct BuiltScenario {
     pub catenary_name: String,
     /// Names of the pantographs, in scenario order.
     pub pantograph_names: Vec<String>,
+    /// The shape-found catenary the model's mesh comes from (the controller design's
+    /// control-oriented model is computed on it, so a controlled run builds it once).
+    pub catenary: dpcs_core::catenary::Catenary,
 }
 
 /// Renames a catenary-parameter field to the scenario key that overrides it (`catenary.` +
 /// the parameter path otherwise).
 fn catenary_field(e: ConfigError) -> ConfigError {
-    let rename = |field: String| {
-        let f = field.strip_prefix("catenary.").unwrap_or(&field);
+    e.map_field(|field| {
+        let f = field.strip_prefix("catenary.").unwrap_or(field);
         let key = match f {
             "n_spans" => "n_spans",
             "mesh.element_length" => "element_length_m",
@@ -572,76 +572,10 @@ fn catenary_field(e: ConfigError) -> ConfigError {
             other => other,
         };
         format!("catenary.{key}")
-    };
-    match e {
-        ConfigError::OutOfRange {
-            field,
-            value,
-            expected,
-        } => ConfigError::OutOfRange {
-            field: rename(field),
-            value,
-            expected,
-        },
-        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
-            field: rename(field),
-            reason,
-        },
-    }
+    })
 }
 
 /// Prefixes the failing field of `e` with a scenario section (`catenary`, `passage`).
 fn prefix(e: ConfigError, section: &str) -> ConfigError {
-    match e {
-        ConfigError::OutOfRange {
-            field,
-            value,
-            expected,
-        } => ConfigError::OutOfRange {
-            field: format!("{section}.{field}"),
-            value,
-            expected,
-        },
-        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
-            field: format!("{section}.{field}"),
-            reason,
-        },
-    }
-}
-
-/// Catenary preset names, in the order `dpcs presets` lists them.
-pub const CATENARY_PRESETS: [&str; 3] = ["wuhan_guangzhou", "en50318_2002", "benchmark_55m"];
-/// Pantograph preset names, in the order `dpcs presets` lists them.
-pub const PANTOGRAPH_PRESETS: [&str; 3] = ["sss400plus", "dsa380", "en50318"];
-
-/// The catenary preset called `name`.
-pub fn catenary_preset(name: &str) -> Result<CatenaryParams, ConfigError> {
-    match name {
-        "wuhan_guangzhou" => Ok(CatenaryParams::wuhan_guangzhou()),
-        "en50318_2002" => Ok(CatenaryParams::en50318_2002()),
-        "benchmark_55m" => Ok(CatenaryParams::benchmark_55m()),
-        _ => Err(ConfigError::invalid(
-            "catenary.preset",
-            format!(
-                "unknown preset `{name}` (expected one of {})",
-                CATENARY_PRESETS.join(", ")
-            ),
-        )),
-    }
-}
-
-/// The pantograph preset called `name`.
-pub fn pantograph_preset(name: &str) -> Result<PantographParams, ConfigError> {
-    match name {
-        "sss400plus" => Ok(PantographParams::sss400plus()),
-        "dsa380" => Ok(PantographParams::dsa380()),
-        "en50318" => Ok(PantographParams::en50318()),
-        _ => Err(ConfigError::invalid(
-            "pantographs[].preset",
-            format!(
-                "unknown preset `{name}` (expected one of {})",
-                PANTOGRAPH_PRESETS.join(", ")
-            ),
-        )),
-    }
+    e.map_field(|field| format!("{section}.{field}"))
 }

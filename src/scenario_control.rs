@@ -30,19 +30,15 @@ use dpcs_core::actuator::DelayModel;
 use dpcs_core::control_model::{OutputWeights, UncertaintyBox};
 use dpcs_core::error::{require_non_negative, require_positive};
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::{ConfigError, Model};
+use dpcs_core::ConfigError;
 use dpcs_lmi::synth::{Controller, DelayBound};
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::FeedforwardLoop;
-use crate::closed_loop::{
-    ClosedLoop, DelayPolicy, EstimatorKind, LoopError, LoopSettings, PantographLoopSpec,
-};
-use crate::design::{ControlOrientedModel, Design, DesignError, DesignSettings, Designer};
+use crate::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
+use crate::design::DesignSettings;
 use crate::feedforward::{FeedforwardSettings, PathModel};
-use crate::run::RunError;
-use crate::run_log::pantograph_prefix;
-use crate::scenario::{pantograph_preset, Scenario};
+use crate::presets::pantograph_preset;
 
 /// Controller kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -464,21 +460,9 @@ impl Default for ControlSection {
 }
 
 impl ControlSection {
-    /// The pantograph the controller and estimator of pantograph `index` assume: the nominal
-    /// override, else the simulated one.
-    pub fn nominal(
-        &self,
-        scenario: &Scenario,
-        index: usize,
-    ) -> Result<PantographParams, ConfigError> {
-        match self.nominal_override()? {
-            Some(p) => Ok(p),
-            None => scenario.pantograph_params(index),
-        }
-    }
-
-    /// `nominal_preset` or `nominal_params`, checked.
-    fn nominal_override(&self) -> Result<Option<PantographParams>, ConfigError> {
+    /// `nominal_preset` or `nominal_params`, checked: the pantograph the controller and the
+    /// estimator assume instead of the simulated one (none: each pantograph as simulated).
+    pub fn nominal_override(&self) -> Result<Option<PantographParams>, ConfigError> {
         match (&self.nominal_preset, &self.nominal_params) {
             (Some(_), Some(_)) => Err(ConfigError::invalid(
                 "control.nominal_params",
@@ -486,7 +470,7 @@ impl ControlSection {
             )),
             (Some(name), None) => pantograph_preset(name)
                 .map(Some)
-                .map_err(|e| with_field(e, |_| "control.nominal_preset".to_string())),
+                .map_err(|e| e.map_field(|_| "control.nominal_preset".to_string())),
             (None, Some(p)) => {
                 p.validate("control.nominal_params")?;
                 Ok(Some(p.clone()))
@@ -617,7 +601,8 @@ impl ControlSection {
         })
     }
 
-    fn uncertainty_box(&self) -> Result<Option<UncertaintyBox>, ConfigError> {
+    /// The collector uncertainty box of the design, checked (none: the nominal collector).
+    pub fn uncertainty_box(&self) -> Result<Option<UncertaintyBox>, ConfigError> {
         let Some(u) = self.uncertainty else {
             return Ok(None);
         };
@@ -627,184 +612,7 @@ impl ControlSection {
             k1: u.k1,
         };
         b.validate()
-            .map_err(|e| with_field(e, |f| f.replace("uncertainty.", "control.uncertainty.")))?;
+            .map_err(|e| e.map_field(|f| f.replace("uncertainty.", "control.uncertainty.")))?;
         Ok(Some(b))
-    }
-}
-
-/// `e` with its field name mapped by `f` (library names → scenario keys).
-fn with_field(e: ConfigError, f: impl Fn(&str) -> String) -> ConfigError {
-    match e {
-        ConfigError::OutOfRange {
-            field,
-            value,
-            expected,
-        } => ConfigError::OutOfRange {
-            field: f(&field),
-            value,
-            expected,
-        },
-        ConfigError::Invalid { field, reason } => ConfigError::Invalid {
-            field: f(&field),
-            reason,
-        },
-    }
-}
-
-/// One pantograph's design.
-#[derive(Debug, Clone, Serialize)]
-pub struct PantographDesign {
-    /// Topic prefix / label (`/lp`, `/tp`, …).
-    pub label: String,
-    /// Pantograph name.
-    pub name: String,
-    /// The certified gain and γ (γ is NaN and `solve_s` 0 for an explicit `gain`).
-    pub design: Design,
-}
-
-fn control_section(scenario: &Scenario) -> Result<&ControlSection, ConfigError> {
-    scenario
-        .control
-        .as_ref()
-        .ok_or_else(|| ConfigError::invalid("control", "the scenario has no [control] section"))
-}
-
-/// The control-oriented model of the scenario's catenary (`control.com_spans`,
-/// `control.com_margin`). Errors if the scenario has no `[control]` section.
-pub fn scenario_com(scenario: &Scenario) -> Result<ControlOrientedModel, DesignError> {
-    let control = control_section(scenario)?;
-    let catenary = scenario.catenary_params()?.build()?;
-    ControlOrientedModel::from_catenary(&catenary, control.com_spans, control.com_margin).map_err(
-        |e| match e {
-            DesignError::Config(c) => DesignError::Config(with_field(c, |f| {
-                f.replace("com.spans", "control.com_spans")
-                    .replace("com.margin", "control.com_margin")
-            })),
-            other => other,
-        },
-    )
-}
-
-/// Designs (or, with `control.gain`, takes) the scenario's controller for each of its
-/// pantographs on `com` (identical pantographs share one synthesis).
-pub fn design_with(
-    scenario: &Scenario,
-    com: &ControlOrientedModel,
-) -> Result<Vec<PantographDesign>, DesignError> {
-    let control = control_section(scenario)?;
-    control.validate()?;
-    let controller = control.controller()?;
-    let uncertainty = control.uncertainty_box()?;
-    let mut out: Vec<PantographDesign> = Vec::new();
-    let mut done: Vec<(PantographParams, Design)> = Vec::new();
-    for i in 0..scenario.pantographs.len() {
-        let params = control.nominal(scenario, i)?;
-        let design = match (control.gain, done.iter().find(|(p, _)| *p == params)) {
-            (Some(gain), _) => Design {
-                controller,
-                uncertainty: uncertainty.map(|u| [u.m1, u.c1, u.k1]),
-                gain,
-                gamma: f64::NAN,
-                eps: None,
-                solve_s: 0.0,
-            },
-            (None, Some((_, d))) => d.clone(),
-            (None, None) => {
-                let mut designer = Designer::new(params.clone(), com.clone(), control.settings())?;
-                let d = designer.design(controller, uncertainty)?;
-                done.push((params.clone(), d.clone()));
-                d
-            }
-        };
-        out.push(PantographDesign {
-            label: pantograph_prefix(i),
-            name: params.name.clone(),
-            design,
-        });
-    }
-    Ok(out)
-}
-
-/// Designs the scenario's controller for each of its pantographs on the control-oriented model
-/// of its catenary (identical pantographs share one synthesis). Errors if the scenario has no
-/// `[control]` section.
-pub fn design_scenario(scenario: &Scenario) -> Result<Vec<PantographDesign>, DesignError> {
-    let com = scenario_com(scenario)?;
-    design_with(scenario, &com)
-}
-
-/// The closed loop of a controlled scenario, with what it was built from.
-#[derive(Debug)]
-pub struct ScenarioLoop {
-    /// The loop, ready for [`dpcs_core::simulate_with`] (error windows set to each
-    /// pantograph's analysed window).
-    pub closed_loop: ClosedLoop,
-    /// Per pantograph: the gain and γ.
-    pub designs: Vec<PantographDesign>,
-    /// The loop settings (SI).
-    pub settings: LoopSettings,
-    /// Reference contact force per pantograph, `F_l + F_aero(v)` [N].
-    pub reference_force: Vec<f64>,
-}
-
-/// The closed loop `scenario`'s `[control]` section asks for, on `model` (built from the same
-/// scenario): designs the gains ([`design_with`], seconds to a minute for II/III) unless
-/// `control.gain` is given, and wires sensors, estimator and actuator. `Ok(None)` when the
-/// scenario has no `[control]` section (passive pantographs).
-///
-/// Errors: bad `control.*` values ([`RunError::Config`], naming the key), a failed design
-/// ([`RunError::Design`]), a delay outside the design range with `delay_policy = "reject"`
-/// ([`RunError::Loop`]).
-pub fn closed_loop_for(
-    scenario: &Scenario,
-    model: &Model,
-) -> Result<Option<ScenarioLoop>, RunError> {
-    let Some(control) = scenario.control.as_ref() else {
-        return Ok(None);
-    };
-    // Cheap checks first: a bad loop setting should not cost a design.
-    control.validate()?;
-    let com = scenario_com(scenario)?;
-    let mut settings = control.loop_settings(com.k_mean)?;
-    if let Some(ff) = &control.feedforward {
-        let cat = scenario.catenary_params()?;
-        settings.feedforward = Some(ff.feedforward_loop(
-            cat.span_length,
-            cat.contact_wire.tension,
-            cat.contact_wire.density,
-            com.k_mean,
-        )?);
-    }
-    let designs = design_with(scenario, &com)?;
-    let mut specs = Vec::with_capacity(designs.len());
-    let mut reference_force = Vec::with_capacity(designs.len());
-    for (i, d) in designs.iter().enumerate() {
-        let nominal = control.nominal(scenario, i)?;
-        let fr = nominal.static_lift + nominal.aero.force(scenario.speed_kmh);
-        reference_force.push(fr);
-        specs.push(PantographLoopSpec {
-            nominal,
-            gain: d.design.gain,
-            controller: d.design.controller,
-            reference_force: fr,
-        });
-    }
-    let closed_loop = ClosedLoop::new(model, specs, &settings).map_err(|e| match e {
-        LoopError::Config(c) => RunError::Config(with_field(c, loop_field)),
-        other => RunError::from(other),
-    })?;
-    Ok(Some(ScenarioLoop {
-        closed_loop,
-        designs,
-        settings,
-        reference_force,
-    }))
-}
-
-/// `loop.specs[p].…` → `pantographs[p]`; other `loop.*` names stay (they were checked above).
-fn loop_field(f: &str) -> String {
-    match f.strip_prefix("loop.specs") {
-        Some(rest) => format!("pantographs{}]", rest.split(']').next().unwrap_or("[")),
-        None => f.to_string(),
     }
 }

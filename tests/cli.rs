@@ -1,6 +1,8 @@
 //! The `dpcs` binary: exit codes (0 ok, 1 run failed, 2 bad input), the JSON report, the run
 //! log it writes, the presets listing.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -171,4 +173,46 @@ fn controlled_run_reports_the_loop_and_bad_control_values_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("control.delay.ms"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() {
+    for (signal, code) in [("TERM", 143), ("INT", 130)] {
+        let dir = temp_dir(&format!("sig{signal}"));
+        // An empty file is the default run: the seed's line at 360 km/h, seconds of stepping.
+        let file = dir.join("default.toml");
+        std::fs::write(&file, "").unwrap();
+        let mcap = dir.join("run.mcap");
+        let child = dpcs()
+            .arg("run")
+            .arg(&file)
+            .arg("--mcap")
+            .arg(&mcap)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        let sent = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {stderr}");
+        assert!(stderr.contains("interrupted at step"), "{stderr}");
+        let partial = dir.join("run.partial.mcap");
+        assert!(stderr.contains(&partial.display().to_string()), "{stderr}");
+        assert!(
+            !mcap.exists(),
+            "an interrupted run must not get the final name"
+        );
+        let log = common::read_log(&partial);
+        assert_eq!(log.metadata["dpcs.status"]["status"], "aborted");
+        assert!(log.metadata["dpcs.status"]["reason"].starts_with("interrupted at step"));
+        assert!(!log.messages["/lp/contact_force"].is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -1,28 +1,16 @@
 //! Bad input to the closed loop: typed errors naming the field.
 
+mod common;
+
 use dpcs::closed_loop::{ClosedLoop, DelayPolicy, LoopError, LoopSettings, PantographLoopSpec};
 use dpcs::core::actuator::DelayModel;
-use dpcs::core::catenary::single_wire::SingleWire;
 use dpcs::core::error::ConfigError;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::core::{Model, PantographSetup, SimConfig};
+use dpcs::core::Model;
 use dpcs::lmi::synth::Controller;
 
 fn model() -> Model {
-    let mesh = SingleWire {
-        length: 60.0,
-        n_elements: 120,
-        ei: 195.0,
-        tension: 20e3,
-        density: 1.35,
-    }
-    .build()
-    .unwrap();
-    let p = PantographSetup {
-        params: PantographParams::sss400plus(),
-        x0: 10.0,
-    };
-    Model::build(&SimConfig::new(mesh, vec![p], 150.0, 0.05)).unwrap()
+    common::single_wire_model(150.0, 0.05)
 }
 
 fn spec(controller: Controller) -> PantographLoopSpec {

@@ -3,15 +3,17 @@
 //! counts, values equal to the in-memory result and consistent with the sensor model), and a
 //! diverging controlled run leaving a readable partial log and an error.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use dpcs::control_setup::{closed_loop_for, nominal_pantograph};
 use dpcs::run::{build_model, run_quiet, RunError};
-use dpcs::run_log::{LoopControl, LoopMeasurement};
 use dpcs::scenario::Scenario;
-use dpcs::scenario_control::{closed_loop_for, ControlSection, ControllerKind, DelayKind};
-use dpcs_core::record::{ContactForce, Estimate, PantographState};
-use dpcs_core::{State, StepError};
+use dpcs::scenario_control::{ControlSection, ControllerKind, DelayKind};
+use dpcs_core::record::{ContactForce, Control, Estimate, Measurement, PantographState};
+use dpcs_core::StepError;
 use serde_json::Value;
 
 /// Two pantographs 50 m apart on 6 spans with 1 m elements (about 1.8 s), Controller I (a
@@ -146,9 +148,9 @@ fn controlled_run_log_holds_the_loop_topics() {
             assert_eq!(t_ns, (res.time[k] * 1e9).round() as u64);
             assert_eq!(topic("estimate")[k].0, t_ns);
             assert_eq!(topic("measurement")[k].0, t_ns);
-            let ctl: LoopControl = parse(ctl);
+            let ctl: Control = parse(ctl);
             let est: Estimate = parse(&topic("estimate")[k].1);
-            let y: LoopMeasurement = parse(&topic("measurement")[k].1);
+            let y: Measurement = parse(&topic("measurement")[k].1);
             let state: PantographState = parse(&topic("state")[k].1);
             // The force applied over step k is what the in-memory result holds after it.
             assert_eq!(ctl.applied_n, tr.actuator[k + 1], "{prefix} step {k}");
@@ -276,7 +278,7 @@ fn random_delays_are_logged_within_their_range() {
     let msgs = read_messages(&path);
     let delays: Vec<f64> = msgs["/lp/control"]
         .iter()
-        .map(|(_, v)| parse::<LoopControl>(v).delay_s)
+        .map(|(_, v)| parse::<Control>(v).delay_s)
         .collect();
     assert!(delays.iter().all(|d| (0.005..=0.025).contains(d)));
     // Uniform on [5, 25] ms: mean 15 ms, σ = 20/√12 ms; 5 σ of the mean of n draws.
@@ -313,12 +315,7 @@ fn diverging_controlled_run_leaves_a_readable_partial_log_and_an_error() {
     let dir = temp_dir("div");
     let path = dir.join("run.mcap");
     let mut scenario = controlled(1);
-    let model = build_model(&scenario.build().unwrap()).unwrap();
-    let q0 = State::new(&model)
-        .q
-        .iter()
-        .fold(0.0f64, |m, q| m.max(q.abs()));
-    scenario.integrator.divergence_limit_m = q0 * 1.02;
+    common::diverge_part_way(&mut scenario);
     let err = run_quiet(&scenario, Some(&path)).unwrap_err();
     let (step, log) = match err {
         RunError::Step {
@@ -363,7 +360,7 @@ fn a_nominal_override_is_what_the_loop_assumes() {
     );
     let c = s.control.as_ref().unwrap();
     assert_eq!(
-        c.nominal(&s, 1).unwrap(),
+        nominal_pantograph(c, &s, 1).unwrap(),
         dpcs_core::pantograph::PantographParams::sss400plus()
     );
     closed_loop_for(&s, &model).unwrap().unwrap();

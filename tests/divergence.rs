@@ -1,27 +1,12 @@
 //! A diverging run stops with `StepError::Diverged` naming the step, the time and the place.
 
-use dpcs_core::catenary::single_wire::SingleWire;
+mod common;
+
 use dpcs_core::catenary::WireKind;
-use dpcs_core::pantograph::PantographParams;
-use dpcs_core::{
-    simulate_with, step, Model, PantographSetup, Place, SimConfig, State, StepError, Workspace,
-};
+use dpcs_core::{simulate_with, step, Model, Place, State, StepError, Workspace};
 
 fn model() -> Model {
-    let mesh = SingleWire {
-        length: 60.0,
-        n_elements: 120,
-        ei: 195.0,
-        tension: 20_000.0,
-        density: 1.35,
-    }
-    .build()
-    .unwrap();
-    let p = PantographSetup {
-        params: PantographParams::sss400plus(),
-        x0: 10.0,
-    };
-    Model::build(&SimConfig::new(mesh, vec![p], 200.0, 0.5)).unwrap()
+    common::single_wire_model(200.0, 0.5)
 }
 
 #[test]

@@ -2,58 +2,20 @@
 //! to the in-memory result, the scenario metadata, the end-of-run metrics; a diverging run leaves
 //! a readable partial file and an error.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+mod common;
 
-use dpcs::run::{build_model, run_quiet, RunError};
+use common::{read_log, temp_dir};
+
+use dpcs::run::{run_quiet, RunError};
 use dpcs::scenario::Scenario;
 use dpcs_core::record::{ContactForce, PantographState, RunMetrics, SCENARIO_METADATA};
-use dpcs_core::{State, StepError};
-use serde_json::Value;
+use dpcs_core::StepError;
 
-/// Two pantographs 50 m apart on 6 spans with 1 m elements: a run of about 1.8 s.
+/// [`common::small_scenario`] logging every `recording_decimation` steps.
 fn small_scenario(recording_decimation: usize) -> Scenario {
-    let mut s = Scenario::default();
-    s.catenary.n_spans = Some(6);
-    s.catenary.element_length_m = Some(1.0);
-    s.passage.analysed_spans = 2;
-    s.pantographs[1].offset_m = 50.0;
+    let mut s = common::small_scenario();
     s.recording.decimation = recording_decimation;
     s
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dpcs-mcap-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Messages per topic: (log time ns, JSON), plus the metadata records by name.
-struct Log {
-    messages: BTreeMap<String, Vec<(u64, Value)>>,
-    metadata: BTreeMap<String, BTreeMap<String, String>>,
-}
-
-fn read_log(path: &Path) -> Log {
-    let bytes = std::fs::read(path).unwrap();
-    let mut messages: BTreeMap<String, Vec<(u64, Value)>> = BTreeMap::new();
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        let m = m.unwrap();
-        assert_eq!(m.channel.message_encoding, "json");
-        let schema = m.channel.schema.as_ref().unwrap();
-        assert_eq!(schema.encoding, "jsonschema");
-        messages
-            .entry(m.channel.topic.clone())
-            .or_default()
-            .push((m.log_time, serde_json::from_slice(&m.data).unwrap()));
-    }
-    let summary = mcap::read::Summary::read(&bytes).unwrap().unwrap();
-    let mut metadata = BTreeMap::new();
-    for idx in &summary.metadata_indexes {
-        let md = mcap::read::metadata(&bytes, idx).unwrap();
-        metadata.insert(md.name.clone(), md.metadata.clone());
-    }
-    Log { messages, metadata }
 }
 
 #[test]
@@ -149,14 +111,7 @@ fn diverging_run_leaves_a_readable_partial_log_and_an_error() {
     let dir = temp_dir("div");
     let path = dir.join("run.mcap");
     let mut scenario = small_scenario(1);
-    // A divergence limit just above the largest initial displacement: the dynamic uplift
-    // crosses it part-way through the run.
-    let model = build_model(&scenario.build().unwrap()).unwrap();
-    let q0 = State::new(&model)
-        .q
-        .iter()
-        .fold(0.0f64, |m, q| m.max(q.abs()));
-    scenario.integrator.divergence_limit_m = q0 * 1.02;
+    common::diverge_part_way(&mut scenario);
     let err = run_quiet(&scenario, Some(&path)).unwrap_err();
     let (step, log) = match err {
         RunError::Step {

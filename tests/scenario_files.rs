@@ -350,7 +350,7 @@ fn bad_control_values_name_the_key() {
         }),
         ..Scenario::default()
     };
-    match dpcs::scenario_control::scenario_com(&s).unwrap_err() {
+    match dpcs::control_setup::scenario_com(&s).unwrap_err() {
         dpcs::design::DesignError::Config(e) => assert_eq!(field_of(e), "control.com_spans"),
         other => panic!("{other}"),
     }

@@ -1,19 +1,23 @@
 //! The `dpcs` command line: run scenario files, validate against EN 50318, list presets.
 //!
 //! Exit codes: 0 ok, 1 the run failed (divergence, a validation statistic out of range, a write
-//! error), 2 bad input (unreadable or invalid scenario, unknown key, value out of range).
+//! error), 2 bad input (unreadable or invalid scenario, unknown key, value out of range),
+//! 128 + the signal's number when SIGINT (130) or SIGTERM (143) stopped `dpcs run` — its run
+//! log then stays readable as `*.partial.mcap`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use dpcs::control_setup::design_scenario;
 use dpcs::core::{Model, Observer, State};
 use dpcs::design::DesignError;
-use dpcs::run::{build_model, run_model, RunReport};
+use dpcs::run::{RunError, RunReport, ScenarioRun};
 use dpcs::scenario::{
     catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
-use dpcs::scenario_control::design_scenario;
 use dpcs::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -123,22 +127,38 @@ fn bad_input(e: impl std::fmt::Display) -> Failure {
     (BAD_INPUT, e.to_string())
 }
 
+/// Steps between two looks at the signal flag (a few milliseconds of stepping).
+const CHUNK: u64 = 256;
+
+/// A flag set to the number of the first SIGINT or SIGTERM received (0: none), so a run can stop
+/// between chunks and close its log instead of being killed mid-write.
+fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
+    let flag = Arc::new(AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize)
+            .map_err(|e| (RUN_FAILED, format!("cannot handle signal {sig}: {e}")))?;
+    }
+    Ok(flag)
+}
+
 fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(bad_input)?;
-    let built = scenario
-        .build()
-        .map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
-    let model = build_model(&built).map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
-    let mut progress = Progress::new(model.n_steps(), &format!("{}", file.display()));
-    let report = run_model(&scenario, &built, &model, mcap.as_deref(), &mut progress);
-    drop(progress);
-    let report = report.map_err(|e| {
-        if e.is_bad_input() {
-            bad_input(format!("{}: {e}", file.display()))
-        } else {
-            (RUN_FAILED, e.to_string())
+    let stop = stop_flag()?;
+    let failed = |e: RunError| match &e {
+        RunError::Interrupted { .. } => {
+            let sig = stop.load(Ordering::Relaxed);
+            (u8::try_from(128 + sig).unwrap_or(RUN_FAILED), e.to_string())
         }
-    })?;
+        _ if e.is_bad_input() => bad_input(format!("{}: {e}", file.display())),
+        _ => (RUN_FAILED, e.to_string()),
+    };
+    let mut run = ScenarioRun::new(scenario, mcap.as_deref()).map_err(&failed)?;
+    let mut progress = Progress::new(run.run().model().n_steps(), &format!("{}", file.display()));
+    let outcome = run
+        .run_to_end(CHUNK, &mut progress, |_| stop.load(Ordering::Relaxed) == 0)
+        .and_then(|()| run.finish());
+    drop(progress);
+    let report = outcome.map_err(&failed)?;
     if json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| (RUN_FAILED, e.to_string()))?;

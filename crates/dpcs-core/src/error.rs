@@ -27,6 +27,33 @@ pub enum ConfigError {
 }
 
 impl ConfigError {
+    /// The field path the error names.
+    pub fn field(&self) -> &str {
+        match self {
+            Self::OutOfRange { field, .. } | Self::Invalid { field, .. } => field,
+        }
+    }
+
+    /// The same error naming `rename(field)` instead: a layer above renames a library field to
+    /// the key its user wrote (`mesh.element_length` → `catenary.element_length_m`).
+    pub fn map_field(self, rename: impl FnOnce(&str) -> String) -> Self {
+        match self {
+            Self::OutOfRange {
+                field,
+                value,
+                expected,
+            } => Self::OutOfRange {
+                field: rename(&field),
+                value,
+                expected,
+            },
+            Self::Invalid { field, reason } => Self::Invalid {
+                field: rename(&field),
+                reason,
+            },
+        }
+    }
+
     /// Shorthand for [`ConfigError::OutOfRange`].
     pub fn out_of_range(field: impl Into<String>, value: f64, expected: impl Into<String>) -> Self {
         Self::OutOfRange {

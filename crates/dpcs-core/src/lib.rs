@@ -47,8 +47,8 @@ pub use error::ConfigError;
 pub use integrator::step;
 pub use model::Model;
 pub use simulation::{
-    simulate, simulate_observed, simulate_with, Actuation, NoObserver, Observer, PantographTrace,
-    Passive, SimResult,
+    advance, simulate, simulate_observed, simulate_with, Actuation, AdvanceError, Driver,
+    NoObserver, Observer, PantographTrace, Passive, SimResult,
 };
 pub use state::{ContactPoint, State, Workspace};
 pub use step_error::{Place, StepError};

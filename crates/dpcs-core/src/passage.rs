@@ -142,16 +142,9 @@ pub fn train_on_catenary(
     speed_kmh: f64,
 ) -> Result<(crate::config::SimConfig, PassagePlan), ConfigError> {
     let span = catenary.params.span_length;
-    let n = catenary.params.n_spans;
-    if analysed_spans == 0 || analysed_spans > n {
-        return Err(ConfigError::out_of_range(
-            "analysed_spans",
-            analysed_spans as f64,
-            format!("in [1, {n}] (spans in the model)"),
-        ));
-    }
-    let first = (n - analysed_spans) / 2;
-    let section = (first as f64 * span, (first + analysed_spans) as f64 * span);
+    let section = catenary
+        .params
+        .central_spans("analysed_spans", analysed_spans)?;
     let plan = PassagePlan::new(
         catenary.mesh.contact_range(),
         offsets,

@@ -62,7 +62,7 @@ impl Observer for NoObserver {
 }
 
 /// Recorded signals of one pantograph (sampled every `output.decimation` steps).
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PantographTrace {
     /// Position along the track [m].
     pub x: Vec<f64>,
@@ -77,7 +77,7 @@ pub struct PantographTrace {
 }
 
 /// The outputs of a run.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SimResult {
     /// Sample times of the pantograph signals [s].
     pub time: Vec<f64>,
@@ -216,15 +216,106 @@ pub fn simulate_from_observed(
     let mut forces = vec![0.0; model.n_pantographs()];
     res.record(model, state);
     observer.observe(model, state);
-    let start = std::time::Instant::now();
-    while state.step < model.n_steps {
-        actuation.actuate(model, state, &mut forces);
-        step(model, state, ws, &forces)?;
-        res.record(model, state);
-        observer.observe(model, state);
+    let mut driver = ActuatedObserved {
+        actuation,
+        observer,
+    };
+    match advance(
+        model,
+        state,
+        ws,
+        &mut forces,
+        &mut res,
+        u64::MAX,
+        &mut driver,
+    ) {
+        Ok(_) => Ok(res),
+        Err(AdvanceError::Step(e)) => Err(e),
+        Err(AdvanceError::Driver(never)) => match never {},
     }
-    res.wall_s = start.elapsed().as_secs_f64();
-    res.steps = state.step;
-    res.unsettled_steps = state.unsettled_steps;
-    Ok(res)
+}
+
+/// What runs around each step of [`advance`]: the actuator forces before it (fallible, so a
+/// closed loop whose estimator fails stops the run at that step) and the observers after it.
+pub trait Driver {
+    /// Why [`actuate`](Self::actuate) can fail.
+    type Error;
+    /// Writes into `forces[p]` the actuator force [N] of pantograph `p` for the step from
+    /// `state.time` to `state.time + model.dt()`; an error stops the run before that step.
+    fn actuate(
+        &mut self,
+        model: &Model,
+        state: &State,
+        forces: &mut [f64],
+    ) -> Result<(), Self::Error>;
+    /// Sees the state after each accepted step (it is already recorded in the result).
+    fn observe(&mut self, model: &Model, state: &State);
+}
+
+/// Why [`advance`] stopped before its steps were done.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AdvanceError<E> {
+    /// The step failed (divergence, non-finite state, a failed factorisation); the state is the
+    /// one before the failed step.
+    Step(StepError),
+    /// The driver's actuation failed before the step.
+    Driver(E),
+}
+
+/// An infallible [`Actuation`] and an [`Observer`] as one [`Driver`].
+struct ActuatedObserved<'a> {
+    actuation: &'a mut dyn Actuation,
+    observer: &'a mut dyn Observer,
+}
+
+impl Driver for ActuatedObserved<'_> {
+    type Error = std::convert::Infallible;
+    fn actuate(
+        &mut self,
+        model: &Model,
+        state: &State,
+        forces: &mut [f64],
+    ) -> Result<(), Self::Error> {
+        self.actuation.actuate(model, state, forces);
+        Ok(())
+    }
+    fn observe(&mut self, model: &Model, state: &State) {
+        self.observer.observe(model, state);
+    }
+}
+
+/// The stepping loop every runner shares: takes up to `n` steps from `state` (never past
+/// `model.n_steps()`), each as actuate → step → record in `result` → observe, and keeps
+/// `result.steps`, `unsettled_steps` and `wall_s` current. Returns the steps taken. On an error
+/// the steps before it are recorded and `state` is the last accepted one, so the run can be
+/// inspected (and its log closed) where it stopped.
+pub fn advance<D: Driver + ?Sized>(
+    model: &Model,
+    state: &mut State,
+    ws: &mut Workspace,
+    forces: &mut [f64],
+    result: &mut SimResult,
+    n: u64,
+    driver: &mut D,
+) -> Result<u64, AdvanceError<D::Error>> {
+    let start = std::time::Instant::now();
+    let first = state.step;
+    let last = model.n_steps.min(first.saturating_add(n));
+    let mut outcome = Ok(());
+    while state.step < last {
+        if let Err(e) = driver.actuate(model, state, forces) {
+            outcome = Err(AdvanceError::Driver(e));
+            break;
+        }
+        if let Err(e) = step(model, state, ws, forces) {
+            outcome = Err(AdvanceError::Step(e));
+            break;
+        }
+        result.record(model, state);
+        driver.observe(model, state);
+    }
+    result.wall_s += start.elapsed().as_secs_f64();
+    result.steps = state.step;
+    result.unsettled_steps = state.unsettled_steps;
+    outcome.map(|()| state.step - first)
 }

@@ -14,9 +14,10 @@ use crate::model::Model;
 use crate::sparse::Cholesky;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::Mat;
+use serde::{Deserialize, Serialize};
 
 /// The contact point of one pantograph at the state's time.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactPoint {
     /// Position along the track [m].
     pub x: f64,
@@ -30,8 +31,9 @@ pub struct ContactPoint {
     pub force: f64,
 }
 
-/// Mutable state of a run.
-#[derive(Debug, Clone)]
+/// Mutable state of a run (serialisable: a checkpoint of the plant; the model is rebuilt from
+/// its configuration, the [`Workspace`] holds no information carried between steps).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct State {
     /// Time [s].
     pub time: f64,

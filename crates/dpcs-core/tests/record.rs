@@ -104,8 +104,10 @@ fn a_synthetic_run_reads_back_with_the_mcap_crate() {
                 t,
                 &Control {
                     command_n: -f / 10.0,
+                    saturated_n: -f / 10.0,
                     applied_n: -f / 11.0,
                     delay_s: 0.03,
+                    feedforward_n: 0.0,
                 },
             )
             .unwrap();
@@ -113,8 +115,10 @@ fn a_synthetic_run_reads_back_with_the_mcap_crate() {
                 ch.measurement,
                 t,
                 &Measurement {
-                    arrived: k % 7 != 0,
                     y: vec![f, 0.01 * t],
+                    arrived: vec![k % 7 != 0; 2],
+                    force_n: f,
+                    force_arrived: k % 7 != 0,
                 },
             )
             .unwrap();
@@ -197,7 +201,10 @@ fn a_synthetic_run_reads_back_with_the_mcap_crate() {
             assert_eq!(v["force_n"].as_f64().unwrap(), force(p, k));
         }
         for (k, (_, v)) in msgs[&format!("{prefix}/measurement")].iter().enumerate() {
-            assert_eq!(v["arrived"].as_bool().unwrap(), k % 7 != 0);
+            assert_eq!(v["force_arrived"].as_bool().unwrap(), k % 7 != 0);
+            let arrived = v["arrived"].as_array().unwrap();
+            assert_eq!(arrived.len(), 2);
+            assert!(arrived.iter().all(|a| a.as_bool() == Some(k % 7 != 0)));
         }
     }
     let (t_end, m) = &msgs[METRICS_TOPIC][0];
@@ -353,13 +360,17 @@ fn schemas_describe_the_serialised_messages() {
     });
     check(&Estimate { state: vec![1.0] });
     check(&Measurement {
-        arrived: true,
         y: vec![1.0],
+        arrived: vec![true],
+        force_n: 150.0,
+        force_arrived: false,
     });
     check(&Control {
         command_n: 1.0,
+        saturated_n: 1.0,
         applied_n: 0.5,
         delay_s: 0.03,
+        feedforward_n: 0.0,
     });
     check(&CatenaryUplift {
         uplift_m: vec![0.05],

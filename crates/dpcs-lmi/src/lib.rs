@@ -44,6 +44,7 @@ mod expr;
 mod problem;
 mod session;
 mod solve;
+mod svec;
 
 pub use compile::{smat, svec, svec_index, ConeBlock, ConicProblem, Margin, VarLayout};
 pub use error::LmiError;

@@ -94,7 +94,7 @@ impl Variable {
             VarKind::Symmetric { n } => {
                 for j in 0..n {
                     for i in 0..=j {
-                        let var = self.offset + crate::compile::svec_index(i, j);
+                        let var = self.offset + crate::svec::svec_index(i, j);
                         e.terms.push(Term {
                             row: i,
                             col: j,
@@ -283,7 +283,7 @@ impl Problem {
                 detail: format!("an LMI needs a square matrix, got {:?}", f.shape()),
             });
         }
-        crate::compile::check_symmetric(name, &f)?;
+        crate::svec::check_symmetric(name, &f)?;
         self.lmis.push(LmiConstraint {
             name: name.to_string(),
             f,

@@ -133,7 +133,7 @@ impl Point {
                 let mut m = DMatrix::zeros(n, n);
                 for j in 0..n {
                     for i in 0..=j {
-                        let e = x[crate::compile::svec_index(i, j)];
+                        let e = x[crate::svec::svec_index(i, j)];
                         m[(i, j)] = e;
                         m[(j, i)] = e;
                     }

@@ -292,8 +292,12 @@ pub(crate) enum Failure {
     },
     /// Metrics on the recorded signals.
     Metrics(MetricsError),
-    /// Cancelled by Ctrl-C (the caller raises the pending `KeyboardInterrupt`).
-    Interrupted,
+    /// Cancelled by Ctrl-C (the caller raises the pending `KeyboardInterrupt`); `log` as for
+    /// `Step`.
+    Interrupted {
+        /// The readable `*.partial.mcap`.
+        log: Option<PathBuf>,
+    },
 }
 
 impl From<ConfigError> for Failure {
@@ -320,6 +324,7 @@ impl From<RunError> for Failure {
             RunError::Metrics(m) => Failure::Metrics(m),
             RunError::Design(d) => Failure::Design(d),
             RunError::Loop { source, log } => Failure::Loop { source, log },
+            RunError::Interrupted { log, .. } => Failure::Interrupted { log },
         }
     }
 }
@@ -368,10 +373,12 @@ impl Failure {
                 with_partial_log(py, raise(py, class, msg, &attrs), log)
             }
             Failure::Metrics(e) => metrics_err(py, e),
-            Failure::Interrupted => py
-                .check_signals()
-                .err()
-                .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")),
+            Failure::Interrupted { log } => {
+                let err = py.check_signals().err().unwrap_or_else(|| {
+                    pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted")
+                });
+                with_partial_log(py, err, log)
+            }
         }
     }
 }

@@ -17,7 +17,6 @@ mod design;
 mod errors;
 mod estimators;
 mod metrics;
-mod runner;
 mod scenario;
 mod simulation;
 

@@ -8,19 +8,41 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use dpcs::core::NoObserver;
+use dpcs::run::{RunError, ScenarioRun};
 use dpcs::scenario::Scenario;
 
 use crate::errors::{scenario_err, Failure};
-use crate::runner::Runner;
 
 /// Steps per GIL-free chunk: long enough that the hand-over costs nothing measurable, short
 /// enough (tens of ms) that Ctrl-C and progress callbacks respond at once.
 const CHUNK: u64 = 200;
 
-/// A compiled scenario and its running state.
+/// A compiled scenario and its running state: a thin handle on the run engine
+/// ([`ScenarioRun`]), which `dpcs run`, the cases and the examples drive alike.
 #[pyclass(module = "dpcs._dpcs")]
 pub struct Simulation {
-    runner: Runner,
+    /// (The mutex only makes the handle `Sync`, as a Python class must be; the methods that
+    /// step reach it through `&mut self`, so it is never contended.)
+    run: Mutex<ScenarioRun>,
+}
+
+impl Simulation {
+    fn new_run(run: ScenarioRun) -> Self {
+        Self {
+            run: Mutex::new(run),
+        }
+    }
+
+    /// The run, through `&mut self` (no locking).
+    fn run_mut(&mut self) -> &mut ScenarioRun {
+        self.run.get_mut().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The run, for reading.
+    fn lock(&self) -> std::sync::MutexGuard<'_, ScenarioRun> {
+        self.run.lock().unwrap_or_else(|p| p.into_inner())
+    }
 }
 
 fn parse(py: Python<'_>, scenario_json: &str) -> PyResult<Scenario> {
@@ -39,16 +61,21 @@ fn matrix<'py>(py: Python<'py>, rows: &[Vec<f64>], ncols: usize) -> PyResult<Bou
         .into_any())
 }
 
+/// The Python exception of a run failure.
+fn py_err(py: Python<'_>, e: RunError) -> PyErr {
+    Failure::from(e).into_py(py)
+}
+
 #[pymethods]
 impl Simulation {
     /// Builds the catenary (shape-finding) and the model of the scenario JSON.
     #[new]
     fn new(py: Python<'_>, scenario_json: &str) -> PyResult<Self> {
         let scenario = parse(py, scenario_json)?;
-        let runner = py
-            .detach(|| Runner::new(scenario))
-            .map_err(|e| e.into_py(py))?;
-        Ok(Self { runner })
+        let run = py
+            .detach(|| ScenarioRun::without_log(scenario))
+            .map_err(|e| Failure::from(e).into_py(py))?;
+        Ok(Self::new_run(run))
     }
 
     /// Runs to the end of the passage, writing the MCAP run log to `mcap` (else to the
@@ -64,36 +91,31 @@ impl Simulation {
         progress: Option<Bound<'_, PyAny>>,
         mcap: Option<PathBuf>,
     ) -> PyResult<Option<PathBuf>> {
-        if let Some(path) = self.runner.log_path(mcap) {
-            self.runner.start_log(&path).map_err(|e| e.into_py(py))?;
+        let run = self.run_mut();
+        if let Some(path) = run.log_path(mcap) {
+            run.start_log(&path).map_err(|e| py_err(py, e))?;
         }
-        while self.runner.remaining() > 0 {
-            let runner = &mut self.runner;
-            if let Err(e) = py.detach(|| runner.advance(CHUNK)) {
-                return Err(self.runner.fail(e.into()).into_py(py));
-            }
-            if let Err(e) = self.runner.check_loop() {
-                return Err(self.runner.fail(e).into_py(py));
-            }
+        while !run.run().progress().is_done() {
+            let p = py
+                .detach(|| run.advance(CHUNK, &mut NoObserver))
+                .map_err(|e| py_err(py, e))?;
             let between = py.check_signals().and_then(|()| match &progress {
-                Some(cb) => cb
-                    .call1((self.runner.state.step, self.runner.model.n_steps()))
-                    .map(|_| ()),
+                Some(cb) => cb.call1((p.step, p.n_steps)).map(|_| ()),
                 None => Ok(()),
             });
             if let Err(err) = between {
-                let reason = format!("stopped at step {}: {err}", self.runner.state.step);
-                match self.runner.abort_log(&reason) {
+                let reason = format!("stopped at step {}: {err}", p.step);
+                match run.run_mut().abort(&reason) {
                     Ok(Some(path)) => {
                         let _ = err.value(py).setattr("mcap", path);
                     }
                     Ok(None) => {}
-                    Err(record) => return Err(record.into_py(py)),
+                    Err(record) => return Err(Failure::from(record).into_py(py)),
                 }
                 return Err(err);
             }
         }
-        self.runner.finish_log().map_err(|e| e.into_py(py))
+        run.finish_log().map_err(|e| py_err(py, e))
     }
 
     /// Takes `n` steps (at most to the end). With `actuator_forces` (one per pantograph [N]) those
@@ -101,38 +123,33 @@ impl Simulation {
     /// steps); otherwise the scenario's actuation (closed loop or passive). Returns the time [s].
     #[pyo3(signature = (n=1, actuator_forces=None))]
     fn step(&mut self, py: Python<'_>, n: u64, actuator_forces: Option<Vec<f64>>) -> PyResult<f64> {
-        let runner = &mut self.runner;
-        let r = py.detach(|| match &actuator_forces {
-            Some(f) => {
-                for _ in 0..n.min(runner.remaining()) {
-                    runner.step_with(f)?;
-                }
-                Ok(())
-            }
-            None => runner.advance(n).map(|_| ()),
-        });
-        r.map_err(|e| Failure::from(e).into_py(py))?;
-        self.runner.check_loop().map_err(|e| e.into_py(py))?;
-        Ok(self.runner.state.time)
+        let run = self.run_mut();
+        let p = py
+            .detach(|| match &actuator_forces {
+                Some(f) => run.run_mut().advance_with_forces(n, f),
+                None => run.advance(n, &mut NoObserver),
+            })
+            .map_err(|e| py_err(py, e))?;
+        Ok(p.time_s)
     }
 
     /// Whether the scenario runs in closed loop (it has a `control` section).
     #[getter]
     fn is_controlled(&self) -> bool {
-        self.runner.is_controlled()
+        self.lock().run().closed_loop().is_some()
     }
 
     /// The actuator force bound [N] of a controlled scenario.
     #[getter]
     fn u_max_n(&self) -> Option<f64> {
-        self.runner.u_max_n()
+        self.lock().scenario().control.as_ref().map(|c| c.u_max_n)
     }
 
     /// The closed loop's report as JSON (`dpcs::run::ControlReport`: per pantograph the design,
     /// |u|max, saturated/issued commands, estimation RMSE; loop time; warnings), or `None` for
     /// a passive scenario.
     fn control_json(&mut self, py: Python<'_>) -> PyResult<Option<String>> {
-        match self.runner.control_report() {
+        match self.lock().control_report() {
             Some(r) => Ok(Some(crate::errors::to_json(py, &r)?)),
             None => Ok(None),
         }
@@ -141,54 +158,63 @@ impl Simulation {
     /// Current time [s].
     #[getter]
     fn time(&self) -> f64 {
-        self.runner.state.time
+        self.lock().run().state().time
     }
 
     /// Steps taken so far.
     #[getter]
     fn step_index(&self) -> u64 {
-        self.runner.state.step
+        self.lock().run().state().step
     }
 
     /// Steps of the whole passage.
     #[getter]
     fn n_steps(&self) -> u64 {
-        self.runner.model.n_steps()
+        self.lock().run().model().n_steps()
     }
 
     /// Number of unknowns of the model.
     #[getter]
     fn n_dof(&self) -> usize {
-        self.runner.model.n_dof()
+        self.lock().run().model().n_dof()
     }
 
     /// Seconds spent building the catenary and the model.
     #[getter]
     fn build_s(&self) -> f64 {
-        self.runner.build_s
+        self.lock().build_s()
     }
 
     /// Current contact force of each pantograph [N].
     #[getter]
     fn contact_force<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let f: Vec<f64> = self.runner.state.contacts.iter().map(|c| c.force).collect();
+        let f: Vec<f64> = self
+            .lock()
+            .run()
+            .state()
+            .contacts
+            .iter()
+            .map(|c| c.force)
+            .collect();
         f.into_pyarray(py)
     }
 
     /// The scenario JSON this simulation was built from.
     fn scenario_json(&self) -> String {
-        self.runner.scenario.to_json()
+        self.lock().scenario().to_json()
     }
 
     /// Analysed section `(x_a, x_b)` [m] and each pantograph's time window over it `[(t_a, t_b)]`.
     fn passage(&self) -> ((f64, f64), Vec<(f64, f64)>) {
-        let plan = &self.runner.built.plan;
+        let run = self.lock();
+        let plan = &run.built().plan;
         (plan.section, plan.windows.clone())
     }
 
     /// The record so far as numpy arrays (copies).
     fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let r = &self.runner.result;
+        let run = self.lock();
+        let r = run.run().result();
         let n = r.time.len();
         let d = PyDict::new(py);
         d.set_item("time", r.time.clone().into_pyarray(py))?;
@@ -226,7 +252,7 @@ impl Simulation {
 
     /// EN 50318 metrics of each pantograph over its own passage (JSON list of `En50318Metrics`).
     fn metrics_json(&self, py: Python<'_>) -> PyResult<String> {
-        let m = self.runner.metrics().map_err(|e| e.into_py(py))?;
+        let m = self.lock().metrics().map_err(|e| py_err(py, e))?;
         crate::errors::to_json(py, &m)
     }
 }
@@ -251,15 +277,16 @@ pub(crate) fn run_many(
         .clamp(1, n.max(1));
     let next = AtomicUsize::new(0);
     let cancel = AtomicBool::new(false);
-    let slots: Vec<Mutex<Option<Result<Runner, Failure>>>> =
+    let slots: Vec<Mutex<Option<Result<ScenarioRun, RunError>>>> =
         (0..n).map(|_| Mutex::new(None)).collect();
     let work = || loop {
         let i = next.fetch_add(1, Ordering::Relaxed);
         if i >= n || cancel.load(Ordering::Relaxed) {
             break;
         }
-        let out = Runner::new(parsed[i].clone()).and_then(|mut r| {
-            r.run_to_end(CHUNK, None, |_, _| !cancel.load(Ordering::Relaxed))?;
+        let out = ScenarioRun::new(parsed[i].clone(), None).and_then(|mut r| {
+            r.run_to_end(CHUNK, &mut NoObserver, |_| !cancel.load(Ordering::Relaxed))?;
+            r.finish_log()?;
             Ok(r)
         });
         if let Ok(mut slot) = slots[i].lock() {
@@ -294,8 +321,7 @@ pub(crate) fn run_many(
                 m.into_inner().ok().flatten().ok_or_else(|| {
                     pyo3::exceptions::PyRuntimeError::new_err("a worker panicked")
                 })?;
-            r.map(|runner| Simulation { runner })
-                .map_err(|e| e.into_py(py))
+            r.map(Simulation::new_run).map_err(|e| py_err(py, e))
         })
         .collect()
 }

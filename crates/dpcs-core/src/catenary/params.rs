@@ -160,6 +160,23 @@ fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
 }
 
 impl CatenaryParams {
+    /// The middle `spans` spans `[x_a, x_b]` [m] (the first of them is span `(n_spans − spans)/2`,
+    /// rounded down): the analysed section of a passage, the sampled stretch of a stiffness
+    /// model. Errors name `field` when `spans` is not in `[1, n_spans]`.
+    pub fn central_spans(&self, field: &str, spans: usize) -> Result<(f64, f64), ConfigError> {
+        let n = self.n_spans;
+        if spans == 0 || spans > n {
+            return Err(ConfigError::out_of_range(
+                field,
+                spans as f64,
+                format!("in [1, {n}] (spans of the catenary)"),
+            ));
+        }
+        let first = (n - spans) / 2;
+        let l = self.span_length;
+        Ok((first as f64 * l, (first + spans) as f64 * l))
+    }
+
     /// Checks every field; errors name the field as `catenary.<path>`.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let l = self.span_length;

@@ -107,37 +107,52 @@ impl RecordMessage for Estimate {
     }
 }
 
-/// `/<pantograph>/measurement`: one sensor sample and whether it reached the estimator.
+/// `/<pantograph>/measurement`: what the loop's sensors read, in the intermittent-observation
+/// form `y = η·x + v` (a lost channel, η = 0, carries its noise `v` only), and the contact-force
+/// reading.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Measurement {
-    /// True if the packet arrived (η_k = 1); false if it was dropped.
-    pub arrived: bool,
-    /// Measured vector y_k (SI units); recorded even when dropped, so the loss can be inspected.
+    /// Measured state channels (for the three-mass loop `[y1, y1', y2, y2', y3, y3']` about the
+    /// static start, head first) [m, m/s]; recorded even when lost, so the loss can be inspected.
     pub y: Vec<f64>,
+    /// Whether each state channel reached the estimator (η_k = 1).
+    pub arrived: Vec<bool>,
+    /// Measured contact force `F_r + η·(F − F_r) + v` [N] (`F_r` + noise when lost).
+    pub force_n: f64,
+    /// Whether the force reading reached the controller.
+    pub force_arrived: bool,
 }
 
 impl RecordMessage for Measurement {
     const SCHEMA_NAME: &'static str = "dpcs.Measurement";
     fn json_schema() -> Value {
+        let flags = json!({ "type": "array", "items": { "type": "boolean" },
+            "description": "whether each state channel reached the estimator" });
         object(
             Self::SCHEMA_NAME,
             json!({
-                "arrived": { "type": "boolean", "description": "packet arrived (eta_k = 1)" },
-                "y": numbers("measured vector y_k (SI), recorded even when dropped"),
+                "y": numbers("measured eta*x + v per state channel (SI), noise only where not arrived"),
+                "arrived": flags,
+                "force_n": number("measured contact force F_r + eta*(F - F_r) + v [N]"),
+                "force_arrived": { "type": "boolean", "description": "whether the force reading reached the controller" },
             }),
         )
     }
 }
 
-/// `/<pantograph>/control`: the actuator command, the force applied after the delay, and the delay.
+/// `/<pantograph>/control`: the controller's command, the actuator's force and the delay.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Control {
-    /// Force commanded by the controller at this step [N].
+    /// Controller output before saturation [N].
     pub command_n: f64,
-    /// Force the actuator applies at this step (a delayed, saturated command) [N].
+    /// The command after saturation `|u| ≤ u_max` [N].
+    pub saturated_n: f64,
+    /// Actuator force acting over the step from this time (a delayed, saturated command) [N].
     pub applied_n: f64,
-    /// Delay of the applied command [s].
+    /// Delay drawn for the latest command [s].
     pub delay_s: f64,
+    /// Learning-feedforward part of the command [N] (0 without one).
+    pub feedforward_n: f64,
 }
 
 impl RecordMessage for Control {
@@ -146,9 +161,11 @@ impl RecordMessage for Control {
         object(
             Self::SCHEMA_NAME,
             json!({
-                "command_n": number("force commanded at this step [N]"),
-                "applied_n": number("force applied at this step after delay and saturation [N]"),
-                "delay_s": number("delay of the applied command [s]"),
+                "command_n": number("controller output before saturation [N]"),
+                "saturated_n": number("command after saturation [N]"),
+                "applied_n": number("actuator force over the step from this time, delayed and saturated [N]"),
+                "delay_s": number("delay drawn for the latest command [s]"),
+                "feedforward_n": number("learning-feedforward part of the command [N]"),
             }),
         )
     }

@@ -280,9 +280,9 @@ impl Run {
             return Err(ConfigError::invalid(
                 "actuator_forces",
                 format!(
-                    "needs one force per pantograph ({}), got {}",
-                    self.forces.len(),
-                    forces.len()
+                    "has {} entries, the model has {} pantographs",
+                    forces.len(),
+                    self.forces.len()
                 ),
             )
             .into());

@@ -13,7 +13,6 @@ use dpcs::run::{build_model, run_quiet, RunError};
 use dpcs::scenario::Scenario;
 use dpcs::scenario_control::{ControlSection, ControllerKind, DelayKind};
 use dpcs_core::record::{ContactForce, Control, Estimate, Measurement, PantographState};
-use dpcs_core::StepError;
 use serde_json::Value;
 
 /// Two pantographs 50 m apart on 6 spans with 1 m elements (about 1.8 s), Controller I (a
@@ -317,13 +316,7 @@ fn diverging_controlled_run_leaves_a_readable_partial_log_and_an_error() {
     let mut scenario = controlled(1);
     common::diverge_part_way(&mut scenario);
     let err = run_quiet(&scenario, Some(&path)).unwrap_err();
-    let (step, log) = match err {
-        RunError::Step {
-            source: StepError::Diverged { step, .. },
-            log,
-        } => (step, log),
-        other => panic!("expected a divergence, got {other}"),
-    };
+    let (step, log) = common::divergence(err);
     assert!(step > 10, "diverged at step {step}");
     assert!(!path.exists());
     let partial = log.unwrap();

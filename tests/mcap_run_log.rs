@@ -6,10 +6,9 @@ mod common;
 
 use common::{read_log, temp_dir};
 
-use dpcs::run::{run_quiet, RunError};
+use dpcs::run::run_quiet;
 use dpcs::scenario::Scenario;
 use dpcs_core::record::{ContactForce, PantographState, RunMetrics, SCENARIO_METADATA};
-use dpcs_core::StepError;
 
 /// [`common::small_scenario`] logging every `recording_decimation` steps.
 fn small_scenario(recording_decimation: usize) -> Scenario {
@@ -113,13 +112,7 @@ fn diverging_run_leaves_a_readable_partial_log_and_an_error() {
     let mut scenario = small_scenario(1);
     common::diverge_part_way(&mut scenario);
     let err = run_quiet(&scenario, Some(&path)).unwrap_err();
-    let (step, log) = match err {
-        RunError::Step {
-            source: StepError::Diverged { step, .. },
-            log,
-        } => (step, log),
-        other => panic!("expected a divergence, got {other}"),
-    };
+    let (step, log) = common::divergence(err);
     assert!(
         step > 10,
         "diverged at step {step}: the test wants a run that gets going"

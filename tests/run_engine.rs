@@ -7,7 +7,7 @@ mod common;
 
 use common::{read_log, small_controlled_scenario, small_scenario, temp_dir};
 use dpcs::closed_loop::LoopError;
-use dpcs::core::{NoObserver, SimResult, StepError};
+use dpcs::core::{NoObserver, SimResult};
 use dpcs::run::{build_model, run_quiet, Checkpoint, Run, RunError, ScenarioRun};
 
 fn assert_same_record(a: &SimResult, b: &SimResult) {
@@ -130,13 +130,8 @@ fn a_divergence_stops_at_its_step_and_keeps_the_record_and_a_partial_log() {
     let dof = run.run().model().mesh().supports[2].dof_contact.unwrap();
     run.run_mut().state_mut().q[dof] += 2.0 * limit;
     let e = run.advance(100, &mut NoObserver).unwrap_err();
-    let (step, log) = match e {
-        RunError::Step {
-            source: StepError::Diverged { step, .. },
-            log,
-        } => (step, log.unwrap()),
-        other => panic!("expected a divergence, got {other}"),
-    };
+    let (step, log) = common::divergence(e);
+    let log = log.unwrap();
     assert_eq!(step, 401, "the first step after the kick");
     assert_eq!(
         run.run().state().step,

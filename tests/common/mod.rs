@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 
 use dpcs::core::catenary::single_wire::SingleWire;
 use dpcs::core::pantograph::PantographParams;
+use dpcs::core::StepError;
 use dpcs::core::{Model, PantographSetup, SimConfig, State};
-use dpcs::run::build_model;
+use dpcs::run::{build_model, RunError};
 use dpcs::scenario::Scenario;
 use serde_json::Value;
 
@@ -99,4 +100,15 @@ pub fn read_log(path: &Path) -> Log {
         metadata.insert(md.name.clone(), md.metadata.clone());
     }
     Log { messages, metadata }
+}
+
+/// The step and the partial log of a run that diverged (any other error fails the test).
+pub fn divergence(err: RunError) -> (u64, Option<PathBuf>) {
+    match err {
+        RunError::Step {
+            source: StepError::Diverged { step, .. },
+            log,
+        } => (step, log),
+        other => panic!("expected a divergence, got {other}"),
+    }
 }

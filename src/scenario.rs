@@ -21,6 +21,9 @@
 use std::path::{Path, PathBuf};
 
 use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::error::{require_non_negative, require_positive};
+use dpcs_core::metrics::EN50318_CUTOFF_HZ;
+use dpcs_core::model::{MAX_SAMPLES, MAX_STEPS};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::PassagePlan;
 use dpcs_core::{
@@ -272,6 +275,10 @@ impl Default for Scenario {
     }
 }
 
+/// Lowest admissible output and recording rate: twice the 20 Hz EN 50318 cutoff (the filter's
+/// Nyquist condition) [Hz].
+pub const MIN_OUTPUT_RATE_HZ: f64 = 2.0 * EN50318_CUTOFF_HZ;
+
 /// A scenario that could not be read or built.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
@@ -444,22 +451,55 @@ impl Scenario {
         Ok(p)
     }
 
-    /// Compiles the scenario: builds the catenary (shape-finding and assembly) and plans the
-    /// passage. Errors name the scenario field that is out of range.
-    pub fn build(&self) -> Result<BuiltScenario, ConfigError> {
-        dpcs_core::error::require_positive("speed_kmh", self.speed_kmh)?;
+    /// Checks every value that can be checked without building the catenary (no shape-finding,
+    /// no assembly, microseconds): what [`build`](Self::build) checks first, and the target of
+    /// `examples/fuzz.rs`. Errors name the scenario key and the bound. The rules that follow
+    /// from the physics and the numerics (step size, output rates, pantograph spacing, passage
+    /// length, delays) are derived in `docs/input-bounds.md`.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        self.plan_passage((0.0, self.catenary_params()?.total_length()))
+            .map(|_| ())
+    }
+
+    /// The passage plan on a contact wire covering `wire` [m], after every cheap check.
+    fn plan_passage(&self, wire: (f64, f64)) -> Result<PassagePlan, ConfigError> {
+        let cat = self.catenary_params()?;
+        cat.validate().map_err(catenary_field)?;
+        require_positive("speed_kmh", self.speed_kmh)?;
+        let v = self.speed_kmh / 3.6;
+        let wave = (cat.contact_wire.tension / cat.contact_wire.density).sqrt();
+        if v >= wave {
+            return Err(ConfigError::out_of_range(
+                "speed_kmh",
+                self.speed_kmh,
+                format!("< {:.1} (contact-wire wave speed √(T/ρ))", wave * 3.6),
+            ));
+        }
         if self.pantographs.is_empty() {
             return Err(ConfigError::invalid(
                 "pantographs",
                 "at least one is needed",
             ));
         }
-        let pantos = (0..self.pantographs.len())
-            .map(|i| self.pantograph_params(i))
-            .collect::<Result<Vec<_>, _>>()?;
-        let catenary = self.catenary_params()?.build().map_err(catenary_field)?;
-        let span = catenary.params.span_length;
-        let n = catenary.params.n_spans;
+        for i in 0..self.pantographs.len() {
+            self.pantograph_params(i)?;
+        }
+        let offsets: Vec<f64> = self.pantographs.iter().map(|p| p.offset_m).collect();
+        for (i, o) in offsets.iter().enumerate() {
+            require_non_negative(&format!("pantographs[{i}].offset_m"), *o)?;
+        }
+        if offsets[0] != 0.0 {
+            return Err(ConfigError::invalid(
+                "pantographs[0].offset_m",
+                "the first pantograph leads: its offset must be 0",
+            ));
+        }
+        check_spacing(
+            &offsets,
+            cat.shortest_element().min(cat.mesh.element_length),
+        )?;
+        let span = cat.span_length;
+        let n = cat.n_spans;
         let a = self.passage.analysed_spans;
         if a == 0 || a > n {
             return Err(ConfigError::out_of_range(
@@ -470,29 +510,169 @@ impl Scenario {
         }
         let first = (n - a) / 2;
         let section = (first as f64 * span, (first + a) as f64 * span);
-        let offsets: Vec<f64> = self.pantographs.iter().map(|p| p.offset_m).collect();
-        for (i, o) in offsets.iter().enumerate() {
-            dpcs_core::error::require_non_negative(&format!("pantographs[{i}].offset_m"), *o)?;
-        }
-        if offsets[0] != 0.0 {
-            return Err(ConfigError::invalid(
-                "pantographs[0].offset_m",
-                "the first pantograph leads: its offset must be 0",
-            ));
-        }
         let mut plan = PassagePlan::new(
-            catenary.mesh.contact_range(),
+            wire,
             &offsets,
             section,
-            self.speed_kmh / 3.6,
+            v,
             self.passage.start_margin_m.unwrap_or(span / 2.0),
             self.passage.end_margin_m,
         )
-        .map_err(|e| prefix(e, "passage"))?;
+        .map_err(passage_field)?;
         if let Some(d) = self.passage.duration_s {
-            dpcs_core::error::require_positive("passage.duration_s", d)?;
+            require_positive("passage.duration_s", d)?;
             plan.duration = d;
         }
+        self.check_integrator(&cat, v, plan.duration)?;
+        self.check_windows(&plan)?;
+        if let Some(c) = &self.control {
+            c.validate()?;
+            c.check_against_run(self.integrator.dt_s, plan.duration)?;
+        }
+        Ok(plan)
+    }
+
+    /// Step size, scheme and output rates (`docs/input-bounds.md` §1–§2).
+    fn check_integrator(
+        &self,
+        cat: &CatenaryParams,
+        v: f64,
+        duration: f64,
+    ) -> Result<(), ConfigError> {
+        let ig = &self.integrator;
+        let dt = ig.dt_s;
+        require_positive("integrator.dt_s", dt)?;
+        let h_min = cat.shortest_element();
+        if v * dt > h_min {
+            return Err(ConfigError::out_of_range(
+                "integrator.dt_s",
+                dt,
+                format!(
+                    "<= {:.4e} s: at {} km/h the contact point must not step over the shortest contact-wire element ({h_min:.4} m) in one step (dt <= h_min / v)",
+                    h_min / v,
+                    self.speed_kmh
+                ),
+            ));
+        }
+        if duration / dt > MAX_STEPS {
+            return Err(ConfigError::out_of_range(
+                "integrator.dt_s",
+                dt,
+                format!(
+                    ">= {:.4e} s: a run of {duration} s may take at most {MAX_STEPS:e} steps",
+                    duration / MAX_STEPS
+                ),
+            ));
+        }
+        if ig.scheme == Scheme::Hht
+            && !(ig.hht_alpha.is_finite() && (-1.0 / 3.0..=0.0).contains(&ig.hht_alpha))
+        {
+            return Err(ConfigError::out_of_range(
+                "integrator.hht_alpha",
+                ig.hht_alpha,
+                "in [-1/3, 0]",
+            ));
+        }
+        require_positive("integrator.contact_stiffness_n_m", ig.contact_stiffness_n_m)?;
+        require_positive("integrator.divergence_limit_m", ig.divergence_limit_m)?;
+        if ig.max_active_set_iterations == 0 {
+            return Err(ConfigError::out_of_range(
+                "integrator.max_active_set_iterations",
+                0.0,
+                ">= 1",
+            ));
+        }
+        let steps = (duration / dt).round().max(1.0);
+        for (key, decimation, carries) in [
+            (
+                "output.decimation",
+                self.output.decimation,
+                "the EN 50318 statistics",
+            ),
+            ("output.field_decimation", self.output.field_decimation, ""),
+            // The run log may be sparse on purpose (smaller files): only 0 is refused.
+            ("recording.decimation", self.recording.decimation, ""),
+        ] {
+            if decimation == 0 {
+                return Err(ConfigError::out_of_range(key, 0.0, ">= 1"));
+            }
+            if key.starts_with("output") && steps / decimation as f64 + 1.0 > MAX_SAMPLES {
+                return Err(ConfigError::out_of_range(
+                    key,
+                    decimation as f64,
+                    format!(
+                        ">= {}: {steps} steps, at most {MAX_SAMPLES:e} samples per signal are kept in memory",
+                        (steps / (MAX_SAMPLES - 1.0)).ceil()
+                    ),
+                ));
+            }
+            let rate = 1.0 / (dt * decimation as f64);
+            if !carries.is_empty() && rate <= MIN_OUTPUT_RATE_HZ {
+                let most = largest_decimation(dt);
+                if most == 0 {
+                    return Err(ConfigError::out_of_range(
+                        "integrator.dt_s",
+                        dt,
+                        format!(
+                            "< {} s: the sample rate 1/integrator.dt_s must exceed {MIN_OUTPUT_RATE_HZ} Hz for {carries} to carry the {EN50318_CUTOFF_HZ} Hz filter band",
+                            1.0 / MIN_OUTPUT_RATE_HZ
+                        ),
+                    ));
+                }
+                return Err(ConfigError::out_of_range(
+                    key,
+                    decimation as f64,
+                    format!(
+                        "<= {most}: the sample rate 1/(integrator.dt_s · {key}) = {rate:.4e} Hz must exceed {MIN_OUTPUT_RATE_HZ} Hz for {carries} to carry the {EN50318_CUTOFF_HZ} Hz filter band"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Each pantograph's analysed window, cut at the run's end, must last one period of the
+    /// 20 Hz filter cutoff (`docs/input-bounds.md` §4).
+    fn check_windows(&self, plan: &PassagePlan) -> Result<(), ConfigError> {
+        let need = 1.0 / EN50318_CUTOFF_HZ;
+        for (p, &(ta, tb)) in plan.windows.iter().enumerate() {
+            let kept = tb.min(plan.duration) - ta;
+            if kept < need - 1e-12 {
+                return Err(ConfigError::out_of_range(
+                    "passage.duration_s",
+                    plan.duration,
+                    format!(
+                        ">= {:.4} s: pantograph {p} reaches the analysed section at t = {ta:.4} s and its analysed window needs at least one period of the {EN50318_CUTOFF_HZ} Hz filter ({need} s)",
+                        ta + need
+                    ),
+                ));
+            }
+            // The maximum uplift is taken over the support samples inside the window.
+            let field_period = self.integrator.dt_s * self.output.field_decimation as f64;
+            if field_period > kept + 1e-9 {
+                return Err(ConfigError::out_of_range(
+                    "output.field_decimation",
+                    self.output.field_decimation as f64,
+                    format!(
+                        "<= {}: pantograph {p}'s analysed window lasts {kept:.4} s and must hold a support-uplift sample (every integrator.dt_s · output.field_decimation = {field_period:.4e} s)",
+                        (kept / self.integrator.dt_s).floor()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Compiles the scenario: checks it ([`check`](Self::check)), builds the catenary
+    /// (shape-finding and assembly) and plans the passage. Errors name the scenario field that
+    /// is out of range.
+    pub fn build(&self) -> Result<BuiltScenario, ConfigError> {
+        self.check()?;
+        let pantos = (0..self.pantographs.len())
+            .map(|i| self.pantograph_params(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let catenary = self.catenary_params()?.build().map_err(catenary_field)?;
+        let plan = self.plan_passage(catenary.mesh.contact_range())?;
         let setups = pantos
             .iter()
             .zip(&plan.x0)
@@ -527,13 +707,6 @@ impl Scenario {
             supports: true,
             droppers: false,
         };
-        if self.recording.decimation == 0 {
-            return Err(ConfigError::out_of_range(
-                "recording.decimation",
-                0.0,
-                "≥ 1",
-            ));
-        }
         Ok(BuiltScenario {
             config,
             plan,
@@ -590,23 +763,67 @@ fn catenary_field(e: ConfigError) -> ConfigError {
     }
 }
 
-/// Prefixes the failing field of `e` with a scenario section (`catenary`, `passage`).
-fn prefix(e: ConfigError, section: &str) -> ConfigError {
+/// The largest decimation whose sample rate `1/(dt · d)` exceeds [`MIN_OUTPUT_RATE_HZ`]; 0 if
+/// even `d = 1` does not. Evaluated with the same expression as the rule, so the bound it
+/// reports is the one it applies.
+fn largest_decimation(dt: f64) -> u64 {
+    let passes = |d: u64| 1.0 / (dt * d as f64) > MIN_OUTPUT_RATE_HZ;
+    let mut d = (1.0 / (dt * MIN_OUTPUT_RATE_HZ)).floor().max(0.0) as u64;
+    while d > 0 && !passes(d) {
+        d -= 1;
+    }
+    while d < u64::MAX && passes(d + 1) {
+        d += 1;
+    }
+    d
+}
+
+/// Renames a [`PassagePlan::new`] argument to the scenario key it comes from.
+fn passage_field(e: ConfigError) -> ConfigError {
+    let rename = |field: String| match field.as_str() {
+        "speed" => "speed_kmh".to_string(),
+        "start_margin" => "passage.start_margin_m".to_string(),
+        "end_margin" => "passage.end_margin_m".to_string(),
+        "offsets" => "pantographs[].offset_m".to_string(),
+        other => format!("passage.{other}"),
+    };
     match e {
         ConfigError::OutOfRange {
             field,
             value,
             expected,
         } => ConfigError::OutOfRange {
-            field: format!("{section}.{field}"),
+            field: rename(field),
             value,
             expected,
         },
         ConfigError::Invalid { field, reason } => ConfigError::Invalid {
-            field: format!("{section}.{field}"),
+            field: rename(field),
             reason,
         },
     }
+}
+
+/// Pantographs closer than `h` [m] (the shortest contact-wire element) load the same element
+/// at the same instant: the mesh cannot tell their contacts apart (`docs/input-bounds.md` §3).
+/// Coincident pantographs (equal offsets) are the extreme case.
+fn check_spacing(offsets: &[f64], h: f64) -> Result<(), ConfigError> {
+    let mut order: Vec<usize> = (0..offsets.len()).collect();
+    order.sort_by(|&a, &b| offsets[a].total_cmp(&offsets[b]).then(a.cmp(&b)));
+    for w in order.windows(2) {
+        let (front, back) = (w[0].min(w[1]), w[0].max(w[1]));
+        let gap = (offsets[w[1]] - offsets[w[0]]).abs();
+        if gap < h {
+            return Err(ConfigError::invalid(
+                format!("pantographs[{back}].offset_m"),
+                format!(
+                    "{} m is {gap} m from pantographs[{front}].offset_m = {} m: pantographs must be at least one contact-wire element ({h:.4} m) apart, else their contact points load the same element and the mesh cannot separate them",
+                    offsets[back], offsets[front]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Catenary preset names, in the order `dpcs presets` lists them.

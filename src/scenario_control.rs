@@ -99,6 +99,9 @@ impl Default for DelaySection {
     }
 }
 
+/// Longest delay a run accepts, in control periods (the capacity of the actuator's delay line).
+pub const MAX_DELAY_PERIODS: f64 = 1.0e4;
+
 /// Library default delay [ms] (the constant 30 ms of [`LoopSettings::default`]).
 const DEFAULT_DELAY_MS: f64 = 30.0;
 
@@ -552,6 +555,48 @@ impl ControlSection {
         }
         // Any positive stiffness stands in for the catenary's here.
         self.loop_settings(1.0).map(|_| ())
+    }
+
+    /// Checks the section against the run it controls (`docs/input-bounds.md` §5): the plant
+    /// step `dt` [s] no longer than the control period (the loop acts at most once per plant
+    /// step, and its estimator's model assumes one period between updates), and the run's and
+    /// the design's largest delay shorter than the run `duration` [s] (a command delayed past
+    /// the end never acts) and at most [`MAX_DELAY_PERIODS`] control periods (the actuator's
+    /// delay line holds that many commands). Errors name the `control.*` key.
+    pub fn check_against_run(&self, dt: f64, duration: f64) -> Result<(), ConfigError> {
+        require_positive("control.control_period_ms", self.control_period_ms)?;
+        let period = self.control_period_ms * 1e-3;
+        if dt > period * (1.0 + 1e-9) {
+            return Err(ConfigError::out_of_range(
+                "integrator.dt_s",
+                dt,
+                format!(
+                    "<= control.control_period_ms = {} ms: the loop acts at most once per plant step, so a longer step skips control instants that its estimator assumes one period apart",
+                    self.control_period_ms
+                ),
+            ));
+        }
+        let run_key = match self.delay.kind {
+            DelayKind::Fixed => "control.delay.ms",
+            _ => "control.delay.max_ms",
+        };
+        let (_, run_max) = self.delay.model()?.range();
+        let design_max = self.controller()?.delay_range()[1];
+        let line = MAX_DELAY_PERIODS * period;
+        for (key, d) in [(run_key, run_max), ("control.design_delay_ms", design_max)] {
+            if d >= duration || d > line {
+                return Err(ConfigError::out_of_range(
+                    key,
+                    d * 1e3,
+                    format!(
+                        "< {:.4} ms: shorter than the run ({duration} s) and at most {MAX_DELAY_PERIODS:e} control periods ({:.4} ms, the actuator's delay line)",
+                        duration.min(line) * 1e3,
+                        line * 1e3
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The design settings this section asks for.

@@ -162,7 +162,15 @@ fn out_of_range_values_name_the_scenario_field() {
         build_err(with(&|s| s.recording.decimation = 0)),
         "recording.decimation"
     );
-    let model_err = |s: Scenario| field_of(build_model(&s.build().unwrap()).unwrap_err());
+    // Refused by the scenario's own check or, failing that, by the model build: either way the
+    // scenario key is named.
+    let model_err = |s: Scenario| {
+        field_of(
+            s.build()
+                .and_then(|b| build_model(&b).map(|_| ()))
+                .unwrap_err(),
+        )
+    };
     assert_eq!(
         model_err(with(&|s| s.integrator.dt_s = 0.0)),
         "integrator.dt_s"

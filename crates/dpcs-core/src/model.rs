@@ -274,6 +274,7 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
             format!("< {:.1} (contact-wire wave speed √(T/ρ))", c * 3.6),
         ));
     }
+    check_step(cfg)?;
     require_positive("contact_stiffness", cfg.contact_stiffness)?;
     require_non_negative("rayleigh.alpha", cfg.rayleigh.alpha)?;
     require_non_negative("rayleigh.beta", cfg.rayleigh.beta)?;
@@ -287,16 +288,7 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
             ));
         }
     }
-    if cfg.output.decimation == 0 {
-        return Err(ConfigError::out_of_range("output.decimation", 0.0, ">= 1"));
-    }
-    if cfg.output.field_decimation == 0 {
-        return Err(ConfigError::out_of_range(
-            "output.field_decimation",
-            0.0,
-            ">= 1",
-        ));
-    }
+    check_samples(cfg)?;
     if cfg.max_active_set_iterations == 0 {
         return Err(ConfigError::out_of_range(
             "max_active_set_iterations",
@@ -369,6 +361,76 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
             return Err(ConfigError::invalid(
                 format!("{name}[{k}]"),
                 "index beyond n_dof or non-finite value",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Most steps one run may take: 10⁸ (a day of simulated time at 1 ms).
+pub const MAX_STEPS: f64 = 1.0e8;
+/// Most samples one recorded signal may hold in memory: 10⁶ (1000 s at 1 kHz; 8 MB per signal).
+pub const MAX_SAMPLES: f64 = 1.0e6;
+
+/// The step size against the mesh and the run length.
+///
+/// The contact point moves `v·dt` per step and the contact force acts through the Hermite shape
+/// functions of the element it is in at the step's end. If `v·dt` exceeds the shortest
+/// contact-wire element, the point can step over that element: its nodes never carry the contact
+/// load and the passage is aliased onto the coarser grid of step positions. So
+/// `dt ≤ h_min / v` (no bound at v = 0). The step count `duration / dt` is capped at
+/// [`MAX_STEPS`] so that a tiny step is refused rather than left to run for ever.
+fn check_step(cfg: &SimConfig) -> Result<(), ConfigError> {
+    let h_min = cfg
+        .mesh
+        .contact_wire
+        .iter()
+        .map(|e| e.length)
+        .fold(f64::INFINITY, f64::min);
+    let v = cfg.speed();
+    if v * cfg.dt > h_min {
+        return Err(ConfigError::out_of_range(
+            "dt",
+            cfg.dt,
+            format!(
+                "<= {:.4e} s: at {} km/h the contact point must not step over the shortest contact-wire element ({h_min:.4} m) in one step (dt <= h_min / v)",
+                h_min / v,
+                cfg.speed_kmh
+            ),
+        ));
+    }
+    if cfg.duration / cfg.dt > MAX_STEPS {
+        return Err(ConfigError::out_of_range(
+            "dt",
+            cfg.dt,
+            format!(
+                ">= {:.4e} s: a run of {} s may take at most {MAX_STEPS:e} steps",
+                cfg.duration / MAX_STEPS,
+                cfg.duration
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The recorded signals against [`MAX_SAMPLES`] (they are preallocated for the whole run).
+fn check_samples(cfg: &SimConfig) -> Result<(), ConfigError> {
+    let steps = (cfg.duration / cfg.dt).round().max(1.0);
+    for (field, decimation) in [
+        ("output.decimation", cfg.output.decimation),
+        ("output.field_decimation", cfg.output.field_decimation),
+    ] {
+        if decimation == 0 {
+            return Err(ConfigError::out_of_range(field, 0.0, ">= 1"));
+        }
+        if steps / decimation as f64 + 1.0 > MAX_SAMPLES {
+            return Err(ConfigError::out_of_range(
+                field,
+                decimation as f64,
+                format!(
+                    ">= {}: {steps} steps, at most {MAX_SAMPLES:e} samples per signal are kept in memory",
+                    (steps / (MAX_SAMPLES - 1.0)).ceil()
+                ),
             ));
         }
     }

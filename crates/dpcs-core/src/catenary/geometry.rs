@@ -101,6 +101,15 @@ impl Layout {
     }
 }
 
+/// Length of the shortest interval of the station grid: the shortest contact-wire element (the
+/// contact wire has a node at every station) [m].
+pub(crate) fn shortest_interval(p: &CatenaryParams) -> f64 {
+    station_grid(p)
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Stations (sorted, merged within 1e-9 m) with the element cuts between them.
 fn station_grid(p: &CatenaryParams) -> Vec<f64> {
     let l = p.span_length;

@@ -29,5 +29,5 @@ pub use assembly::{build, Catenary, DropperStatics, StaticReport, MAX_HEIGHT_ERR
 pub use mesh::{CatenaryMesh, Dropper, Node, Support, WireElement, WireKind};
 pub use params::{
     CatenaryParams, DropperParams, DropperStiffness, MeshParams, RayleighParams, SteadyArmParams,
-    StitchParams, WireParams, GRAVITY,
+    StitchParams, WireParams, GRAVITY, MAX_WIRE_ELEMENTS,
 };

@@ -159,6 +159,10 @@ fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
     require_non_negative(&format!("{path}.ei"), w.ei)
 }
 
+/// Most elements one wire of a model may have: 5·10⁴ (25× the Wuhan–Guangzhou default of 20
+/// spans at 0.5 m).
+pub const MAX_WIRE_ELEMENTS: f64 = 5.0e4;
+
 impl CatenaryParams {
     /// Checks every field; errors name the field as `catenary.<path>`.
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -216,6 +220,51 @@ impl CatenaryParams {
                 "catenary.mesh.element_length",
                 self.mesh.element_length,
                 format!("<= span_length ({l} m)"),
+            ));
+        }
+        self.validate_mesh_size()
+    }
+
+    /// Length of the shortest contact-wire element the mesh of these parameters has [m] (the
+    /// bound of the step size: [`crate::Model::build`] refuses `speed · dt` beyond it). Meaningful
+    /// for parameters that pass [`validate`](Self::validate).
+    pub fn shortest_element(&self) -> f64 {
+        super::geometry::shortest_interval(self)
+    }
+
+    /// Elements along one wire: the layout points (supports, droppers, stitch clamps) cut the
+    /// wire into intervals, each into the fewest equal elements no longer than the element
+    /// length; at most one more element per interval than the length alone needs.
+    pub fn wire_elements(&self) -> f64 {
+        let stitch = if self.stitch_wire.is_some() { 2 } else { 0 };
+        let intervals = self.n_spans as f64 * (self.droppers.positions.len() + 1 + stitch) as f64;
+        self.total_length() / self.mesh.element_length + intervals
+    }
+
+    /// The model size against [`MAX_WIRE_ELEMENTS`]: a size guard (memory and build time grow
+    /// with the element count), not an accuracy statement.
+    fn validate_mesh_size(&self) -> Result<(), ConfigError> {
+        let stitch = if self.stitch_wire.is_some() { 2 } else { 0 };
+        let per_span = (self.droppers.positions.len() + 1 + stitch) as f64;
+        let max_spans = (MAX_WIRE_ELEMENTS / (per_span + 1.0)).floor();
+        if self.n_spans as f64 > max_spans {
+            return Err(ConfigError::out_of_range(
+                "catenary.n_spans",
+                self.n_spans as f64,
+                format!(
+                    "<= {max_spans}: at most {MAX_WIRE_ELEMENTS:e} elements along a wire, and each span has {per_span} layout intervals"
+                ),
+            ));
+        }
+        if self.wire_elements() > MAX_WIRE_ELEMENTS {
+            let h_min = self.total_length() / (MAX_WIRE_ELEMENTS - self.n_spans as f64 * per_span);
+            return Err(ConfigError::out_of_range(
+                "catenary.mesh.element_length",
+                self.mesh.element_length,
+                format!(
+                    ">= {h_min:.4e} m: at most {MAX_WIRE_ELEMENTS:e} elements along the {} m wire",
+                    self.total_length()
+                ),
             ));
         }
         Ok(())

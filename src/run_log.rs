@@ -298,11 +298,17 @@ impl RunLog {
     }
 
     /// Writes `/run/metrics` at `time_s` and completes the file under its requested name.
-    /// Returns the earlier write error instead if one occurred (the file is then left partial).
+    /// After an earlier write error it returns [`RecordError::Incomplete`] instead: the file is
+    /// then completed under the partial name if that still works, else removed.
     pub fn finish(mut self, time_s: f64, metrics: &RunMetrics) -> Result<PathBuf, RecordError> {
         if let Some(e) = self.error.take() {
-            let _ = self.recorder.abort(&format!("write failed: {e}"));
-            return Err(e);
+            let path = self.recorder.final_path().to_path_buf();
+            let kept = self.recorder.abort(&format!("write failed: {e}")).ok();
+            return Err(RecordError::Incomplete {
+                path,
+                kept,
+                source: Box::new(e),
+            });
         }
         self.recorder.write_run_metrics(time_s, metrics)?;
         self.recorder.finish()

@@ -28,10 +28,17 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario file (.toml or .json) and print each pantograph's EN 50318 statistics.
+    ///
+    /// Every key has a default, so an empty file is a valid scenario: the default run (the
+    /// Wuhan–Guangzhou catenary, two SSS400+ pantographs 150 m apart at 360 km/h). Values that
+    /// cannot run (a step too long for the mesh, pantographs closer than an element, an output
+    /// rate below 40 Hz, …) are refused before the run with exit code 2.
     Run {
         /// Scenario file.
         file: PathBuf,
-        /// Write an MCAP run log here (overrides the scenario's `recording.mcap`).
+        /// Write an MCAP run log here (overrides the scenario's `recording.mcap`). It must be a
+        /// regular file or absent (a symbolic link is written through); the file appears when
+        /// the run finishes (`NAME.partial.mcap` if it stops early).
         #[arg(long)]
         mcap: Option<PathBuf>,
         /// Print the report as JSON instead of a table.
@@ -133,7 +140,7 @@ fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> 
     let report = run_model(&scenario, &built, &model, mcap.as_deref(), &mut progress);
     drop(progress);
     let report = report.map_err(|e| {
-        if e.is_bad_input() {
+        if e.is_bad_input() || is_bad_output_path(&e) {
             bad_input(format!("{}: {e}", file.display()))
         } else {
             (RUN_FAILED, e.to_string())
@@ -147,6 +154,15 @@ fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> 
         print_report(&report);
     }
     Ok(())
+}
+
+/// An output path that names a directory, FIFO or device is the user's input at fault (exit 2),
+/// like a bad scenario value; other run-log failures (full disk) fail the run (exit 1).
+fn is_bad_output_path(e: &dpcs::run::RunError) -> bool {
+    matches!(
+        e,
+        dpcs::run::RunError::Record(dpcs::core::record::RecordError::NotAFile { .. })
+    )
 }
 
 fn print_report(r: &RunReport) {

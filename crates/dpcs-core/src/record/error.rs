@@ -16,8 +16,31 @@ pub enum RecordError {
         #[source]
         source: std::io::Error,
     },
+    /// The requested output path exists and is not a regular file (a directory, FIFO, device
+    /// or socket; after following symbolic links): the recorder never writes or renames onto it.
+    #[error("{path} is a {kind}, not a regular file: give a file name for the run log")]
+    NotAFile {
+        /// The path as requested.
+        path: PathBuf,
+        /// What it is (`directory`, `FIFO`, `character device`, …), of the link's target if it
+        /// is a symbolic link.
+        kind: &'static str,
+    },
+    /// The log could not be completed (a write failed, e.g. the disk is full). The unfinished
+    /// file is never left under the requested name: it was completed under the partial name
+    /// (`kept`) if that still worked, else removed.
+    #[error("run log {path} is incomplete ({}): {source}", match kept { Some(p) => format!("the part written is in {}", p.display()), None => "the unfinished file was removed".to_string() })]
+    Incomplete {
+        /// The path as requested.
+        path: PathBuf,
+        /// The readable partial file, if one could be completed.
+        kept: Option<PathBuf>,
+        /// The failure.
+        #[source]
+        source: Box<RecordError>,
+    },
     /// The MCAP writer failed (usually an I/O error underneath).
-    #[error("writing MCAP {path}: {source}")]
+    #[error("writing MCAP {path}: {}", mcap_detail(source))]
     Mcap {
         /// The temporary file being written.
         path: PathBuf,
@@ -69,4 +92,13 @@ pub enum RecordError {
         /// The id given.
         id: u16,
     },
+}
+
+/// The writer's error with the operating-system cause spelled out (the mcap crate's I/O
+/// variant does not print it, and "no space left on device" is what the user must see).
+fn mcap_detail(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => format!("{e}: {io}"),
+        other => other.to_string(),
+    }
 }

@@ -89,6 +89,14 @@ struct Channel {
 /// `run.mcap` → `run.partial.mcap` (a name without `.mcap` gets `.partial.mcap` appended). A
 /// previous file of the same name is replaced atomically by the rename.
 ///
+/// **Targets.** A requested path that exists and is not a regular file (directory, FIFO,
+/// device, socket) is refused at [`create`](Self::create) ([`RecordError::NotAFile`]): nothing
+/// is opened or renamed onto it. A symbolic link is followed: the temporary file is made next to
+/// the link's target and renamed onto it, so the link stays and points at the finished log; the
+/// partial name is formed from the target's name. If the file cannot be completed (a write
+/// fails, e.g. on a full disk) it is removed and the error is [`RecordError::Incomplete`]: the
+/// requested and the partial name only ever hold readable MCAP files.
+///
 /// Messages are JSON with a JSON schema per channel, in zstd-compressed chunks; log and publish
 /// time are the simulated time in nanoseconds.
 pub struct Recorder {
@@ -96,6 +104,8 @@ pub struct Recorder {
     channels: Vec<Channel>,
     temp_path: PathBuf,
     final_path: PathBuf,
+    /// `final_path` with symbolic links followed: what the finished file is renamed onto.
+    target_path: PathBuf,
     partial_path: PathBuf,
     last_log_time: u64,
     buf: Vec<u8>,
@@ -112,6 +122,76 @@ impl std::fmt::Debug for Recorder {
     }
 }
 
+/// Symbolic links followed before giving up (the limit Linux applies, `MAXSYMLINKS`).
+const MAX_LINKS: usize = 40;
+
+/// What a non-regular file is, for [`RecordError::NotAFile`].
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "FIFO";
+        }
+        if t.is_char_device() {
+            return "character device";
+        }
+        if t.is_block_device() {
+            return "block device";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+    }
+    if t.is_dir() {
+        "directory"
+    } else {
+        "non-regular file"
+    }
+}
+
+/// The file `path` names once symbolic links are followed (a dangling link names its missing
+/// target), checked to be a regular file or absent. Renaming onto this target writes through
+/// the link and keeps it.
+fn resolve_target(path: &Path) -> Result<PathBuf, RecordError> {
+    let mut p = path.to_path_buf();
+    for _ in 0..=MAX_LINKS {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&p).map_err(|source| RecordError::Io {
+                    action: "reading the symbolic link",
+                    path: p.clone(),
+                    source,
+                })?;
+                p = match p.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            Ok(m) if m.is_file() => return Ok(p),
+            Ok(m) => {
+                return Err(RecordError::NotAFile {
+                    path: path.to_path_buf(),
+                    kind: file_kind(m.file_type()),
+                })
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(p),
+            Err(source) => {
+                return Err(RecordError::Io {
+                    action: "inspecting",
+                    path: p,
+                    source,
+                })
+            }
+        }
+    }
+    Err(RecordError::Io {
+        action: "resolving",
+        path: path.to_path_buf(),
+        source: std::io::Error::other(format!("more than {MAX_LINKS} symbolic links")),
+    })
+}
+
 /// `run.mcap` → `run.partial.mcap`; `run` → `run.partial.mcap`.
 fn partial_name(final_path: &Path) -> PathBuf {
     let name = final_path
@@ -126,8 +206,9 @@ impl Recorder {
     /// Starts a recording that will be named `path` when finished, with the scenario JSON stored
     /// as the `dpcs.scenario` metadata record; default [`RecorderOptions`].
     ///
-    /// Errors: `scenario_json` not valid JSON; `path` without a file name; the directory not
-    /// writable.
+    /// Errors: `scenario_json` not valid JSON; `path` without a file name; `path` (or its
+    /// partial name) an existing non-regular file ([`RecordError::NotAFile`]); the directory
+    /// not writable ([`RecordError::Io`] naming the path).
     pub fn create(path: impl AsRef<Path>, scenario_json: &str) -> Result<Self, RecordError> {
         Self::create_with_options(path, scenario_json, RecorderOptions::default())
     }
@@ -158,13 +239,17 @@ impl Recorder {
                 ),
             });
         };
+        let target_path = resolve_target(&final_path)?;
+        let partial_path = resolve_target(&partial_name(&target_path))?;
+        let name = target_path
+            .file_name()
+            .map_or(name, |n| n.to_string_lossy().into_owned());
         let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
         let temp_path =
-            final_path.with_file_name(format!(".{name}.{}-{n}.tmp", std::process::id()));
-        let partial_path = partial_name(&final_path);
-        let file = File::create(&temp_path).map_err(|source| RecordError::Io {
-            action: "creating",
-            path: temp_path.clone(),
+            target_path.with_file_name(format!(".{name}.{}-{n}.tmp", std::process::id()));
+        let file = File::create_new(&temp_path).map_err(|source| RecordError::Io {
+            action: "creating a temporary file next to",
+            path: target_path.clone(),
             source,
         })?;
         let mcap_err = |source| RecordError::Mcap {
@@ -190,15 +275,22 @@ impl Recorder {
             channels: Vec::new(),
             temp_path,
             final_path,
+            target_path,
             partial_path,
             last_log_time: 0,
             buf: Vec::with_capacity(512),
         })
     }
 
-    /// The name the file gets on [`finish`](Self::finish).
+    /// The name the file gets on [`finish`](Self::finish), as requested.
     pub fn final_path(&self) -> &Path {
         &self.final_path
+    }
+
+    /// [`final_path`](Self::final_path) with symbolic links followed: the file the finished log
+    /// is renamed onto (the link itself stays).
+    pub fn target_path(&self) -> &Path {
+        &self.target_path
     }
 
     /// The name the file gets on [`abort`](Self::abort) or drop.
@@ -344,11 +436,13 @@ impl Recorder {
         self.channels.get(channel.0).map_or(0, |c| c.messages)
     }
 
-    /// Completes the file and renames it to [`final_path`](Self::final_path), which it returns.
+    /// Completes the file and renames it onto [`target_path`](Self::target_path) (through a
+    /// symbolic link); returns [`final_path`](Self::final_path).
     pub fn finish(mut self) -> Result<PathBuf, RecordError> {
         let status = BTreeMap::from([("status".to_string(), "finished".to_string())]);
-        let target = self.final_path.clone();
-        self.complete(status, target)
+        let target = self.target_path.clone();
+        self.complete(status, target)?;
+        Ok(self.final_path.clone())
     }
 
     /// Completes the file as an aborted run (the `dpcs.status` metadata holds `reason`) and
@@ -374,8 +468,9 @@ impl Recorder {
     }
 
     /// Status record, summary and footer, flush and sync, then rename to `target`. On a writer
-    /// failure the (possibly truncated) file is still moved to the partial name, never left
-    /// under the temporary one and never given the final name.
+    /// failure (a full disk) the file cannot be completed into a readable MCAP: it is removed,
+    /// never left under the temporary name nor given the final or the partial name, and the
+    /// error is [`RecordError::Incomplete`].
     fn complete(
         &mut self,
         status: BTreeMap<String, String>,
@@ -407,17 +502,20 @@ impl Recorder {
                         source,
                     })
             });
-        let target = if written.is_ok() {
-            target
-        } else {
-            self.partial_path.clone()
-        };
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&temp);
+            return Err(RecordError::Incomplete {
+                path: self.final_path.clone(),
+                kept: None,
+                source: Box::new(e),
+            });
+        }
         std::fs::rename(&temp, &target).map_err(|source| RecordError::Io {
             action: "renaming to",
             path: target.clone(),
             source,
         })?;
-        written.map(|()| target)
+        Ok(target)
     }
 }
 

@@ -253,6 +253,25 @@ pub(crate) fn step_err(py: Python<'_>, e: StepError) -> PyErr {
 pub(crate) fn estimation_err(py: Python<'_>, e: EstimationError) -> PyErr {
     match e {
         EstimationError::Config(c) => config_err(py, c),
+        EstimationError::NonFiniteMeasurement {
+            step,
+            channel,
+            value,
+        } => {
+            let msg = e.to_string();
+            let attrs = [
+                attr(py, "field", "y"),
+                attr(py, "index", channel),
+                attr(py, "value", value),
+                attr(py, "step", step),
+            ];
+            raise(
+                py,
+                "NonFiniteError",
+                msg,
+                &attrs.into_iter().flatten().collect::<Vec<_>>(),
+            )
+        }
         EstimationError::NotPositiveDefinite { step, what } => {
             let msg = e.to_string();
             let attrs = [attr(py, "step", step), attr(py, "what", what)];

@@ -152,7 +152,7 @@ impl IntermittentKalman {
 
     /// Measurement update only, with `y` on the arrived channels.
     pub fn update(&mut self, y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
-        check_measurement(y, &arrival, self.model.n_outputs())?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
         self.upd.update(
             &self.model,
             &mut self.x,
@@ -175,7 +175,7 @@ impl Estimator for IntermittentKalman {
         self.model.n_inputs()
     }
     fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
-        check_measurement(y, &arrival, self.model.n_outputs())?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
         self.time_update(u)?;
         self.update(y, arrival)?;
         self.steps += 1;

@@ -93,6 +93,16 @@ pub enum EstimationError {
     /// Bad input (wrong length, non-finite values, …).
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// A measurement channel that arrived holds NaN or ±∞ (a sensor fault), at the given step.
+    #[error("estimator step {step}: measurement channel {channel} arrived as {value} (a non-finite sensor reading; the estimate was left unchanged)")]
+    NonFiniteMeasurement {
+        /// Index of the step (0 = first call to `step`).
+        step: u64,
+        /// Measurement channel (row of C).
+        channel: usize,
+        /// The value received.
+        value: f64,
+    },
     /// A matrix that must be positive definite was not, at the given step.
     #[error("estimator step {step}: {what} is not positive definite (covariances lost definiteness; check Q, R and the model scaling)")]
     NotPositiveDefinite {
@@ -144,18 +154,23 @@ pub(crate) fn check_vector(field: &str, v: &[f64], len: usize) -> Result<(), Con
     Ok(())
 }
 
-/// Checks the arrival flags and, if anything arrived, the measurement vector.
+/// Checks the arrival flags and, if anything arrived, the measurement vector of step `step`:
+/// a wrong length is bad input ([`EstimationError::Config`]), a non-finite value on an arrived
+/// channel a sensor fault ([`EstimationError::NonFiniteMeasurement`]). Runs before any state
+/// changes, so a refused step leaves the estimator as it was.
 pub(crate) fn check_measurement(
     y: &[f64],
     arrival: &Arrival<'_>,
     p: usize,
-) -> Result<(), ConfigError> {
+    step: u64,
+) -> Result<(), EstimationError> {
     if let Arrival::Channels(f) = arrival {
         if f.len() != p {
             return Err(ConfigError::invalid(
                 "arrival",
                 format!("needs one flag per measured channel ({p}), got {}", f.len()),
-            ));
+            )
+            .into());
         }
     }
     if arrival.any() {
@@ -163,14 +178,16 @@ pub(crate) fn check_measurement(
             return Err(ConfigError::invalid(
                 "y",
                 format!("must have length {p}, got {}", y.len()),
-            ));
+            )
+            .into());
         }
         for (i, v) in y.iter().enumerate() {
             if arrival.arrived(i) && !v.is_finite() {
-                return Err(ConfigError::invalid(
-                    "y",
-                    format!("channel {i} is not finite"),
-                ));
+                return Err(EstimationError::NonFiniteMeasurement {
+                    step,
+                    channel: i,
+                    value: *v,
+                });
             }
         }
     }

@@ -269,7 +269,7 @@ impl Estimator for RobustEstimator {
     }
     fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
         check_vector("u", u, self.model.n_inputs())?;
-        check_measurement(y, &arrival, self.model.n_outputs())?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
         if arrival.any() {
             self.penalised_prediction(u, &arrival)?;
             self.upd.update(

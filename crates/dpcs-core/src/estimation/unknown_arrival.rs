@@ -18,7 +18,10 @@
 use nalgebra::DMatrix;
 
 use super::dense::{self, Op};
-use super::{check_initial, check_vector, Arrival, DiscreteModel, EstimationError, Estimator};
+use super::{
+    check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
+    Estimator,
+};
 use crate::error::ConfigError;
 
 /// Filter for measurements whose arrival the estimator cannot see.
@@ -101,7 +104,7 @@ impl Estimator for UnknownArrivalFilter {
     fn step(&mut self, u: &[f64], y: &[f64], _arrival: Arrival<'_>) -> Result<(), EstimationError> {
         let np = self.model.n_outputs();
         check_vector("u", u, self.model.n_inputs())?;
-        check_vector("y", y, np)?;
+        check_measurement(y, &Arrival::All, np, self.steps)?;
         let (a, g) = (&self.model.a, self.gamma_bar);
         dense::gemv(&mut self.bu_u, 1.0, &self.model.b_u, Op::N, u, 0.0);
         // Second moment, using the old mean: X ← A X Aᵀ + (A m)(Bu u)ᵀ + (Bu u)(A m)ᵀ + (Bu u)(Bu u)ᵀ + BQBᵀ.

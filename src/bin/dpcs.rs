@@ -32,10 +32,17 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario file (.toml or .json) and print each pantograph's EN 50318 statistics.
+    ///
+    /// Every key has a default, so an empty file is a valid scenario: the default run (the
+    /// Wuhan–Guangzhou catenary, two SSS400+ pantographs 150 m apart at 360 km/h). Values that
+    /// cannot run (a step too long for the mesh, pantographs closer than an element, an output
+    /// rate below 40 Hz, …) are refused before the run with exit code 2.
     Run {
         /// Scenario file.
         file: PathBuf,
-        /// Write an MCAP run log here (overrides the scenario's `recording.mcap`).
+        /// Write an MCAP run log here (overrides the scenario's `recording.mcap`). It must be a
+        /// regular file or absent (a symbolic link is written through); the file appears when
+        /// the run finishes (`NAME.partial.mcap` if it stops early).
         #[arg(long)]
         mcap: Option<PathBuf>,
         /// Print the report as JSON instead of a table.

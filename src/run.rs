@@ -17,7 +17,7 @@
 //!     run.advance(10_000, &mut dpcs::core::NoObserver)?; // a chunk; look at run.run().state() here
 //! }
 //! let report = run.finish()?;
-//! println!("σ LP {:.1} N", report.pantographs[0].metrics.std_dev);
+//! println!("σ LP {:.1} N", report.pantographs[0].metrics.std);
 //! # Ok(()) }
 //! ```
 

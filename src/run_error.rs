@@ -70,11 +70,13 @@ impl From<LoopError> for RunError {
 }
 
 impl RunError {
-    /// True if the failure is the input's fault (exit code 2), false if the run failed (1).
+    /// True if the failure is the input's fault (exit code 2: a value out of range, an output
+    /// path that is not a regular file), false if the run failed (1).
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
             RunError::Config(_)
+                | RunError::Record(RecordError::NotAFile { .. })
                 | RunError::Design(DesignError::Config(_))
                 | RunError::Loop {
                     source: LoopError::Config(_) | LoopError::DelayOutsideDesign { .. },

@@ -195,3 +195,26 @@ def test_gil_released_during_run() -> None:
     th.join()
     # A thread blocked on the GIL would tick about once per 200-step chunk at most.
     assert ticks > 0.1 * elapsed / 0.0011, (ticks, elapsed)
+
+
+def test_run_many_is_bit_identical_on_one_and_two_threads() -> None:
+    """The same batch on one worker thread and on two: every record and metric equal to the bit
+    (each run owns its model, state and loop; nothing is shared between threads)."""
+    batch = [
+        short_scenario(
+            analysed_spans=2,
+            catenary=dpcs.Catenary(n_spans=10, element_length_m=1.0),
+            speed_kmh=v,
+        )
+        for v in (300.0, 330.0, 360.0)
+    ]
+    one = dpcs.run_many(batch, threads=1)
+    two = dpcs.run_many(batch, threads=2)
+    assert len(one) == len(two) == 3
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a.time, b.time)
+        np.testing.assert_array_equal(a.contact_force, b.contact_force)
+        np.testing.assert_array_equal(a.displacement, b.displacement)
+        assert [m.to_dict() for m in a.metrics] == [m.to_dict() for m in b.metrics]
+    # The speeds differ, so the runs do: the comparison is not between copies of one record.
+    assert one[0].metrics[0].std != one[2].metrics[0].std

@@ -216,3 +216,44 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+#[test]
+fn a_full_disk_fails_the_run_with_exit_1_and_leaves_no_file() {
+    let dir = temp_dir("full");
+    let file = dir.join("small.toml");
+    std::fs::write(&file, SMALL).unwrap();
+    let mnt = dir.join("mnt");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=16k", "tmpfs"])
+        .arg(&mnt)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("skipped: cannot mount a 16 KiB tmpfs here (needs root)");
+        std::fs::remove_dir_all(&dir).unwrap();
+        return;
+    }
+    let out = dpcs()
+        .arg("run")
+        .arg(&file)
+        .arg("--mcap")
+        .arg(mnt.join("run.mcap"))
+        .output()
+        .unwrap();
+    let listing: Vec<_> = std::fs::read_dir(&mnt)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    let unmounted = Command::new("umount")
+        .arg(&mnt)
+        .status()
+        .is_ok_and(|s| s.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("No space left"), "{stderr}");
+    assert!(listing.is_empty(), "left on the full disk: {listing:?}");
+    assert!(unmounted);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

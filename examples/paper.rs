@@ -49,6 +49,7 @@ use std::sync::Mutex;
 
 use dpcs::cases::{
     run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
+    SEED_OFFSETS_M,
 };
 use dpcs::closed_loop::{EstimatorKind, FeedforwardLoop, LoopSettings};
 use dpcs::core::actuator::DelayModel;
@@ -483,6 +484,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         plant: example_params(ex.unwrap_or("")),
         nominal: nominal.clone(),
         analysed_spans: 8,
+        offsets_m: SEED_OFFSETS_M.to_vec(),
         control,
         collector_redraw: (ex == Some("example I")).then_some(redraw),
     };

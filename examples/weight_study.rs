@@ -33,7 +33,7 @@
 //! delayed loop is exact in discrete time: `x⁺ = Ad x + Bd u_{k−d}`), the largest stable delay,
 //! and the force scale `Σ |K_i| · RMSE_i` the estimation error alone feeds into u.
 
-use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome};
+use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
 use dpcs::closed_loop::LoopSettings;
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
@@ -124,6 +124,7 @@ fn passage(control: Option<PassageControl>) -> Passage {
         plant: PantographParams::sss400plus(),
         nominal: PantographParams::sss400plus(),
         analysed_spans: 2,
+        offsets_m: SEED_OFFSETS_M.to_vec(),
         control,
         collector_redraw: None,
     }

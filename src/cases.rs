@@ -1,7 +1,8 @@
 //! One double-pantograph passage, passive or in closed loop, and its statistics: the building block
 //! of the seed's cases (`examples/paper.rs`) and of the closed-loop tests.
 //!
-//! The train is two pantographs 150 m apart on a built catenary, statistics over the middle
+//! The train is a set of identical pantographs (the seed's: two, 150 m apart, [`SEED_OFFSETS_M`])
+//! on a built catenary, statistics over the middle
 //! `analysed_spans` spans ([`dpcs_core::passage::train_on_catenary`]); each pantograph's contact force
 //! is low-passed at 20 Hz (EN 50318) and summarised over its own window: mean, σ, max, min and the
 //! type-5 quartiles.
@@ -62,6 +63,9 @@ pub struct PassageControl {
     pub settings: LoopSettings,
 }
 
+/// The seed's train: the leading pantograph and the trailing one 150 m behind it [m].
+pub const SEED_OFFSETS_M: [f64; 2] = [0.0, 150.0];
+
 /// One passage to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Passage {
@@ -73,6 +77,9 @@ pub struct Passage {
     pub nominal: PantographParams,
     /// Spans analysed (middle of the catenary).
     pub analysed_spans: usize,
+    /// Offset of each pantograph behind the leader [m], leader first at 0 (the seed's:
+    /// [`SEED_OFFSETS_M`]).
+    pub offsets_m: Vec<f64>,
     /// Closed loop, or passive.
     pub control: Option<PassageControl>,
     /// Collector parameters of the plant redrawn at every plant step (the seed's uncertainty
@@ -140,12 +147,12 @@ pub struct PassageOutcome {
     pub feedforward: Vec<Option<crate::feedforward::FeedforwardReport>>,
 }
 
-/// Runs `passage` on `catenary` (two pantographs 150 m apart).
+/// Runs `passage` on `catenary`.
 pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutcome, CaseError> {
     let (cfg, plan) = train_on_catenary(
         catenary,
         &passage.plant,
-        &[0.0, 150.0],
+        &passage.offsets_m,
         passage.analysed_spans,
         passage.speed_kmh,
     )?;
@@ -164,8 +171,8 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
                 controller: c.controller,
                 reference_force: fr,
             };
-            let mut cl = ClosedLoop::new(&model, vec![spec.clone(), spec], &c.settings)
-                .map_err(RunError::from)?;
+            let specs = vec![spec; passage.offsets_m.len()];
+            let mut cl = ClosedLoop::new(&model, specs, &c.settings).map_err(RunError::from)?;
             for (p, w) in plan.windows.iter().enumerate() {
                 cl.set_error_window(p, *w);
             }
@@ -175,7 +182,13 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
     let mut run = Run::new(model, control, None);
     run.advance(u64::MAX, &mut NoObserver)?;
     let (u_max_abs, estimation, control_s, warnings, feedforward) = match run.closed_loop() {
-        None => (vec![0.0; 2], Vec::new(), 0.0, Vec::new(), Vec::new()),
+        None => (
+            vec![0.0; passage.offsets_m.len()],
+            Vec::new(),
+            0.0,
+            Vec::new(),
+            Vec::new(),
+        ),
         Some(cl) => (
             cl.u_max_abs(),
             cl.estimation_errors(),

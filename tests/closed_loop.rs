@@ -1,6 +1,6 @@
 //! Closed-loop checks on a short FEM double-pantograph passage (10 spans, 2 analysed).
 
-use dpcs::cases::{run_passage, CollectorRedraw, Passage, PassageControl};
+use dpcs::cases::{run_passage, CollectorRedraw, Passage, PassageControl, SEED_OFFSETS_M};
 use dpcs::closed_loop::LoopSettings;
 use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
@@ -21,6 +21,7 @@ fn passage(speed_kmh: f64, control: Option<PassageControl>) -> Passage {
         plant: PantographParams::sss400plus(),
         nominal: PantographParams::sss400plus(),
         analysed_spans: 2,
+        offsets_m: SEED_OFFSETS_M.to_vec(),
         control,
         collector_redraw: None,
     }

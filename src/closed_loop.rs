@@ -733,15 +733,20 @@ impl ClosedLoop {
             let j = ((state.time + 1e-9) / self.period).floor() + 1.0;
             self.next_control = j * self.period;
         }
+        self.apply(model, state, forces);
+        Ok(())
+    }
+
+    /// Writes into `forces` what each actuator applies over the plant step from `state.time`
+    /// (the commands that have arrived by its end) and sums it for the estimator's input.
+    fn apply(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
         for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
-            // The force acting over this plant step: what has arrived by its end.
             let u = l.actuator.applied(state.time + model.dt() - 1e-12);
             l.applied_sum += u;
             l.applied_n += 1;
             l.applied = u;
             *f = u;
         }
-        Ok(())
     }
 }
 
@@ -753,10 +758,6 @@ impl Actuation for ClosedLoop {
         if self.error.is_none() && self.try_actuate(model, state, forces).is_ok() {
             return;
         }
-        for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
-            let u = l.actuator.applied(state.time + model.dt() - 1e-12);
-            l.applied = u;
-            *f = u;
-        }
+        self.apply(model, state, forces);
     }
 }

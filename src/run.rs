@@ -152,7 +152,9 @@ impl Run {
     /// passive) and logging to `log` (none: in memory only); records the initial sample.
     pub fn new(model: Model, control: Option<ClosedLoop>, log: Option<RunLog>) -> Self {
         let state = State::new(&model);
-        Self::from_state(model, state, SimResult::default(), control, log, true)
+        let mut result = SimResult::new(&model);
+        result.record(&model, &state);
+        Self::from_state(model, state, result, control, log)
     }
 
     /// A passive run continuing from `checkpoint` (taken on a run of the same model), logging
@@ -201,23 +203,19 @@ impl Run {
             checkpoint.result,
             None,
             log,
-            false,
         ))
     }
 
+    /// A run at `state` with `result` recorded up to it; an open `log` gets `state` as its first
+    /// sample.
     fn from_state(
         model: Model,
         state: State,
-        mut result: SimResult,
+        result: SimResult,
         control: Option<ClosedLoop>,
         mut log: Option<RunLog>,
-        first_sample: bool,
     ) -> Self {
         let ws = Workspace::new(&model);
-        if first_sample {
-            result = SimResult::new(&model);
-            result.record(&model, &state);
-        }
         if let Some(l) = log.as_mut() {
             l.observe(&model, &state);
         }

@@ -1,8 +1,11 @@
 //! Round trip of the MCAP recorder through the mcap crate's reader: channel set, message counts,
 //! values, metadata, the naming rule (temporary → final or partial) and bad input.
 
+mod common;
+use common::{listing, scratch};
+
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use dpcs_core::metrics::{ContactForceStats, En50318Metrics};
 use dpcs_core::record::{
@@ -11,24 +14,6 @@ use dpcs_core::record::{
     SCENARIO_METADATA, STATUS_METADATA, UPLIFT_TOPIC,
 };
 use serde_json::Value;
-
-/// A fresh empty directory per test under the system temp dir.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dpcs-record-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Names of the files in `dir`, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 /// All messages of a file grouped by topic: (log_time, JSON), in file order.
 fn read_messages(path: &Path) -> BTreeMap<String, Vec<(u64, Value)>> {
@@ -77,7 +62,7 @@ fn force(p: usize, k: usize) -> f64 {
 
 #[test]
 fn a_synthetic_run_reads_back_with_the_mcap_crate() {
-    let dir = scratch("roundtrip");
+    let dir = scratch("record", "roundtrip");
     let path = dir.join("run.mcap");
     let scenario = r#"{"catenary":"wuhan_guangzhou","speed_kmh":360.0,"pantographs":2}"#;
     let mut rec = Recorder::create(&path, scenario).unwrap();
@@ -220,7 +205,7 @@ fn a_synthetic_run_reads_back_with_the_mcap_crate() {
 
 #[test]
 fn a_run_dropped_mid_way_leaves_a_readable_partial_file() {
-    let dir = scratch("drop");
+    let dir = scratch("record", "drop");
     let path = dir.join("run.mcap");
     let written = 1234;
     let outcome = std::panic::catch_unwind(|| {
@@ -259,7 +244,7 @@ fn a_run_dropped_mid_way_leaves_a_readable_partial_file() {
 
 #[test]
 fn abort_records_the_reason_under_the_partial_name() {
-    let dir = scratch("abort");
+    let dir = scratch("record", "abort");
     let path = dir.join("diverged.mcap");
     let mut rec = Recorder::create(&path, "{}").unwrap();
     let ch = rec
@@ -285,7 +270,7 @@ fn abort_records_the_reason_under_the_partial_name() {
 
 #[test]
 fn finishing_replaces_an_old_file_only_at_the_rename() {
-    let dir = scratch("rename");
+    let dir = scratch("record", "rename");
     let path = dir.join("run.mcap");
     std::fs::write(&path, b"old contents").unwrap();
     let mut rec = Recorder::create(&path, "{}").unwrap();
@@ -385,7 +370,7 @@ fn schemas_describe_the_serialised_messages() {
 
 #[test]
 fn bad_input_gives_typed_errors() {
-    let dir = scratch("bad");
+    let dir = scratch("record", "bad");
     let path = dir.join("bad.mcap");
     assert!(matches!(
         Recorder::create(&path, "{not json"),

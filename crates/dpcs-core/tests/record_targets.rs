@@ -5,28 +5,13 @@
 //! The full-disk and read-only cases mount a small tmpfs, which needs root; without it they print
 //! why they are skipped. No test ever aims at a device node.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{listing, scratch};
+
+use std::path::Path;
 use std::process::Command;
 
 use dpcs_core::record::{RecordError, Recorder, RecorderOptions};
-
-/// A fresh empty directory per test under the system temp dir.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("dpcs-targets-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Names of the entries in `dir`, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 /// Messages on `/x` of a finished file, read back with the mcap crate.
 fn count_messages(path: &Path) -> usize {
@@ -50,7 +35,7 @@ fn record(path: &Path, n: usize) -> Result<Recorder, RecordError> {
 
 #[test]
 fn a_directory_target_is_refused_by_name_and_left_alone() {
-    let dir = scratch("dir");
+    let dir = scratch("targets", "dir");
     let target = dir.join("out.mcap");
     std::fs::create_dir(&target).unwrap();
     let err = Recorder::create(&target, "{}").unwrap_err();
@@ -69,7 +54,7 @@ fn a_directory_target_is_refused_by_name_and_left_alone() {
 
 #[test]
 fn a_fifo_target_is_refused_without_opening_it() {
-    let dir = scratch("fifo");
+    let dir = scratch("targets", "fifo");
     let target = dir.join("pipe.mcap");
     let made = Command::new("mkfifo").arg(&target).status();
     if !made.is_ok_and(|s| s.success()) {
@@ -106,7 +91,7 @@ fn a_fifo_target_is_refused_without_opening_it() {
 
 #[test]
 fn a_symbolic_link_is_written_through_and_kept() {
-    let dir = scratch("link");
+    let dir = scratch("targets", "link");
     let store = dir.join("store");
     std::fs::create_dir(&store).unwrap();
     let real = store.join("real.mcap");
@@ -185,7 +170,7 @@ fn unmount(dir: &Path) {
 
 #[test]
 fn a_full_disk_gives_a_typed_error_and_leaves_no_file() {
-    let dir = scratch("full");
+    let dir = scratch("targets", "full");
     let mnt = dir.join("mnt");
     std::fs::create_dir(&mnt).unwrap();
     if !mount_tmpfs(&mnt, "size=64k") {
@@ -236,7 +221,7 @@ fn a_full_disk_gives_a_typed_error_and_leaves_no_file() {
 
 #[test]
 fn an_unwritable_directory_gives_a_typed_error_naming_the_path() {
-    let dir = scratch("ro");
+    let dir = scratch("targets", "ro");
     let locked = dir.join("locked");
     std::fs::create_dir(&locked).unwrap();
     use std::os::unix::fs::PermissionsExt;

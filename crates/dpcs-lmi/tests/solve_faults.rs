@@ -2,24 +2,11 @@
 //! ends with a status that proves nothing — never `Infeasible`, never a gain — and records every
 //! failed solve with the γ and ε it was tried at.
 
-use dpcs_lmi::synth::{
-    synthesise, Controller, EpsSearch, PolytopicPlant, SynthesisSettings, SynthesisStatus,
-};
-use dpcs_lmi::SolveStatus;
-use nalgebra::dmatrix;
+mod common;
+use common::fridman_plant;
 
-/// Fridman's example (the crate doc's): τ(t) ∈ [0, 0.3] s, ε = 0.7 ⇒ γ ≈ 1.06887.
-fn fridman() -> PolytopicPlant {
-    PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.5; 0.1, -1.0]],
-        vec![dmatrix![0.0; 1.0]],
-        vec![dmatrix![0.0, 1.0]],
-        dmatrix![1.3; -1.0],
-        dmatrix![0.0],
-        dmatrix![0.1],
-    )
-    .unwrap()
-}
+use dpcs_lmi::synth::{synthesise, Controller, EpsSearch, SynthesisSettings, SynthesisStatus};
+use dpcs_lmi::SolveStatus;
 
 #[test]
 fn failed_solves_give_unknown_with_every_failure_recorded() {
@@ -29,12 +16,12 @@ fn failed_solves_give_unknown_with_every_failure_recorded() {
         ..Default::default()
     };
     // The reference: the same search with working solves certifies γ ≈ 1.069.
-    let ok = synthesise(&fridman(), controller, None, &settings).unwrap();
+    let ok = synthesise(&fridman_plant(), controller, None, &settings).unwrap();
     assert_eq!(ok.status, SynthesisStatus::Feasible);
     assert!((ok.gamma.unwrap() - 1.06887).abs() < 1e-3);
 
     settings.solver.max_iter = 1;
-    let s = synthesise(&fridman(), controller, None, &settings).unwrap();
+    let s = synthesise(&fridman_plant(), controller, None, &settings).unwrap();
     assert_eq!(s.status, SynthesisStatus::Unknown);
     assert!(s.gain.is_none() && s.gamma.is_none() && s.path.is_none());
     assert!(s.stats.solves > 0);

@@ -1,5 +1,8 @@
 //! Synthesis against independent references: a Riccati bisection and Fridman's published example.
 
+mod common;
+use common::fridman_plant;
+
 use dpcs_lmi::synth::{
     synthesise, verify, Controller, EpsSearch, ForceLimit, PolytopicPlant, SynthesisSettings,
     SynthesisStatus, VerifySettings,
@@ -127,18 +130,6 @@ fn controller_i_matches_the_riccati_h_infinity_optimum() {
         &VerifySettings::default(),
     );
     assert!(v.spectral_abscissa[0] < 0.0 && v.peak_below_gamma, "{v:?}");
-}
-
-fn fridman_plant() -> PolytopicPlant {
-    PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.5; 0.1, -1.0]],
-        vec![dmatrix![0.0; 1.0]],
-        vec![dmatrix![0.0, 1.0]],
-        dmatrix![1.3; -1.0],
-        dmatrix![0.0],
-        dmatrix![0.1],
-    )
-    .unwrap()
 }
 
 #[test]

@@ -2,6 +2,9 @@
 //! classic example (characteristic equation), published LMI delay bounds, the Jensen LMIs they
 //! contain, and an a-posteriori frequency-domain check of the designed gain.
 
+mod common;
+use common::fridman_plant;
+
 use dpcs_lmi::synth::{
     certify, synthesise, verify, Controller, DelayBound, EpsSearch, PolytopicPlant,
     SynthesisSettings, SynthesisStatus, VerifySettings,
@@ -89,18 +92,6 @@ fn classic_example_delay_margins_match_the_published_lmi_bounds() {
         (wirtinger - 6.059).abs() < 0.01 * 6.059,
         "Wirtinger {wirtinger} vs 6.059"
     );
-}
-
-fn fridman_plant() -> PolytopicPlant {
-    PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.5; 0.1, -1.0]],
-        vec![dmatrix![0.0; 1.0]],
-        vec![dmatrix![0.0, 1.0]],
-        dmatrix![1.3; -1.0],
-        dmatrix![0.0],
-        dmatrix![0.1],
-    )
-    .unwrap()
 }
 
 /// Fridman's plant with a second vertex (A21 0.1 → 0.3), so the polytope matters.

@@ -37,7 +37,8 @@
 //!   identified damping): rows `II/sd`, `III/sd`; and with the position-indexed learning
 //!   feedforward on top (`dpcs::feedforward`, loop-path model on the identified mean k and c_w,
 //!   phase check against each pantograph's identified impedance, defaults of
-//!   `FeedforwardSettings`, overridable with `--ff-max-hz`, `--ff-mu`, `--ff-cap`): rows `II+FF`
+//!   `FeedforwardSettings`, overridable with `--ff-max-hz`, `--ff-mu` (the largest rate), `--ff-margin` (the learning
+//!   loop's modulus margin), `--ff-cap`): rows `II+FF`
 //!   (cases 2, 4) and `III+FF` (cases 3, 5), and `II+FF` in the delay sweep (its loop-path model
 //!   keeps the 30 ms design delay). Each FF row prints per harmonic its phase margin against the
 //!   identified response, |cₙ| and status. Case 1 gains `+d` rows: the estimators with the
@@ -331,6 +332,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(v) = value("--ff-mu") {
         ff_settings.learning_rate = v.parse()?;
+    }
+    if let Some(v) = value("--ff-margin") {
+        ff_settings.min_modulus_margin = v.parse()?;
     }
     if let Some(v) = value("--ff-cap") {
         ff_settings.coefficient_cap_n = v.parse()?;
@@ -636,9 +640,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                         )
                     })
                     .collect();
+                let rate = &f.rate;
                 println!(
-                    "          FF {}: {} (frozen {} steps)",
+                    "          FF {}: μ {:.3}/s, loop modulus margin {:.2} at {:.2} Hz (model{}), {} on the identified path; {} (frozen {} steps)",
                     ["LP", "TP"][p],
+                    rate.mu,
+                    rate.margin.modulus_margin,
+                    rate.margin.at_hz,
+                    if rate.margin_met { "" } else { ", NOT met" },
+                    rate.reference_margin.map_or("–".to_string(), |m| format!("{:.2} at {:.2} Hz", m.modulus_margin, m.at_hz)),
                     line.join("; "),
                     f.frozen_steps
                 );

@@ -16,6 +16,9 @@
 //! impedance `Z(jω)` — `k + jω·c_w` for the spring+dashpot model, or the impedance identified from
 //! the FEM ([`crate::identify`]). Averaged over a span, the harmonic error follows
 //! `Eₙ' = −μ·(Tₙ/T̂ₙ)·Eₙ`: the learning converges iff the phase error `arg(Tₙ/T̂ₙ)` is below 90°.
+//! The rate μ is the largest (up to [`FeedforwardSettings::learning_rate`]) whose learning loop,
+//! the learner seen as a bank of resonators ([`learner_compensator`]), keeps
+//! [`FeedforwardSettings::min_modulus_margin`] on the model path ([`LearningRate`]).
 //! Anti-windup: no update while the command saturates, and `Σ|cₙ| ≤ budget·u_max` (so `|v|` stays
 //! within the budget at every phase, whatever was learnt).
 //! [`HarmonicLearner::new`] checks that margin against a reference impedance and drops the
@@ -51,10 +54,11 @@ use serde::{Deserialize, Serialize};
 pub struct FeedforwardSettings {
     /// Highest adapted harmonic frequency `n·v/L` [Hz]; default 12; (0, 50].
     pub max_frequency_hz: f64,
-    /// Learning rate μ [1/s]: about 1/μ seconds of travel per e-fold of a harmonic error at zero
-    /// phase error; default 1; (0, 100]. The per-span averaging behind the convergence condition
-    /// needs μ well below the span frequency 2π·v/L: on the linear-plant test (2 Hz spans, six
-    /// harmonics, 31 ms delay) μ = 1 converges and μ = 4 does not.
+    /// Largest learning rate μ [1/s] (about 1/μ seconds of travel per e-fold of a harmonic error
+    /// at zero phase error); default 1; (0, 100]. The learner runs at the largest
+    /// `learning_rate·2^(−k/2)` that keeps [`Self::min_modulus_margin`]: a fast learner's
+    /// resonators interact through the delayed loop (on the linear-plant test — 2 Hz spans, six
+    /// harmonics, 31 ms delay — the loop reaches −1 at μ = 3.4/s).
     pub learning_rate: f64,
     /// Cap on each |cₙ| [N]; default 40; > 0.
     pub coefficient_cap_n: f64,
@@ -67,6 +71,12 @@ pub struct FeedforwardSettings {
     /// Budget of the feedforward as a fraction of the actuator bound: Σ|cₙ| ≤ budget·u_max, so
     /// |v| ≤ budget·u_max at every phase and the rest is left to the feedback; default 0.8; (0, 1].
     pub budget_fraction: f64,
+    /// Smallest modulus margin `min_ω |1 + T̂(jω)·C(jω)|` of the learning loop on the model path
+    /// (`C` the learner as a linear compensator, [`learner_compensator`]); the learner runs at
+    /// the largest `μ = learning_rate·2^(−k/2)`, k = 0…12, that keeps it; default 0.7 (a
+    /// sensitivity peak of at most 1/0.7 ≈ 1.43, 3.1 dB; chosen by `examples/ff_rate_study.rs` on
+    /// a calibration condition outside the seed's cases); [0, 1). 0 keeps `learning_rate`.
+    pub min_modulus_margin: f64,
 }
 
 impl Default for FeedforwardSettings {
@@ -78,6 +88,7 @@ impl Default for FeedforwardSettings {
             max_phase_error_deg: 60.0,
             divergence_factor: 3.0,
             budget_fraction: 0.8,
+            min_modulus_margin: 0.7,
         }
     }
 }
@@ -112,6 +123,13 @@ impl FeedforwardSettings {
             true,
         )?;
         within("budget_fraction", self.budget_fraction, 0.0, 1.0, true)?;
+        if !(self.min_modulus_margin.is_finite() && (0.0..1.0).contains(&self.min_modulus_margin)) {
+            return Err(ConfigError::out_of_range(
+                "control.feedforward.min_modulus_margin",
+                self.min_modulus_margin,
+                "in [0, 1)",
+            ));
+        }
         if !(self.divergence_factor.is_finite() && self.divergence_factor > 1.0) {
             return Err(ConfigError::out_of_range(
                 "control.feedforward.divergence_factor",
@@ -254,6 +272,87 @@ pub fn loop_path(
     Ok(z * x[0])
 }
 
+/// The learning law as a linear time-invariant compensator from the force error to the
+/// feedforward, `v = −C(s)·e`:
+///
+/// `C(s) = μ Σₙ [ (1/T̂ₙ)/(s − jωₙ) + (1/T̂ₙ)*/(s + jωₙ) ]`
+///
+/// (`harmonics` = the adapted `(ωₙ, T̂ₙ)`; `omega` [rad/s], not at a harmonic). At constant speed
+/// the phase is `φ = ωₙ·t/n` and `ċₙ = −2μ·e·e^{−jωₙt}/T̂ₙ`, `v = Re(cₙ e^{jωₙt})` is exactly
+/// this transfer (`docs/learning-feedforward.md` §5.1): the learner is a bank of resonators, so
+/// the loop `L = T·C` can be checked like any feedback, cross terms between harmonics included.
+pub fn learner_compensator(mu: f64, harmonics: &[(f64, Complex<f64>)], omega: f64) -> Complex<f64> {
+    let s = Complex::new(0.0, omega);
+    harmonics
+        .iter()
+        .map(|&(wn, t_hat)| {
+            let inv = Complex::new(1.0, 0.0) / t_hat;
+            inv / (s - Complex::new(0.0, wn)) + inv.conj() / (s + Complex::new(0.0, wn))
+        })
+        .sum::<Complex<f64>>()
+        * mu
+}
+
+/// The modulus margin of a learning loop: `min_ω |1 + T(jω)·C(jω)|` and where it occurs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LoopMargin {
+    /// Smallest distance of the Nyquist curve `T·C` from −1 (1/‖S‖∞).
+    pub modulus_margin: f64,
+    /// Frequency of that point [Hz].
+    pub at_hz: f64,
+}
+
+/// Frequencies [Hz] the learning-loop margin is evaluated on: 0.005 Hz steps from 0.1 Hz to
+/// `f_hi`, shifted by a quarter step so that no point falls on a span harmonic (where `C` has
+/// its poles). Between the poles the curve moves on the scale μ/(2π) ≥ 0.01 Hz for the rates
+/// the learner picks from, so this grid resolves it.
+fn margin_grid(f_hi: f64) -> impl Iterator<Item = f64> {
+    let step = 0.005;
+    let n = ((f_hi - 0.1) / step).ceil().max(1.0) as usize;
+    (0..=n).map(move |i| 0.1 + (i as f64 + 0.25) * step)
+}
+
+/// `T(jω)` of `model` on [`margin_grid`] up to `f_hi` [Hz]: `(f, T)` pairs for
+/// [`learning_loop_margin`] (arguments as [`loop_path`]).
+pub fn path_on_grid(
+    p: &PantographParams,
+    model: &PathModel,
+    gain: &[f64; 7],
+    delay: f64,
+    f_hi: f64,
+) -> Result<Vec<(f64, Complex<f64>)>, ConfigError> {
+    margin_grid(f_hi)
+        .map(|f| {
+            let omega = 2.0 * PI * f;
+            Ok((f, loop_path(p, model.impedance(omega), gain, delay, omega)?))
+        })
+        .collect()
+}
+
+/// The modulus margin of the loop `T·C` over `path` (`(f, T(j2πf))` pairs, [`path_on_grid`])
+/// with the learner at rate `mu` over `harmonics` ([`learner_compensator`]).
+pub fn learning_loop_margin(
+    path: &[(f64, Complex<f64>)],
+    mu: f64,
+    harmonics: &[(f64, Complex<f64>)],
+) -> LoopMargin {
+    let mut best = LoopMargin {
+        modulus_margin: f64::INFINITY,
+        at_hz: f64::NAN,
+    };
+    for &(f, t) in path {
+        let c = learner_compensator(mu, harmonics, 2.0 * PI * f);
+        let d = (Complex::new(1.0, 0.0) + t * c).norm();
+        if d < best.modulus_margin {
+            best = LoopMargin {
+                modulus_margin: d,
+                at_hz: f,
+            };
+        }
+    }
+    best
+}
+
 /// Why a harmonic is (not) adapted.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum HarmonicStatus {
@@ -313,6 +412,7 @@ struct Harmonic {
 pub struct HarmonicLearner {
     harmonics: Vec<Harmonic>,
     span_length: f64,
+    rate: LearningRate,
     mu_ts: f64,
     cap: f64,
     budget: f64,
@@ -392,10 +492,14 @@ impl HarmonicLearner {
                 reference: f64::NAN,
             });
         }
+        let rate = choose_rate(
+            settings, pantograph, gain, delay, &harmonics, model, reference,
+        )?;
         Ok(Self {
             harmonics,
             span_length,
-            mu_ts: settings.learning_rate * control_period,
+            mu_ts: rate.mu * control_period,
+            rate,
             cap: settings.coefficient_cap_n,
             budget: settings.budget_fraction * u_max,
             divergence_factor: settings.divergence_factor,
@@ -522,6 +626,11 @@ impl HarmonicLearner {
         self.harmonics.iter().map(|h| [h.c.re, h.c.im]).collect()
     }
 
+    /// The learning rate in use and the margins of the learning loop.
+    pub fn rate(&self) -> LearningRate {
+        self.rate
+    }
+
     /// Control instants skipped by the anti-windup (command at its bound).
     pub fn frozen_steps(&self) -> u64 {
         self.frozen_steps
@@ -533,6 +642,69 @@ impl HarmonicLearner {
             .iter()
             .any(|h| matches!(h.report.status, HarmonicStatus::Diverged { .. }))
     }
+}
+
+/// The learning rate a learner runs at and the margins of its loop.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LearningRate {
+    /// μ in use [1/s].
+    pub mu: f64,
+    /// Modulus margin of the learning loop on the model path at `mu`.
+    pub margin: LoopMargin,
+    /// The same on the reference (identified) path, if one was given.
+    pub reference_margin: Option<LoopMargin>,
+    /// Whether `margin` meets [`FeedforwardSettings::min_modulus_margin`] (if no rate down to
+    /// `learning_rate/64` does, the learner runs at that smallest rate and says so here).
+    pub margin_met: bool,
+}
+
+/// The largest `μ = learning_rate·2^(−k/2)`, k = 0…12, whose learning loop keeps
+/// `settings.min_modulus_margin` on the model path, over the harmonics being adapted.
+fn choose_rate(
+    settings: &FeedforwardSettings,
+    pantograph: &PantographParams,
+    gain: &[f64; 7],
+    delay: f64,
+    harmonics: &[Harmonic],
+    model: &PathModel,
+    reference: Option<&PathModel>,
+) -> Result<LearningRate, ConfigError> {
+    let adapted: Vec<(f64, Complex<f64>)> = harmonics
+        .iter()
+        .filter(|h| h.report.status == HarmonicStatus::Learning)
+        .map(|h| {
+            (
+                2.0 * PI * h.report.frequency_hz,
+                Complex::new(1.0, 0.0) / h.inv_t_hat,
+            )
+        })
+        .collect();
+    let f_hi = 2.0 * settings.max_frequency_hz + 10.0;
+    let model_path = path_on_grid(pantograph, model, gain, delay, f_hi)?;
+    let mut k = 0;
+    let (mu, margin, margin_met) = loop {
+        let mu = settings.learning_rate * 2f64.powf(-0.5 * f64::from(k));
+        let margin = learning_loop_margin(&model_path, mu, &adapted);
+        let met = margin.modulus_margin >= settings.min_modulus_margin;
+        if met || k == 12 {
+            break (mu, margin, met);
+        }
+        k += 1;
+    };
+    let reference_margin = match reference {
+        Some(r) => Some(learning_loop_margin(
+            &path_on_grid(pantograph, r, gain, delay, f_hi)?,
+            mu,
+            &adapted,
+        )),
+        None => None,
+    };
+    Ok(LearningRate {
+        mu,
+        margin,
+        reference_margin,
+        margin_met,
+    })
 }
 
 fn cap(c: Complex<f64>, max: f64) -> Complex<f64> {
@@ -553,6 +725,8 @@ pub struct FeedforwardReport {
     pub frozen_steps: u64,
     /// Whether any harmonic diverged (and was stopped).
     pub diverged: bool,
+    /// The learning rate in use and the learning loop's margins.
+    pub rate: LearningRate,
 }
 
 impl FeedforwardReport {
@@ -562,6 +736,7 @@ impl FeedforwardReport {
             harmonics: learner.harmonics(),
             frozen_steps: learner.frozen_steps(),
             diverged: learner.diverged(),
+            rate: learner.rate(),
         }
     }
 }

@@ -18,7 +18,7 @@
 //! kind = "robust"               # robust (λ = `lambda`) | kalman
 //! [control.feedforward]         # position-indexed learning feedforward (absent: none)
 //! max_frequency_hz = 12.0       # harmonics n·v/L up to this
-//! learning_rate = 1.0           # μ [1/s]
+//! learning_rate = 1.0           # largest μ [1/s]; lowered to keep min_modulus_margin (0.7)
 //! ```
 //!
 //! Every key has a default: the library's ([`LoopSettings::default`],
@@ -285,8 +285,11 @@ impl Default for UncertaintySection {
 pub struct FeedforwardSection {
     /// Highest adapted harmonic n·v/L [Hz]; default 12; in (0, 50].
     pub max_frequency_hz: f64,
-    /// Learning rate μ [1/s]; default 1; in (0, 100].
+    /// Largest learning rate μ [1/s]; default 1; in (0, 100]. The learner runs at the largest
+    /// `learning_rate·2^(−k/2)` (k = 0…12) that keeps `min_modulus_margin`.
     pub learning_rate: f64,
+    /// Modulus margin the learning loop keeps on its model path; default 0.7; in [0, 1).
+    pub min_modulus_margin: f64,
     /// Cap on each |cₙ| [N]; default 40; > 0.
     pub coefficient_cap_n: f64,
     /// Harmonics whose loop-path model is off by more than this in phase are not adapted [deg];
@@ -315,6 +318,7 @@ impl Default for FeedforwardSection {
         Self {
             max_frequency_hz: d.max_frequency_hz,
             learning_rate: d.learning_rate,
+            min_modulus_margin: d.min_modulus_margin,
             coefficient_cap_n: d.coefficient_cap_n,
             max_phase_error_deg: d.max_phase_error_deg,
             divergence_factor: d.divergence_factor,
@@ -332,6 +336,7 @@ impl FeedforwardSection {
         let s = FeedforwardSettings {
             max_frequency_hz: self.max_frequency_hz,
             learning_rate: self.learning_rate,
+            min_modulus_margin: self.min_modulus_margin,
             coefficient_cap_n: self.coefficient_cap_n,
             max_phase_error_deg: self.max_phase_error_deg,
             divergence_factor: self.divergence_factor,

@@ -433,3 +433,68 @@ fn a_warm_start_carries_the_learning_across_passages() {
         cold.rms_first
     );
 }
+
+/// The learner at rate `mu` exactly (no automatic lowering) on the test plant's model path.
+fn learner_at(mu: f64) -> HarmonicLearner {
+    let s = FeedforwardSettings {
+        learning_rate: mu,
+        min_modulus_margin: 0.0,
+        ..Default::default()
+    };
+    learner(&s, &PathModel::spring_dashpot(K, CW), None)
+}
+
+#[test]
+fn the_learning_loop_margin_predicts_which_rates_are_stable() {
+    // The learner as a bank of resonators (`learner_compensator`): the loop T·C reaches −1 at
+    // the first unstable rate μ*. Scan μ upward on a 2^(1/8) grid for the first rate whose
+    // modulus margin falls below 0.02.
+    let mut margins = Vec::new();
+    let mut mu_star = None;
+    for k in 0..64 {
+        let mu = 0.125 * 2f64.powf(f64::from(k) / 8.0);
+        let m = learner_at(mu).rate().margin;
+        margins.push((mu, m.modulus_margin));
+        if m.modulus_margin < 0.02 {
+            mu_star = Some(mu);
+            break;
+        }
+    }
+    println!("μ, modulus margin: {margins:?}");
+    let mu_star = mu_star.expect("the learning loop loses its margin at some rate below 30/s");
+    // The margin falls with μ from ≈ 1 (model = plant, no phase error) …
+    assert!(margins[0].1 > 0.9, "{margins:?}");
+    // … and the independent RK4 simulation (delayed plant, sampled learner, sensor noise and
+    // loss) agrees: half the critical rate converges, twice it does not (the divergence watch
+    // catches it).
+    let slow = run(learner_at(0.5 * mu_star), 24, 1.0, 100.0, true);
+    let fast = run(learner_at(2.0 * mu_star), 24, 1.0, 100.0, true);
+    let passive = passive_rms(24, 1.0);
+    println!(
+        "μ* = {mu_star:.2}/s: rms passive {passive:.2}, at μ*/2 {:.3}, at 2μ* {:.3} (diverged: {} / {})",
+        slow.rms_last,
+        fast.rms_last,
+        slow.learner.diverged(),
+        fast.learner.diverged()
+    );
+    assert!(!slow.learner.diverged());
+    assert!(
+        slow.rms_last < 0.1 * passive,
+        "{} vs {passive}",
+        slow.rms_last
+    );
+    assert!(fast.learner.diverged() || fast.rms_last > passive);
+    // The automatic rate keeps the default margin and lies below μ*.
+    let auto = learner(
+        &FeedforwardSettings {
+            learning_rate: 8.0,
+            ..Default::default()
+        },
+        &PathModel::spring_dashpot(K, CW),
+        None,
+    );
+    let r = auto.rate();
+    let wanted = FeedforwardSettings::default().min_modulus_margin;
+    assert!(r.margin_met && r.margin.modulus_margin >= wanted, "{r:?}");
+    assert!(r.mu < mu_star, "{r:?}");
+}

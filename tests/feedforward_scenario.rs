@@ -62,6 +62,14 @@ fn one_key_wrong_names_the_key() {
             "control.feedforward.max_phase_error_deg",
         ),
         (
+            "min_modulus_margin = 1.0",
+            "control.feedforward.min_modulus_margin",
+        ),
+        (
+            "min_modulus_margin = -0.1",
+            "control.feedforward.min_modulus_margin",
+        ),
+        (
             "divergence_factor = 1.0",
             "control.feedforward.divergence_factor",
         ),

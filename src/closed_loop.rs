@@ -169,8 +169,10 @@ pub struct FeedforwardLoop {
     /// Per pantograph, the impedance the phase check runs against (the FEM's, identified at that
     /// pantograph); a pantograph without an entry is not checked.
     pub reference: Vec<PathModel>,
-    /// Delay of the loop-path model [s]; default `None` = the middle of the actuator's delay
-    /// range; one control period (the hold) is added either way.
+    /// Delay of the loop-path model [s]; default `None` = the mean age of the command that acts
+    /// under the actuator's delay model ([`DelayModel::mean_age`]: τ, the middle of a
+    /// time-varying range, near the lower bound for newest-arrived packets); one control period
+    /// (the hold) is added either way.
     pub nominal_delay: Option<f64>,
     /// Coefficients to start from, per pantograph (learning across passages); empty = zeros.
     pub warm_start: Vec<Vec<[f64; 2]>>,
@@ -643,8 +645,10 @@ fn build_loop(
     let learner = match &settings.feedforward {
         None => None,
         Some(ff) => {
-            let (lo, hi) = settings.delay.range();
-            let delay = ff.nominal_delay.unwrap_or(0.5 * (lo + hi)) + settings.control_period;
+            let delay = ff
+                .nominal_delay
+                .unwrap_or(settings.delay.mean_age(settings.control_period))
+                + settings.control_period;
             let mut learner = HarmonicLearner::new(
                 &ff.settings,
                 settings.u_max,

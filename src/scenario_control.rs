@@ -308,7 +308,8 @@ pub struct FeedforwardSection {
     /// tensioned-string value; the FEM identification at 360 km/h gives 356/401 N·s/m LP/TP on
     /// the Wuhan–Guangzhou preset against 402); ≥ 0.
     pub contact_damping_n_s_m: Option<f64>,
-    /// Delay of the loop-path model [ms]; default the middle of the actuator's delay range; ≥ 0.
+    /// Delay of the loop-path model [ms]; default the mean age of the command that acts under the
+    /// actuator's delay model (`DelayModel::mean_age`); ≥ 0.
     pub nominal_delay_ms: Option<f64>,
 }
 

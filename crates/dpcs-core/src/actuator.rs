@@ -84,6 +84,35 @@ impl DelayModel {
         }
     }
 
+    /// Mean age [s] of the command that acts, for commands issued every `period` [s]: `τ` for a
+    /// constant delay, the middle of `[min, max]` for the time-varying one, and for newest-arrived
+    /// packets `E[A] = period · Σ_{k≥0} Π_{i=0..k} (1 − F(i·period))` (F the uniform delay CDF:
+    /// the command issued `k` periods ago acts only if none of the `k` newer ones has arrived),
+    /// which sits near `min` (6.55 ms for 0–30 ms and 7.61 ms for 0–40 ms at 1 kHz).
+    pub fn mean_age(&self, period: f64) -> f64 {
+        match *self {
+            DelayModel::None => 0.0,
+            DelayModel::Constant { tau } => tau,
+            DelayModel::TimeVarying { min, max } => 0.5 * (min + max),
+            DelayModel::Interval { min, max } => {
+                if period.is_nan() || period <= 0.0 || max <= min {
+                    return min;
+                }
+                let cdf = |t: f64| ((t - min) / (max - min)).clamp(0.0, 1.0);
+                let mut survive = 1.0;
+                let mut sum = 0.0;
+                let mut k = 0.0;
+                // Past k·period ≥ max every command has arrived: the product is 0 from there.
+                while survive > 0.0 {
+                    survive *= 1.0 - cdf(k * period);
+                    sum += survive;
+                    k += 1.0;
+                }
+                period * sum
+            }
+        }
+    }
+
     /// The delay range `[lo, hi]` [s].
     pub fn range(&self) -> (f64, f64) {
         match *self {
@@ -520,5 +549,37 @@ mod tests {
                 max: 0.03
             }
         );
+    }
+
+    #[test]
+    fn mean_age_of_newest_arrived_packets_matches_the_actuator() {
+        // The command's value is its issue time, so what acts tells its age. 20 s at 1 kHz,
+        // sampled at the control instants (just after each command is issued).
+        for (min, max) in [(0.0, 0.03), (0.0, 0.04), (0.01, 0.03)] {
+            let model = DelayModel::Interval { min, max };
+            let mut a = Actuator::new(model, 1e9, 1e-3, -1.0, 11).unwrap();
+            let (mut sum, mut n) = (0.0, 0);
+            for j in 0..20_000 {
+                let t = j as f64 * 1e-3;
+                a.command(t, t);
+                let issued = a.applied(t);
+                if j > 100 {
+                    sum += t - issued;
+                    n += 1;
+                }
+            }
+            let measured = sum / n as f64;
+            let formula = model.mean_age(1e-3);
+            assert!(
+                (measured - formula).abs() < 0.02 * formula,
+                "[{min}, {max}]: measured {measured}, formula {formula}"
+            );
+        }
+        assert_eq!(DelayModel::Constant { tau: 0.03 }.mean_age(1e-3), 0.03);
+        let tv = DelayModel::TimeVarying {
+            min: 0.0,
+            max: 0.04,
+        };
+        assert!((tv.mean_age(1e-3) - 0.02).abs() < 1e-15);
     }
 }

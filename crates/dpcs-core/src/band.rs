@@ -548,76 +548,6 @@ fn matvec_kernel<M: MulAdd, const W: usize>(
     }
 }
 
-/// The fused predictor + band matvec of the folded Newmark right-hand side, see
-/// [`crate::banded_step`]: `y_i = Σ_j M_ij s_j` with `s_j = c₀ u_j + c₁ v_j + c₂ a_j`.
-pub(crate) fn predictor_matvec(
-    m: &BandSym,
-    coef: [f64; 3],
-    u: &[f64],
-    v: &[f64],
-    a: &[f64],
-    y: &mut [f64],
-) {
-    let n = m.n;
-    assert!(u.len() >= n && v.len() >= n && a.len() >= n && y.len() >= n);
-    macro_rules! go {
-        ($w:literal) => {
-            predictor_dispatch::<$w>(&m.lower, &m.diag, coef, u, v, a, y, n)
-        };
-    }
-    match m.w {
-        4 => go!(4),
-        8 => go!(8),
-        12 => go!(12),
-        _ => go!(16),
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn predictor_dispatch<const W: usize>(
-    lower: &[f64],
-    diag: &[f64],
-    c: [f64; 3],
-    u: &[f64],
-    v: &[f64],
-    a: &[f64],
-    y: &mut [f64],
-    n: usize,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports FMA (checked just above).
-            unsafe { predictor_fma::<W>(lower, diag, c, u, v, a, y, n) };
-        } else {
-            let s = |i: usize| c[0] * u[i] + c[1] * v[i] + c[2] * a[i];
-            matvec_kernel::<Separate, W>(lower, diag, y, n, s);
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let s = |i: usize| c[0] * u[i] + c[1] * v[i] + c[2] * a[i];
-        matvec_kernel::<Fused, W>(lower, diag, y, n, s);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
-#[allow(clippy::too_many_arguments)]
-fn predictor_fma<const W: usize>(
-    lower: &[f64],
-    diag: &[f64],
-    c: [f64; 3],
-    u: &[f64],
-    v: &[f64],
-    a: &[f64],
-    y: &mut [f64],
-    n: usize,
-) {
-    let s = |i: usize| c[2].mul_add(a[i], c[1].mul_add(v[i], c[0] * u[i]));
-    matvec_kernel::<Fused, W>(lower, diag, y, n, s);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -806,11 +736,11 @@ mod tests {
     }
 
     #[test]
-    fn predictor_matvec_is_matvec_of_the_combination() {
+    fn combined_mass_matvec_is_matvec_of_the_combination() {
         let mut rng = StdRng::seed_from_u64(9);
         let n = 57;
         let (p, v) = random_spd(&mut rng, n, 6);
-        let m = BandSym::from_pattern(&p, &v, n).unwrap();
+        let m = crate::diag_band::DiagBand::from_pattern(&p, &v, n).unwrap();
         let (u, w, a): (Vec<f64>, Vec<f64>, Vec<f64>) = (0..n)
             .map(|_| {
                 (
@@ -833,7 +763,7 @@ mod tests {
             .map(|i| c[0] * u[i] + c[1] * w[i] + c[2] * a[i])
             .collect();
         let mut y = vec![0.0; n];
-        predictor_matvec(&m, c, &u, &w, &a, &mut y);
+        m.combined_matvec(c, [&u, &w, &a], &mut y);
         let mut y_ref = vec![0.0; n];
         p.sym_matvec(&v, &s, &mut y_ref);
         assert!(rel_diff(&y, &y_ref) < 1e-14);

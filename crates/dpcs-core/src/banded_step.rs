@@ -9,14 +9,17 @@
 //! one `M` matvec per step instead of three, and `y` is a per-DOF combination of `(u, v, a)`
 //! that never enters a solve. The pantograph rows keep their own small `M`, `C`, `K`.
 //!
-//! **Passes.** (1) predictor and `M s` in one band sweep; (2) one banded solve; (3) the contact
+//! **Passes.** (1) `M s`, the sources formed on the fly, as a vectorised sweep over the mass
+//! matrix's diagonals ([`crate::diag_band`]); (2) one banded solve; (3) the contact
 //! columns `A⁻¹ v` as window solves around the contact point plus the pantograph's 3-sparse
 //! `A⁻¹ e_h`; (4) the active set on the capacitance system; (5) the truncated corrections,
-//! then one pass that adds `y`, forms the new velocity and acceleration and checks divergence,
+//! then one vectorised pass that adds `y`, forms the new velocity and acceleration and checks
+//! divergence,
 //! writing into workspace buffers that are swapped into the state only if the step succeeds.
 
-use crate::band::{predictor_matvec, BandError, BandLdl, BandSym};
+use crate::band::{BandError, BandLdl};
 use crate::contact::ContactVector;
+use crate::diag_band::DiagBand;
 use crate::influence::{Influence, TRUNCATION};
 use crate::model::{DropperVec, Model, StepCoefficients};
 use crate::sparse::SymPattern;
@@ -27,8 +30,8 @@ use crate::state::{State, Workspace};
 pub(crate) struct BandedData {
     /// `L D Lᵀ` of the effective matrix (all droppers taut, no contact).
     pub factor: BandLdl,
-    /// Catenary block of the mass matrix.
-    pub mass: BandSym,
+    /// Catenary block of the mass matrix, by diagonals.
+    pub mass: DiagBand,
     /// `s = Σ s_coef · (u, v, a)` on the catenary.
     pub s_coef: [f64; 3],
     /// `y = Σ y_coef · (u, v, a)` on the catenary.
@@ -87,7 +90,7 @@ impl BandedData {
         collector: Option<&[(usize, Option<usize>)]>,
     ) -> Result<(Self, Vec<f64>, Vec<f64>), BandError> {
         let factor = BandLdl::new(pattern, effective)?;
-        let mass = BandSym::from_pattern(pattern, mass, n_cat)?;
+        let mass = DiagBand::from_pattern(pattern, mass, n_cat)?;
         let n = pattern.n();
         let mut x = vec![0.0; n];
         let solve_unit = |x: &mut Vec<f64>, entries: &[(usize, f64)]| {
@@ -244,12 +247,9 @@ pub(crate) fn load(model: &Model, bd: &BandedData, state: &State, ws: &mut Works
     let c = model.coef;
     let (al, w) = (c.alpha, 1.0 + c.alpha);
     let (n, nc) = (model.n_dof, model.n_cat);
-    predictor_matvec(
-        &bd.mass,
+    bd.mass.combined_matvec(
         bd.s_coef,
-        &state.q,
-        &state.qd,
-        &state.qdd,
+        [&state.q, &state.qd, &state.qdd],
         &mut ws.z[..nc],
     );
     for i in nc..n {
@@ -402,8 +402,9 @@ pub(crate) fn solve(
 }
 
 /// Fused update: `q' = z + y` (in place in `ws.z`), `a' = a₀(q' − q) − a₂ v − a₃ a`,
-/// `v' = a₁(q' − q) − b₁ v − b₂ a` into `ws.a_new`, `ws.v_new`, in one pass. Returns whether
-/// some `q'` is not finite or exceeds `limit` in magnitude.
+/// `v' = a₁(q' − q) − b₁ v − b₂ a` into `ws.a_new`, `ws.v_new`, in one pass (vectorised: no
+/// branch or bounds check inside the catenary and pantograph loops). Returns whether some `q'`
+/// is not finite or exceeds `limit` in magnitude.
 pub(crate) fn update(
     model: &Model,
     bd: &BandedData,
@@ -411,27 +412,103 @@ pub(crate) fn update(
     ws: &mut Workspace,
     limit: f64,
 ) -> bool {
-    let c = model.coef;
-    let nc = model.n_cat;
-    let yc = bd.y_coef;
     let n = model.n_dof;
-    let (q, qd, qdd) = (&state.q[..n], &state.qd[..n], &state.qdd[..n]);
-    let (z, vn, an) = (&mut ws.z[..n], &mut ws.v_new[..n], &mut ws.a_new[..n]);
-    // One flag, no floating-point chain across rows: NaN fails the comparison too.
-    let mut ok = true;
-    for i in 0..n {
-        let (u, v, a) = (q[i], qd[i], qdd[i]);
-        let y = if i < nc {
+    let args = UpdateArgs {
+        c: model.coef,
+        yc: bd.y_coef,
+        nc: model.n_cat,
+        limit,
+    };
+    let src = [&state.q[..n], &state.qd[..n], &state.qdd[..n]];
+    let out = [&mut ws.z[..n], &mut ws.v_new[..n], &mut ws.a_new[..n]];
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { update_avx512(&args, src, out) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { update_avx2(&args, src, out) };
+        }
+    }
+    update_kernel(&args, src, out)
+}
+
+/// Constants of the update pass.
+struct UpdateArgs {
+    c: StepCoefficients,
+    yc: [f64; 3],
+    nc: usize,
+    limit: f64,
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn update_avx512(args: &UpdateArgs, src: [&[f64]; 3], out: [&mut [f64]; 3]) -> bool {
+    update_kernel(args, src, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn update_avx2(args: &UpdateArgs, src: [&[f64]; 3], out: [&mut [f64]; 3]) -> bool {
+    update_kernel(args, src, out)
+}
+
+/// The update on `src = [q, v, a]`, `out = [z (→ q'), v', a']`: the catenary rows with the
+/// fold's `y`, the pantograph rows without.
+#[inline(always)]
+fn update_kernel(args: &UpdateArgs, src: [&[f64]; 3], out: [&mut [f64]; 3]) -> bool {
+    let nc = args.nc;
+    let [q, qd, qdd] = src;
+    let [z, vn, an] = out;
+    let (z_cat, z_pan) = z.split_at_mut(nc);
+    let (v_cat, v_pan) = vn.split_at_mut(nc);
+    let (a_cat, a_pan) = an.split_at_mut(nc);
+    let cat = update_rows::<true>(
+        args,
+        [&q[..nc], &qd[..nc], &qdd[..nc]],
+        [z_cat, v_cat, a_cat],
+    );
+    let pan = update_rows::<false>(
+        args,
+        [&q[nc..], &qd[nc..], &qdd[nc..]],
+        [z_pan, v_pan, a_pan],
+    );
+    cat + pan > 0
+}
+
+/// One range of rows (equal-length slices); returns how many `q'` are past the limit or NaN,
+/// counted without a floating-point chain across rows. The arithmetic is written out (no
+/// `mul_add`), so every target rounds alike.
+#[inline(always)]
+fn update_rows<const FOLD: bool>(
+    args: &UpdateArgs,
+    [q, qd, qdd]: [&[f64]; 3],
+    [z, vn, an]: [&mut [f64]; 3],
+) -> usize {
+    let (c, yc, limit) = (args.c, args.yc, args.limit);
+    let mut bad = 0usize;
+    for (((((zi, vi_new), ai_new), &u), &v), &a) in z
+        .iter_mut()
+        .zip(vn.iter_mut())
+        .zip(an.iter_mut())
+        .zip(q)
+        .zip(qd)
+        .zip(qdd)
+    {
+        let y = if FOLD {
             yc[0] * u + yc[1] * v + yc[2] * a
         } else {
             0.0
         };
-        let qn = z[i] + y;
+        let qn = *zi + y;
         let du = qn - u;
-        an[i] = c.a0 * du - c.a2 * v - c.a3 * a;
-        vn[i] = c.a1 * du - c.b1 * v - c.b2 * a;
-        z[i] = qn;
-        ok &= qn.abs() <= limit;
+        *ai_new = c.a0 * du - c.a2 * v - c.a3 * a;
+        *vi_new = c.a1 * du - c.b1 * v - c.b2 * a;
+        *zi = qn;
+        let fine = qn.abs() <= limit;
+        bad += usize::from(!fine);
     }
-    !ok
+    bad
 }

@@ -136,6 +136,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let verbose = std::env::args().any(|a| a == "--verbose");
     let mut out = Vec::new();
     let mut eps_ii = None;
+    let mut gamma_ii = None;
     for c in designs {
         // III is seeded with II's ε (errata 8: the constant delay τ = h is its binding case) and
         // refined locally, which saves most of a full ε scan of the larger LMI.
@@ -145,6 +146,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     values: vec![e],
                     refine: 2,
                 },
+                // II's γ as the first bracket (III over [0, h] contains τ = h).
+                gamma_hint: gamma_ii,
                 ..settings.clone()
             },
             _ => settings.clone(),
@@ -152,6 +155,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let s = synthesise(&plant, c, Some(&force), &s_c)?;
         if matches!(c, Controller::ConstantDelay { .. }) {
             eps_ii = s.eps;
+            gamma_ii = s.gamma;
         }
         if verbose {
             for e in &s.evaluations {

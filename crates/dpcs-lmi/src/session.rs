@@ -40,6 +40,7 @@ pub(crate) fn clarabel_settings(s: &SolveSettings) -> Result<DefaultSettings<f64
         .tol_feas(s.tol_feas)
         .time_limit(s.time_limit)
         .chordal_decomposition_enable(s.chordal_decomposition)
+        .max_threads(s.threads)
         .build()
         .map_err(|e| LmiError::Solver(e.to_string()))
 }

@@ -29,6 +29,10 @@ pub struct SolveSettings {
     pub verbose: bool,
     /// Clarabel's chordal decomposition of PSD cones; default true.
     pub chordal_decomposition: bool,
+    /// Threads of Clarabel's sparse LDL factorisation (faer); default 1; 0 = all cores.
+    /// The KKT systems of the synthesis LMIs are small: threading them cost more than it saved
+    /// (II at fixed ε: 7.8 s on the default thread pool, 5.6 s on one thread, 2 cores).
+    pub threads: u32,
 }
 
 impl Default for SolveSettings {
@@ -41,6 +45,7 @@ impl Default for SolveSettings {
             time_limit: f64::INFINITY,
             verbose: false,
             chordal_decomposition: true,
+            threads: 1,
         }
     }
 }

@@ -2,6 +2,8 @@
 //! a fresh solve, a direct γ is certified by the closed loop's frequency response,
 //! infeasibility stays infeasibility on every path, and the thread count changes nothing.
 
+mod common;
+
 use dpcs_lmi::synth::{
     synthesise, verify, Controller, EpsSearch, GammaMethod, GammaPath, PolytopicPlant,
     SynthesisSettings, SynthesisStatus, VerifySettings,
@@ -240,4 +242,73 @@ fn the_direct_grid_gives_the_same_result_on_one_and_two_threads() {
         "{:?}",
         one.gamma
     );
+}
+
+#[test]
+fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
+    // Fridman's interval-delay example at ε = 0.7 (published γ ≈ 1.06887).
+    let plant = common::fridman_plant();
+    let controller = Controller::IntervalDelay { h1: 0.0, h2: 0.3 };
+    let run = |gamma_hint| {
+        synthesise(
+            &plant,
+            controller,
+            None,
+            &SynthesisSettings {
+                eps: EpsSearch::Fixed(0.7),
+                gamma_hint,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let plain = run(None);
+    assert_eq!(plain.status, SynthesisStatus::Feasible);
+    let g0 = plain.gamma.unwrap();
+    assert!((g0 - 1.06887).abs() < 1e-3, "γ = {g0}");
+    for factor in [1.0, 1.0 + 1e-4, 0.5, 2.0] {
+        let s = run(Some(g0 * factor));
+        assert_eq!(s.status, SynthesisStatus::Feasible, "hint ×{factor}");
+        let g = s.gamma.unwrap();
+        // Both are certified and within rel_tol = 1e-5 of the optimum at this ε.
+        assert!(
+            (g - g0).abs() / g0 < 3e-5,
+            "hint ×{factor}: γ = {g}, without a hint {g0}"
+        );
+        if (1.0..=1.0 + 1e-4).contains(&factor) {
+            assert!(
+                s.stats.solves < plain.stats.solves,
+                "hint ×{factor}: {} solves, without a hint {}",
+                s.stats.solves,
+                plain.stats.solves
+            );
+        }
+    }
+}
+
+#[test]
+fn a_gamma_hint_does_not_make_an_unstabilisable_plant_feasible() {
+    // As in `an_unstabilisable_plant_gets_no_gain_on_any_path`, with a hint at γ = 1.
+    let plant = PolytopicPlant::new(
+        vec![dmatrix![1.0, 0.0; 0.0, -1.0]],
+        vec![dmatrix![1.0; 1.0]],
+        vec![dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]],
+        dmatrix![0.0; 0.0],
+        DMatrix::zeros(3, 1),
+        dmatrix![0.0; 0.0; 1.0],
+    )
+    .unwrap();
+    let s = synthesise(
+        &plant,
+        Controller::ConstantDelay { h: 0.1 },
+        None,
+        &SynthesisSettings {
+            eps: EpsSearch::Fixed(0.5),
+            gamma_hint: Some(1.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_ne!(s.status, SynthesisStatus::Feasible, "{:?}", s.evaluations);
+    assert!(s.gain.is_none() && s.gamma.is_none() && s.path.is_none());
 }

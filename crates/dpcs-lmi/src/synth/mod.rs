@@ -195,6 +195,11 @@ pub struct SynthesisSettings {
     pub gamma_max: f64,
     /// Smallest γ considered (physical units); default 1e-4; > 0 (raised to σ_max(D11) if lower).
     pub gamma_min: f64,
+    /// A γ expected near the optimum (physical units), e.g. Controller II's for Controller III
+    /// at the same delay; default none; > 0. The bisection path then brackets the first ε from
+    /// `hint·(1 ± HINT_WIDTH)` instead of the ×10 ladder from below. It only moves the trials:
+    /// the result is still the certified γ of the search, and a wrong hint costs a few solves.
+    pub gamma_hint: Option<f64>,
     /// Relative γ accuracy of the bisection; default 1e-5; (0, 1).
     pub rel_tol: f64,
     /// Relative γ accuracy while scanning ε (the best ε is then refined to `rel_tol`);
@@ -225,6 +230,7 @@ impl Default for SynthesisSettings {
             delay_bound: DelayBound::Jensen,
             gamma_max: 1e4,
             gamma_min: 1e-4,
+            gamma_hint: None,
             rel_tol: 1e-5,
             search_tol: 1e-4,
             margin_cap: 1e-2,
@@ -247,6 +253,9 @@ impl SynthesisSettings {
 
     fn validate(&self) -> Result<(), LmiError> {
         require_positive("settings.gamma_min", self.gamma_min)?;
+        if let Some(h) = self.gamma_hint {
+            require_positive("settings.gamma_hint", h)?;
+        }
         require_positive("settings.gamma_max", self.gamma_max)?;
         if self.gamma_max <= self.gamma_min {
             return Err(LmiError::OutOfRange {

@@ -38,6 +38,9 @@ const NEWTON_CLOSE: f64 = 1e-2;
 /// Longest run of trials just above the lower bound before a halving step.
 const MAX_CLOSE_RUN: usize = 2;
 
+/// Relative half-width of the first bracket around `SynthesisSettings::gamma_hint`.
+const HINT_WIDTH: f64 = 1e-3;
+
 /// A certified point of one fixed-γ problem.
 #[derive(Debug, Clone)]
 struct Certificate {
@@ -200,6 +203,8 @@ struct Search<'a> {
     /// Root of the tangent of t*(g) at the last fixed-γ solve (g = γ², scaled), when the margin
     /// was solved, below its cap and increasing: a lower bound of the optimal g (see `bisect`).
     last_tangent: Option<f64>,
+    /// `SynthesisSettings::gamma_hint` in scaled units, until the first bracket has used it.
+    hint: Option<f64>,
 }
 
 impl Search<'_> {
@@ -626,12 +631,49 @@ impl Search<'_> {
                 Verdict::Unknown => Ok((None, false)),
             };
         }
-        // Bracket from below: γ = max(10 γ_lo, 1), ×10 per step up to gamma_max. Very large γ make
-        // the −γ² I block badly conditioned, so the smallest feasible rung is the best start.
         let mut lo = self.gamma_lo;
         let mut last_infeasible = None;
         let mut all_proven = true;
+        // A hint: try just above and just below it first (used once, for the first ε).
+        if let Some(hint) = self.hint.take() {
+            let hi = hint * (1.0 + HINT_WIDTH);
+            if hi > self.gamma_lo && hi < self.gamma_hi {
+                match self.evaluate(hi, eps)? {
+                    Verdict::Feasible(c) => {
+                        let below = (hint / (1.0 + HINT_WIDTH)).max(self.gamma_lo);
+                        return match self.evaluate(below, eps)? {
+                            Verdict::Feasible(c_below) => {
+                                // The optimum is lower still: search below `below`.
+                                Ok((Some(self.bisect(eps, lo, None, c_below)?), false))
+                            }
+                            Verdict::Infeasible(t) => {
+                                let inf = t.map(|t| (below, t));
+                                Ok((Some(self.bisect(eps, below, inf, c)?), false))
+                            }
+                            Verdict::Unknown => {
+                                Ok((Some(self.bisect(eps, below, None, c)?), false))
+                            }
+                        };
+                    }
+                    Verdict::Infeasible(t) => {
+                        lo = lo.max(hi);
+                        last_infeasible = t.map(|t| (hi, t));
+                    }
+                    Verdict::Unknown => all_proven = false,
+                }
+            }
+        }
+        // Bracket from below: γ = max(10 γ_lo, 1), ×10 per step up to gamma_max. Very large γ make
+        // the −γ² I block badly conditioned, so the smallest feasible rung is the best start.
         let mut rung = (10.0 * self.gamma_lo).max(1.0).min(self.gamma_hi);
+        if lo > self.gamma_lo {
+            // The hint was too low: go up from it (Newton from its tangent when there is one).
+            rung = match self.last_tangent {
+                Some(r) => (r.sqrt() * (1.0 + self.tol)).clamp(lo * (1.0 + self.tol), lo * 10.0),
+                None => lo * 10.0,
+            }
+            .min(self.gamma_hi);
+        }
         loop {
             let mut next = rung * 10.0;
             match self.evaluate(rung, eps)? {
@@ -725,6 +767,7 @@ pub(super) fn search(
         fixed: None,
         direct_trace: Vec::new(),
         last_tangent: None,
+        hint: settings.gamma_hint.map(|h| h * sw),
     };
 
     let mut path = GammaPath::Bisection;

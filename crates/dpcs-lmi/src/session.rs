@@ -30,6 +30,27 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
 };
 
+extern "C" {
+    /// OpenBLAS's thread count (the system OpenBLAS linked through `openblas-src`).
+    fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
+}
+
+static BLAS_THREADS: std::sync::Once = std::sync::Once::new();
+
+/// Puts OpenBLAS on one thread once per process, unless `OPENBLAS_NUM_THREADS` says otherwise.
+///
+/// The PSD cones hand OpenBLAS eigendecompositions of matrices of order ≤ ~100, where its
+/// threads only spin: on 2 shared cores (load ≈ 6) Controller II's design took 466 s with the
+/// default thread pool and 13 s with one thread.
+fn single_threaded_blas() {
+    BLAS_THREADS.call_once(|| {
+        if std::env::var_os("OPENBLAS_NUM_THREADS").is_none() {
+            // SAFETY: a plain setter of OpenBLAS's global thread count; no memory is passed.
+            unsafe { openblas_set_num_threads(1) }
+        }
+    });
+}
+
 /// Clarabel's settings from ours.
 pub(crate) fn clarabel_settings(s: &SolveSettings) -> Result<DefaultSettings<f64>, LmiError> {
     DefaultSettingsBuilder::default()
@@ -71,6 +92,7 @@ impl SolverSession {
         conic: &ConicProblem,
         settings: &SolveSettings,
     ) -> Result<Self, LmiError> {
+        single_threaded_blas();
         let p = CscMatrix::zeros((conic.n, conic.n));
         let solver = DefaultSolver::new(
             &p,

@@ -50,18 +50,20 @@ fn bench(c: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_millis(100));
     let mut eps_ii = 15.0;
+    let mut gamma_ii = None;
     for (name, ctrl) in [
         ("I", Controller::NoDelay),
         ("II", Controller::ConstantDelay { h: 0.03 }),
         ("III", Controller::IntervalDelay { h1: 0.0, h2: 0.03 }),
     ] {
-        // As in the example: III is seeded with II's ε and refined twice.
+        // As in the example: III is seeded with II's ε (refined twice) and II's γ (first bracket).
         let base = if name == "III" {
             SynthesisSettings {
                 eps: EpsSearch::Grid {
                     values: vec![eps_ii],
                     refine: 2,
                 },
+                gamma_hint: gamma_ii,
                 ..base.clone()
             }
         } else {
@@ -70,6 +72,7 @@ fn bench(c: &mut Criterion) {
         let full = synthesise(&plant, ctrl, Some(&force), &base).expect("valid input");
         if name == "II" {
             eps_ii = full.eps.unwrap_or(eps_ii);
+            gamma_ii = full.gamma;
         }
         group.measurement_time(Duration::from_secs_f64(
             (full.stats.wall_time_s * 12.0).max(1.0),

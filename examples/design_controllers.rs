@@ -189,7 +189,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "gamma_max": settings.gamma_max,
                 "eps_grid": [1.0, 3.0, 10.0, 30.0],
                 "eps_refine": 3,
-                "note": "III uses eps_grid = [eps of II], eps_refine = 2",
+                "note": "III uses eps_grid = [eps of II], eps_refine = 2, gamma_hint = gamma of II",
             },
             "controllers": out,
         });

@@ -87,12 +87,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rho: 1000.0,
     };
     let s = synthesise(&plant, controller, Some(&force), &settings)?;
-    println!(
+    // A closed stdout (e.g. `| head`) ends the program with an error, not a panic.
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "{which}: {:?} γ = {:?} ε = {:?} path {:?} stats {:?}",
         s.status, s.gamma, s.eps, s.path, s.stats
-    );
+    )?;
     for e in &s.evaluations {
-        println!("  {e:?}");
+        writeln!(out, "  {e:?}")?;
     }
     Ok(())
 }

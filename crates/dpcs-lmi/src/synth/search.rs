@@ -582,7 +582,14 @@ impl Search<'_> {
                 (lo_g * (1.0 + tol)).min(hi_g / (1.0 + 0.5 * tol))
             } else {
                 close_run = 0;
-                (lo_g * hi_g).sqrt()
+                // The chord from the highest infeasible to the lowest feasible sample lies below
+                // the concave t*(g), so its root is at or above the optimum: a feasible trial,
+                // taken when it is closer than the bracket's midpoint.
+                let mid = (lo_g * hi_g).sqrt();
+                match infs.last().and_then(|&i| root(i, feas[0])) {
+                    Some(r) if r < mid => r.clamp(lo_g * (1.0 + tol), hi_g / (1.0 + 0.5 * tol)),
+                    _ => mid,
+                }
             };
             let verdict = self.evaluate(trial.sqrt(), eps)?;
             tangent = self.last_tangent;

@@ -6,7 +6,8 @@ with its sections :class:`Catenary`, :class:`Pantograph`, :class:`Passage`, :cla
 :class:`Output`, :class:`Recording`, :class:`Control`),
 simulation (:class:`Simulation`, :func:`run_many`), estimators (:class:`KalmanFilter`,
 :class:`RobustEstimator`), metrics on numpy arrays, and figures in :mod:`dpcs.plot`
-(matplotlib optional).
+(matplotlib optional), and studies over many runs in :mod:`dpcs.study` (sweeps and Monte-Carlo
+designs on local processes or a Dask cluster, one tidy table).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ from .metrics import (
     sd_reduction_pct_of_series,
 )
 from .simulation import Simulation, SimulationResult, run_many
+from .study import StudyTable, grid, random_points, run_study, with_fields
 
 __all__ = [
     "__version__",
@@ -76,6 +78,11 @@ __all__ = [
     "Simulation",
     "SimulationResult",
     "run_many",
+    "StudyTable",
+    "grid",
+    "random_points",
+    "run_study",
+    "with_fields",
     "KalmanFilter",
     "RobustEstimator",
     "SimulationError",

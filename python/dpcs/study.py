@@ -1,0 +1,326 @@
+"""Studies beyond one run: sweeps and Monte-Carlo designs over scenario fields, run on any
+executor, results as one tidy table (one row per run).
+
+A *point* maps dotted scenario keys (the JSON form's names, list entries by index) to values::
+
+    {"speed_kmh": 340.0, "control.delay.max_ms": 30.0, "pantographs.1.offset_m": 200.0}
+
+:func:`grid` crosses value lists, :func:`random_points` draws ranges (seeded); :func:`run_study`
+runs every point on an executor — local processes by default, or anything with the
+``concurrent.futures`` ``submit``/``result`` surface, e.g. a Dask ``distributed.Client`` for a
+cluster (tasks and results are small picklable values: scenario JSON in, a flat dict out; no
+shared state). For a controlled point the same scenario without ``control`` runs once as its
+passive baseline and the row gets the SD reduction per pantograph. A point that fails — bad
+input or a run that stops — is retried ``retries`` times and then kept as a row with
+``ok = False`` and the error's type, field and message; nothing is dropped (bad input —
+:class:`~dpcs.InputError`, e.g. a speed out of its bound — is not retried). Study runs write no
+MCAP run logs (``recording.mcap`` is cleared: the runs would share one path).
+
+Columns of a row: the point's keys; ``ok``, ``error``, ``error_type``, ``error_field``,
+``attempts``, ``wall_s``; per pantograph ``i`` (0 leads) the EN 50318 statistics
+``p{i}_mean_n``, ``p{i}_std_n``, ``p{i}_stat_max_n``, ``p{i}_stat_min_n``, ``p{i}_max_n``,
+``p{i}_min_n``, ``p{i}_loss_pct``, ``p{i}_uplift_max_mm``; for controlled points
+``p{i}_u_max_abs_n``, ``p{i}_saturated_commands``, ``p{i}_sd_reduction_pct``, ``p{i}_ff_diverged``.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import os
+import tempfile
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .config import Scenario
+from .errors import DpcsError, InputError, InvalidError
+
+__all__ = [
+    "Point",
+    "StudyTable",
+    "evaluate",
+    "grid",
+    "random_points",
+    "run_study",
+    "with_fields",
+]
+
+Point = Dict[str, Any]
+
+
+def _invalid(field: str, reason: str) -> InvalidError:
+    err = InvalidError(f"{field}: {reason}")
+    err.field = field
+    err.reason = reason  # type: ignore[attr-defined]
+    return err
+
+
+def with_fields(scenario: Scenario, point: Mapping[str, Any]) -> Scenario:
+    """``scenario`` with every dotted key of ``point`` set. An unknown key, or a key inside a
+    section the scenario does not have (``control.*`` on a passive scenario), raises
+    :class:`InvalidError` naming it; values are then validated as for any scenario."""
+    data = scenario.to_dict()
+    for key, value in point.items():
+        parts = key.split(".")
+        node: Any = data
+        for depth, part in enumerate(parts):
+            here = ".".join(parts[: depth + 1])
+            last = depth == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise _invalid(key, f"{here} is not an index of a {len(node)}-entry list")
+                index: Union[int, str] = int(part)
+            elif isinstance(node, dict):
+                if part not in node:
+                    raise _invalid(key, f"no field {here}")
+                index = part
+            else:
+                raise _invalid(key, f"{'.'.join(parts[:depth])} is not a section")
+            if last:
+                node[index] = value
+            else:
+                if node[index] is None:
+                    raise _invalid(key, f"section {here} is not set in the base scenario")
+                node = node[index]
+    return Scenario.from_dict(data)
+
+
+def grid(axes: Mapping[str, Sequence[Any]]) -> List[Point]:
+    """Every combination of the axes' values (the last axis varies fastest)."""
+    keys = list(axes)
+    for k in keys:
+        if len(axes[k]) == 0:
+            raise _invalid(k, "an axis needs at least one value")
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(axes[k] for k in keys))]
+
+
+def random_points(
+    ranges: Mapping[str, Union[Tuple[float, float], Sequence[Any]]], n: int, *, seed: int = 0
+) -> List[Point]:
+    """``n`` points drawn independently (numpy PCG64 seeded with ``seed``): a ``(lo, hi)``
+    tuple of numbers is uniform on ``[lo, hi)``; a list is a uniform choice among its entries."""
+    if n < 1:
+        raise _invalid("n", f"{n} points: at least 1 needed")
+    rng = np.random.default_rng(seed)
+    points: List[Point] = [{} for _ in range(n)]
+    for key, spec in ranges.items():
+        if isinstance(spec, tuple):
+            if len(spec) != 2 or not all(np.isfinite(spec)) or not spec[0] <= spec[1]:
+                raise _invalid(key, f"range {spec!r}: needs (lo, hi), finite, lo <= hi")
+            values = rng.uniform(spec[0], spec[1], n)
+            for p, v in zip(points, values):
+                p[key] = float(v)
+        else:
+            if len(spec) == 0:
+                raise _invalid(key, "a choice needs at least one entry")
+            picks = rng.integers(0, len(spec), n)
+            for p, i in zip(points, picks):
+                p[key] = spec[int(i)]
+    return points
+
+
+def _metrics_columns(row: Dict[str, Any], metrics: Sequence[Any]) -> None:
+    for i, m in enumerate(metrics):
+        row[f"p{i}_mean_n"] = m.mean
+        row[f"p{i}_std_n"] = m.std
+        row[f"p{i}_stat_max_n"] = m.stat_max
+        row[f"p{i}_stat_min_n"] = m.stat_min
+        row[f"p{i}_max_n"] = m.max
+        row[f"p{i}_min_n"] = m.min
+        row[f"p{i}_loss_pct"] = m.loss_pct
+        row[f"p{i}_uplift_max_mm"] = m.uplift_max_mm
+
+
+def evaluate(scenario_json: str) -> Dict[str, Any]:
+    """Runs one scenario (its JSON) to the end and returns its row's measured columns. Raises
+    what the run raises. Module-level, so executors can pickle it."""
+    from .simulation import Simulation
+
+    start = time.perf_counter()
+    result = Simulation(Scenario.from_json(scenario_json)).run()
+    row: Dict[str, Any] = {"wall_s": time.perf_counter() - start}
+    _metrics_columns(row, result.metrics)
+    if result.control is not None:
+        for i, p in enumerate(result.control.get("pantographs", [])):
+            row[f"p{i}_u_max_abs_n"] = p["u_max_abs_n"]
+            row[f"p{i}_saturated_commands"] = p["saturated_commands"]
+            ff = p.get("feedforward")
+            row[f"p{i}_ff_diverged"] = None if ff is None else bool(ff["diverged"])
+    return row
+
+
+def _error_columns(err: BaseException) -> Dict[str, Any]:
+    return {
+        "ok": False,
+        "error_type": type(err).__name__,
+        "error_field": getattr(err, "field", None),
+        "error": str(err),
+    }
+
+
+@dataclass
+class StudyTable:
+    """The rows of a study, in point order (one per point, failures included)."""
+
+    rows: List[Dict[str, Any]]
+
+    def columns(self) -> List[str]:
+        """Every column, in first-seen order."""
+        seen: Dict[str, None] = {}
+        for r in self.rows:
+            for k in r:
+                seen.setdefault(k, None)
+        return list(seen)
+
+    def failures(self) -> List[Dict[str, Any]]:
+        """The rows whose run failed."""
+        return [r for r in self.rows if not r.get("ok")]
+
+    def column(self, name: str) -> List[Any]:
+        """One column (``None`` where a row lacks it)."""
+        return [r.get(name) for r in self.rows]
+
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows, columns=self.columns())
+
+    def to_polars(self) -> Any:
+        """A polars DataFrame (needs polars)."""
+        import polars as pl
+
+        cols = self.columns()
+        return pl.DataFrame([{c: r.get(c) for c in cols} for r in self.rows])
+
+    def to_csv(self, path: Union[str, "os.PathLike[str]"]) -> Path:
+        """Writes CSV (written beside the target, then renamed: finished or absent)."""
+        cols = self.columns()
+
+        def write(f: Any) -> None:
+            w = csv.DictWriter(f, fieldnames=cols)
+            w.writeheader()
+            for r in self.rows:
+                w.writerow({c: r.get(c) for c in cols})
+
+        return _finished_file(Path(path), write, text=True)
+
+    def to_parquet(self, path: Union[str, "os.PathLike[str]"]) -> Path:
+        """Writes Parquet through pandas (needs pandas and pyarrow); finished or absent."""
+        frame = self.to_pandas()
+        return _finished_file(Path(path), lambda f: frame.to_parquet(f), text=False)
+
+
+def _finished_file(path: Path, write: Callable[[Any], None], *, text: bool) -> Path:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "w" if text else "wb", **({"newline": ""} if text else {})) as f:
+            write(f)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _passive_json(scenario: Scenario) -> Optional[str]:
+    if scenario.control is None:
+        return None
+    data = scenario.to_dict()
+    data["control"] = None
+    return Scenario.from_dict(data).to_json()
+
+
+def run_study(
+    base: Scenario,
+    points: Sequence[Mapping[str, Any]],
+    *,
+    executor: Optional[Executor] = None,
+    retries: int = 0,
+    baseline: bool = True,
+    progress: Optional[Callable[[int, int], object]] = None,
+) -> StudyTable:
+    """Runs ``base`` changed by each point on ``executor`` (default: a local
+    :class:`~concurrent.futures.ProcessPoolExecutor`, one process per core) and returns one row
+    per point. ``executor`` only needs ``submit(fn, *args)`` returning futures with
+    ``result()`` — a Dask ``distributed.Client`` works as is. ``baseline``: run each distinct
+    passive version of the controlled points once and add the SD reduction. ``progress(done,
+    total)`` is called as runs finish."""
+    if retries < 0:
+        raise _invalid("retries", f"{retries}: must be >= 0")
+    rows: List[Dict[str, Any]] = []
+    jobs: Dict[str, Optional[str]] = {}
+    point_jobs: List[Tuple[Optional[str], Optional[str]]] = []
+    for point in points:
+        row: Dict[str, Any] = dict(point)
+        try:
+            scenario = with_fields(base, point)
+        except DpcsError as e:
+            row.update(_error_columns(e), attempts=0)
+            rows.append(row)
+            point_jobs.append((None, None))
+            continue
+        # Study runs write no run logs: many runs would share the base's one path.
+        data = scenario.to_dict()
+        data["recording"]["mcap"] = None
+        scenario = Scenario.from_dict(data)
+        own = scenario.to_json()
+        passive = _passive_json(scenario) if baseline else None
+        jobs.setdefault(own, None)
+        if passive is not None:
+            jobs.setdefault(passive, None)
+        rows.append(row)
+        point_jobs.append((own, passive))
+
+    owned = executor is None
+    pool: Any = ProcessPoolExecutor(max_workers=os.cpu_count() or 1) if owned else executor
+    outcomes: Dict[str, Dict[str, Any]] = {}
+    try:
+        futures = {key: pool.submit(evaluate, key) for key in jobs}
+        attempts = {key: 1 for key in jobs}
+        total, done = len(futures), 0
+        pending = dict(futures)
+        while pending:
+            for key, fut in list(pending.items()):
+                try:
+                    out = fut.result()
+                    outcomes[key] = {"ok": True, "error": None, **out}
+                except Exception as e:  # noqa: BLE001 - recorded in the row, never dropped
+                    # Bad input fails the same way every time: only run faults are retried.
+                    if attempts[key] <= retries and not isinstance(e, InputError):
+                        attempts[key] += 1
+                        pending[key] = pool.submit(evaluate, key)
+                        continue
+                    outcomes[key] = _error_columns(e)
+                outcomes[key]["attempts"] = attempts[key]
+                del pending[key]
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    finally:
+        if owned:
+            pool.shutdown()
+
+    for row, (own, passive) in zip(rows, point_jobs):
+        if own is None:
+            continue
+        row.update(outcomes[own])
+        if passive is None:
+            continue
+        base_row = outcomes[passive]
+        if not base_row.get("ok"):
+            row["baseline_error"] = base_row.get("error")
+            continue
+        i = 0
+        while f"p{i}_std_n" in row and f"p{i}_std_n" in base_row:
+            row[f"p{i}_sd_reduction_pct"] = 100.0 * (
+                1.0 - row[f"p{i}_std_n"] / base_row[f"p{i}_std_n"]
+            )
+            i += 1
+    return StudyTable(rows)

@@ -34,8 +34,13 @@ def main() -> int:
     control = dpcs.Control(
         controller="III", delay={"kind": "time_varying", "min_ms": 0.0, "max_ms": 30.0}
     )
+    # The middle 8 spans analysed (fewer on a short catenary: the lead-in needs 8 spans).
+    analysed = max(2, min(8, args.spans - 8))
     base = dpcs.Scenario(
-        speed_kmh=340.0, catenary=dpcs.Catenary(n_spans=args.spans), control=control
+        speed_kmh=340.0,
+        catenary=dpcs.Catenary(n_spans=args.spans),
+        passage=dpcs.Passage(analysed_spans=analysed),
+        control=control,
     )
     print("designing Controller III once (the base run) …", flush=True)
     first = dpcs.Simulation(base).run()

@@ -4,26 +4,9 @@
 //! model: the contact forces must agree to 1e-9 of their scale over a passage with droppers
 //! slackening, with and without per-step collector redraws.
 
-use dpcs_core::catenary::CatenaryParams;
-use dpcs_core::collector::{CollectorBox, CollectorSchedule};
-use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::train_on_catenary;
-use dpcs_core::{step, Integrator, LinearSolver, Model, SimConfig, State, Workspace};
+mod common;
 
-fn config(speed_kmh: f64) -> SimConfig {
-    let cat = CatenaryParams::wuhan_guangzhou()
-        .build()
-        .expect("preset builds");
-    let (cfg, _) = train_on_catenary(
-        &cat,
-        &PantographParams::sss400plus(),
-        &[0.0, 150.0],
-        8,
-        speed_kmh,
-    )
-    .expect("valid passage");
-    cfg
-}
+use dpcs_core::{step, Integrator, LinearSolver, Model, SimConfig, State, Workspace};
 
 /// Runs both twins for `steps` steps with a varying actuator; returns (max |ΔF| / max |F|,
 /// dropper-steps slack, max |Δq| / max |q|).
@@ -67,7 +50,7 @@ fn run_twins(cfg: &SimConfig, steps: usize) -> (f64, usize, f64) {
 
 #[test]
 fn banded_step_reproduces_the_sparse_step_on_the_default_model() {
-    let (df, slack, dq) = run_twins(&config(360.0), 2500);
+    let (df, slack, dq) = run_twins(&common::default_pair(360.0), 2500);
     println!("max |ΔF|/max F = {df:.3e}, max |Δq|/max q = {dq:.3e}, slack dropper-steps {slack}");
     assert!(slack > 0, "the twin must exercise slack droppers");
     assert!(df < 1e-9, "contact forces differ by {df:e} of their scale");
@@ -76,12 +59,9 @@ fn banded_step_reproduces_the_sparse_step_on_the_default_model() {
 
 #[test]
 fn banded_step_reproduces_the_sparse_step_with_newmark_and_collector_redraws() {
-    let mut cfg = config(380.0);
+    let mut cfg = common::default_pair(380.0);
     cfg.integrator = Integrator::Newmark;
-    let bounds = CollectorBox::relative(&PantographParams::sss400plus(), 0.05).expect("box");
-    cfg.collector_variation = (0..2)
-        .map(|seed| Some(CollectorSchedule::Uniform { bounds, seed }))
-        .collect();
+    common::redraw_collectors(&mut cfg);
     let (df, slack, dq) = run_twins(&cfg, 1500);
     println!("max |ΔF|/max F = {df:.3e}, max |Δq|/max q = {dq:.3e}, slack dropper-steps {slack}");
     assert!(df < 1e-9, "contact forces differ by {df:e} of their scale");
@@ -90,7 +70,7 @@ fn banded_step_reproduces_the_sparse_step_with_newmark_and_collector_redraws() {
 
 #[test]
 fn influence_radius_is_measured_and_the_window_is_local() {
-    let m = Model::build(&config(360.0)).expect("model");
+    let m = Model::build(&common::default_pair(360.0)).expect("model");
     let r = m.influence_radius().expect("banded by default");
     // Within 10–40 m of 0.5 m elements on two interleaved wires (about 4–8 DOFs per metre).
     println!("influence radius {r} DOFs of {}", m.n_dof());

@@ -5,10 +5,8 @@
 //! `DPCS_WRITE_STEP_REFERENCE=1` on that commit; a change to the step's arithmetic that moves a
 //! force beyond rounding fails here.
 
-use dpcs_core::catenary::CatenaryParams;
-use dpcs_core::collector::{CollectorBox, CollectorSchedule};
-use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::train_on_catenary;
+mod common;
+
 use dpcs_core::{step, Integrator, Model, SimConfig, State, Workspace};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -19,21 +17,6 @@ struct Trace {
     force_lp: Vec<f64>,
     force_tp: Vec<f64>,
     slack: Vec<usize>,
-}
-
-fn config(speed_kmh: f64) -> SimConfig {
-    let cat = CatenaryParams::wuhan_guangzhou()
-        .build()
-        .expect("preset builds");
-    let (cfg, _) = train_on_catenary(
-        &cat,
-        &PantographParams::sss400plus(),
-        &[0.0, 150.0],
-        8,
-        speed_kmh,
-    )
-    .expect("valid passage");
-    cfg
 }
 
 fn run(cfg: &SimConfig, steps: usize) -> Trace {
@@ -97,16 +80,16 @@ fn check(name: &str, got: Trace) {
 
 #[test]
 fn hht_step_at_360_kmh_matches_the_stored_trace() {
-    check("step_reference_hht_360", run(&config(360.0), 2000));
+    check(
+        "step_reference_hht_360",
+        run(&common::default_pair(360.0), 2000),
+    );
 }
 
 #[test]
 fn newmark_step_with_collector_redraws_at_380_kmh_matches_the_stored_trace() {
-    let mut cfg = config(380.0);
+    let mut cfg = common::default_pair(380.0);
     cfg.integrator = Integrator::Newmark;
-    let bounds = CollectorBox::relative(&PantographParams::sss400plus(), 0.05).expect("box");
-    cfg.collector_variation = (0..2)
-        .map(|seed| Some(CollectorSchedule::Uniform { bounds, seed }))
-        .collect();
+    common::redraw_collectors(&mut cfg);
     check("step_reference_newmark_redraw_380", run(&cfg, 1200));
 }

@@ -166,15 +166,7 @@ fn a_direct_gamma_is_certified_and_its_closed_loop_peaks_below_it() {
 #[test]
 fn an_unstabilisable_plant_gets_no_gain_on_any_path() {
     // Unstable and B2 = 0: no state feedback stabilises it, whatever γ.
-    let plant = PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.0; 0.0, -1.0]],
-        vec![dmatrix![1.0; 1.0]],
-        vec![dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]],
-        dmatrix![0.0; 0.0],
-        DMatrix::zeros(3, 1),
-        dmatrix![0.0; 0.0; 1.0],
-    )
-    .unwrap();
+    let plant = common::unstabilisable_plant();
     for method in [GammaMethod::Bisection, GammaMethod::Direct] {
         for controller in [
             Controller::NoDelay,
@@ -205,15 +197,7 @@ fn an_unstabilisable_plant_gets_no_gain_on_any_path() {
 #[test]
 fn the_direct_grid_gives_the_same_result_on_one_and_two_threads() {
     // Fridman's interval-delay example (see the crate docs), ε from a grid.
-    let plant = PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.5; 0.1, -1.0]],
-        vec![dmatrix![0.0; 1.0]],
-        vec![dmatrix![0.0, 1.0]],
-        dmatrix![1.3; -1.0],
-        dmatrix![0.0],
-        dmatrix![0.1],
-    )
-    .unwrap();
+    let plant = common::fridman_plant();
     let run = |threads| {
         synthesise(
             &plant,
@@ -288,16 +272,8 @@ fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
 
 #[test]
 fn a_gamma_hint_does_not_make_an_unstabilisable_plant_feasible() {
-    // As in `an_unstabilisable_plant_gets_no_gain_on_any_path`, with a hint at γ = 1.
-    let plant = PolytopicPlant::new(
-        vec![dmatrix![1.0, 0.0; 0.0, -1.0]],
-        vec![dmatrix![1.0; 1.0]],
-        vec![dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]],
-        dmatrix![0.0; 0.0],
-        DMatrix::zeros(3, 1),
-        dmatrix![0.0; 0.0; 1.0],
-    )
-    .unwrap();
+    // The plant of `an_unstabilisable_plant_gets_no_gain_on_any_path`, with a hint at γ = 1.
+    let plant = common::unstabilisable_plant();
     let s = synthesise(
         &plant,
         Controller::ConstantDelay { h: 0.1 },

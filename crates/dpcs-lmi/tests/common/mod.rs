@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use dpcs_lmi::synth::PolytopicPlant;
-use nalgebra::dmatrix;
+use nalgebra::{dmatrix, DMatrix};
 
 /// Fridman's example (the crate doc's, Fridman 2014 p. 211): one vertex; with τ(t) ∈ [0, 0.3] s
 /// and ε = 0.7 the published γ is ≈ 1.06887.
@@ -14,6 +14,19 @@ pub fn fridman_plant() -> PolytopicPlant {
         dmatrix![1.3; -1.0],
         dmatrix![0.0],
         dmatrix![0.1],
+    )
+    .unwrap()
+}
+
+/// Unstable with B2 = 0: no state feedback stabilises it, whatever γ.
+pub fn unstabilisable_plant() -> PolytopicPlant {
+    PolytopicPlant::new(
+        vec![dmatrix![1.0, 0.0; 0.0, -1.0]],
+        vec![dmatrix![1.0; 1.0]],
+        vec![dmatrix![1.0, 0.0; 0.0, 1.0; 0.0, 0.0]],
+        dmatrix![0.0; 0.0],
+        DMatrix::zeros(3, 1),
+        dmatrix![0.0; 0.0; 1.0],
     )
     .unwrap()
 }

@@ -552,6 +552,9 @@ impl Search<'_> {
         // An unknown verdict comes from the numerical edge of the feasible set: the optimum is
         // just above it.
         let mut after_unknown = false;
+        // Whether `lo_g` is a proven lower bound (from an infeasibility or a tangent) rather than
+        // an unknown verdict's γ, which the optimum may lie below.
+        let mut lo_proven = true;
         // Trials in a row just above the lower bound; a run of them that does not close the gap
         // (solver trouble, inaccurate slopes) falls back to halving.
         let mut close_run = 0;
@@ -561,6 +564,7 @@ impl Search<'_> {
                 if r > lo_g {
                     newton_close = (r - lo_g) / lo_g < NEWTON_CLOSE;
                     lo_g = r;
+                    lo_proven = true;
                 }
             }
             // Lower bounds from same-side chords (capped margins carry no slope information).
@@ -585,9 +589,14 @@ impl Search<'_> {
                 // The chord from the highest infeasible to the lowest feasible sample lies below
                 // the concave t*(g), so its root is at or above the optimum: a feasible trial,
                 // taken when it is closer than the bracket's midpoint.
+                // Above an unknown lower end the chord's root (≥ the optimum) may lie below it:
+                // the feasible set near `lo_g` cannot be certified, and trials just above it
+                // would crawl up in steps of `tol`. Halve instead.
                 let mid = (lo_g * hi_g).sqrt();
                 match infs.last().and_then(|&i| root(i, feas[0])) {
-                    Some(r) if r < mid => r.clamp(lo_g * (1.0 + tol), hi_g / (1.0 + 0.5 * tol)),
+                    Some(r) if r < mid && (lo_proven || r > lo_g * (1.0 + tol)) => {
+                        r.clamp(lo_g * (1.0 + tol), hi_g / (1.0 + 0.5 * tol))
+                    }
                     _ => mid,
                 }
             };
@@ -602,6 +611,7 @@ impl Search<'_> {
                 }
                 Verdict::Infeasible(t) => {
                     lo_g = trial;
+                    lo_proven = true;
                     if let Some(t) = t {
                         infs.push((trial, t));
                         if infs.len() > 2 {
@@ -611,6 +621,7 @@ impl Search<'_> {
                 }
                 Verdict::Unknown => {
                     lo_g = trial;
+                    lo_proven = false;
                     tangent = None;
                     after_unknown = true;
                 }

@@ -37,6 +37,7 @@ from .errors import (
     RecordError,
     SimulationError,
     SolverError,
+    Terminated,
     TooShortError,
 )
 from .design import ControllerDesign, design_controller
@@ -98,6 +99,7 @@ __all__ = [
     "NonFiniteError",
     "OutOfRangeError",
     "TooShortError",
+    "Terminated",
     "BoxplotStats",
     "ContactForceStats",
     "En50318Metrics",

@@ -22,6 +22,7 @@ __all__ = [
     "SolverError",
     "RecordError",
     "ControlError",
+    "Terminated",
 ]
 
 
@@ -103,3 +104,17 @@ class RecordError(DpcsError, OSError):
 class ControlError(DpcsError):
     """The controller design found no certified gain, or the closed loop failed during a run
     (its estimator); not an input fault."""
+
+
+class Terminated(SystemExit):
+    """SIGTERM arrived while :meth:`Simulation.run` or :func:`run_many` was stepping. The run
+    stopped at the next chunk boundary and its MCAP log, if any, was left complete as
+    ``*.partial.mcap`` (attribute ``mcap``, as for ``KeyboardInterrupt``). Uncaught, the
+    interpreter exits with status 143 (128 + SIGTERM), as ``dpcs run`` does. A
+    ``SystemExit``, not an ``Exception``: ``except Exception`` does not swallow a termination."""
+
+    def __init__(self) -> None:
+        super().__init__(143)
+
+    def __str__(self) -> str:
+        return "terminated by SIGTERM"

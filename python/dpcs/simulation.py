@@ -2,7 +2,9 @@
 
 Stepping happens in Rust with the GIL released, in chunks of 200 steps; between chunks the
 progress callback runs and Ctrl-C is honoured (``KeyboardInterrupt``; the simulation stays
-where it stopped and ``run()`` continues it).
+where it stopped and ``run()`` continues it). SIGTERM, when the process has no handler of its
+own, stops the run the same way and raises :class:`~dpcs.errors.Terminated` (exit status 143
+if uncaught), so a killed batch job leaves a complete ``*.partial.mcap`` rather than a torn file.
 
 Batches: :func:`run_many` runs scenarios on Rust threads in this process. For sweeps that also
 need Python work per run, or more isolation, use processes — a :class:`Scenario` pickles as
@@ -21,8 +23,11 @@ metrics rather than whole records, which are large (samples × pantographs × st
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
@@ -32,11 +37,35 @@ import numpy.typing as npt
 
 from . import _dpcs
 from .config import Scenario
+from .errors import Terminated
 from .metrics import En50318Metrics
 
 __all__ = ["Simulation", "SimulationResult", "run_many"]
 
 Array = npt.NDArray[np.float64]
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_stops_runs() -> Any:
+    """While stepping: SIGTERM raises :class:`Terminated` at the next chunk boundary (Rust polls
+    Python's signal handlers there), so the run log is closed as a partial file. Only when the
+    process has the default action (an application's own handler wins) and only on the main
+    thread (the one where Python may install handlers)."""
+    installed = (
+        threading.current_thread() is threading.main_thread()
+        and signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    )
+    if installed:
+        signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        if installed:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 @dataclass(frozen=True)
@@ -151,9 +180,10 @@ class Simulation:
         per pantograph ``/lp/contact_force``, ``/lp/state``, …, ``/catenary/uplift``, then
         ``/run/metrics``; every ``recording.decimation``-th step) from the current step to the
         end; without it the scenario's ``recording.mcap`` is used, if set. If the run stops
-        early (an error, Ctrl-C, a raising ``progress``) the file is left complete and readable
+        early (an error, Ctrl-C, SIGTERM, a raising ``progress``) the file is left complete and readable
         as ``run.partial.mcap``, and the exception's ``mcap`` attribute names it."""
-        path = self._sim.run(progress, None if mcap is None else os.fspath(mcap))
+        with _sigterm_stops_runs():
+            path = self._sim.run(progress, None if mcap is None else os.fspath(mcap))
         return _result(self._sim, self.done, None if path is None else Path(path))
 
     def step(self, n: int = 1, actuator_forces: Optional[Sequence[float]] = None) -> float:
@@ -225,5 +255,6 @@ def run_many(
     """Runs every scenario to the end on Rust threads (default: one per core) with the GIL
     released; results in input order. Ctrl-C cancels the whole batch. A scenario whose
     ``recording.mcap`` is set writes its run log there."""
-    sims = _dpcs.run_many([s.to_json() for s in scenarios], threads)
+    with _sigterm_stops_runs():
+        sims = _dpcs.run_many([s.to_json() for s in scenarios], threads)
     return [_result(s, True) for s in sims]

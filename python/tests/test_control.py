@@ -123,3 +123,57 @@ def test_bad_control_values_name_the_field() -> None:
     assert e.value.field == "control.u_max_n"
     with pytest.raises(dpcs.InvalidError, match="unknown field `gains`"):
         dpcs.Control(gains=[0.0] * 7)
+
+
+def _messages(path: Path) -> dict[str, list[tuple[int, bytes]]]:
+    """Every message of a run log as (log time ns, raw payload bytes), per topic."""
+    reader_mod = pytest.importorskip("mcap.reader")
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with open(path, "rb") as f:
+        for _, channel, message in reader_mod.make_reader(f).iter_messages(log_time_order=False):
+            out.setdefault(channel.topic, []).append((message.log_time, bytes(message.data)))
+    return out
+
+
+def test_cli_and_python_runs_are_bit_identical(tmp_path: Path) -> None:
+    """The same controlled scenario (10 % packet loss: the sensor generator is exercised) run by
+    `dpcs run --mcap` and by `Simulation.run(mcap=...)`: every logged message is the same bytes
+    (serde_json writes the shortest round-tripping decimal, so equal text is equal f64 bits; the
+    run's wall time excepted), the
+    Python arrays equal the CLI's logged contact force exactly, and the reports agree exactly
+    (the design's solve time excepted)."""
+    exe = _dpcs_binary()
+    if not exe.exists():
+        pytest.skip(f"{exe} not built (cargo build --release --bin dpcs)")
+    scenario = controlled_short().replace(recording=dpcs.Recording(decimation=7))
+    path = tmp_path / "controlled.json"
+    path.write_text(scenario.to_json())
+    cli_log, py_log = tmp_path / "cli.mcap", tmp_path / "py.mcap"
+    out = subprocess.run(
+        [str(exe), "run", str(path), "--json", "--mcap", str(cli_log)],
+        check=True, capture_output=True, text=True, timeout=600,
+    )
+    rust = json.loads(out.stdout)
+    ours = dpcs.Simulation(scenario).run(mcap=py_log)
+
+    cli, py = _messages(cli_log), _messages(py_log)
+    assert set(cli) == set(py) and "/lp/contact_force" in cli
+    for topic in cli:
+        assert len(cli[topic]) == len(py[topic]), topic
+        for k, (a, b) in enumerate(zip(cli[topic], py[topic])):
+            if topic == "/run/metrics":
+                # The one non-numerical field: each run's own wall time.
+                a, b = ((t, {**json.loads(d), "wall_s": None}) for t, d in (a, b))
+            assert a == b, (topic, k)
+    for p, prefix in enumerate(("/lp", "/tp")):
+        logged = [json.loads(d)["force_n"] for _, d in cli[f"{prefix}/contact_force"]]
+        assert logged == ours.contact_force[p, ::7].tolist(), prefix
+    assert rust["steps"] == ours.steps
+    for p, entry in enumerate(rust["pantographs"]):
+        assert entry["metrics"] == ours.metrics[p].to_dict(), p
+    for theirs, mine in zip(rust["control"]["pantographs"], ours.control["pantographs"]):
+        untimed = [{k: v for k, v in d["design"].items() if k != "solve_s"} for d in (mine, theirs)]
+        assert untimed[0] == untimed[1] and "gain" in untimed[0]
+        for k in ("reference_force_n", "u_max_abs_n", "saturated_commands", "commands",
+                  "estimation_rmse"):
+            assert mine[k] == theirs[k], k

@@ -98,6 +98,66 @@ def test_interrupted_run_leaves_a_partial_log(tmp_path: Path) -> None:
     assert "/run/metrics" not in topics
 
 
+# A child interpreter that runs the short passage, says when stepping has begun, and (with
+# "catch") reports how it stopped; SIGTERM comes from the parent, a real signal to a real process.
+_SIGTERM_CHILD = """
+import sys
+import dpcs
+from conftest import short_scenario
+
+sim = dpcs.Simulation(short_scenario())
+told = []
+def progress(done, total):
+    if not told:
+        told.append(done)
+        print("stepping", flush=True)
+if sys.argv[2] == "catch":
+    try:
+        sim.run(progress, mcap=sys.argv[1])
+    except dpcs.Terminated as e:
+        print("terminated", sim.step_index, e.mcap, e.code, flush=True)
+        raise
+else:
+    sim.run(progress, mcap=sys.argv[1])
+print("finished", flush=True)
+"""
+
+
+@pytest.mark.parametrize("mode", ["catch", "uncaught"])
+def test_sigterm_to_a_python_run_leaves_a_partial_log_and_exit_143(
+    tmp_path: Path, mode: str
+) -> None:
+    import subprocess
+    import sys
+
+    out = tmp_path / "term.mcap"
+    child = subprocess.Popen(
+        [sys.executable, "-c", _SIGTERM_CHILD, str(out), mode],
+        cwd=Path(__file__).parent,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert child.stdout is not None
+    assert child.stdout.readline().strip() == "stepping"
+    child.send_signal(signal.SIGTERM)
+    stdout, stderr = child.communicate(timeout=120)
+    assert child.returncode == 143, stderr
+    assert "finished" not in stdout
+    partial = tmp_path / "term.partial.mcap"
+    assert not out.exists() and _is_complete_mcap(partial)
+    topics, metadata = _read(partial)
+    assert metadata["dpcs.status"]["status"] == "aborted"
+    assert "terminated by SIGTERM" in metadata["dpcs.status"]["reason"]
+    if mode == "catch":
+        word, step, path, code = stdout.split()
+        assert (word, path, code) == ("terminated", str(partial), "143")
+        # Every step up to where it stopped is in the log, and it stopped mid-run.
+        assert len(topics["/lp/contact_force"]) == int(step) + 1
+        assert 0 < int(step) < 3800
+    assert not list(tmp_path.glob("*.tmp*")), list(tmp_path.iterdir())
+
+
 def test_failing_run_names_its_partial_log(tmp_path: Path) -> None:
     # A divergence limit below the static sag stops the run at once (error names the limit).
     scenario = short_scenario(integrator=dpcs.Integrator(divergence_limit_m=0.01))

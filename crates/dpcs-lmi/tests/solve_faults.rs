@@ -81,9 +81,16 @@ fn solves_failing_near_the_optimum_leave_the_best_certified_gamma() {
             .map(|e| e.gamma)
             .fold(f64::INFINITY, f64::min);
         assert_eq!(gamma, best, "{max_iter}");
-        assert!(gamma > floor && gamma < 1.2 * optimum, "{max_iter}: γ = {gamma}");
+        assert!(
+            gamma > floor && gamma < 1.2 * optimum,
+            "{max_iter}: γ = {gamma}"
+        );
         // Failures cost solves but not many: the bracket is halved above an unknown end.
-        assert!(s.stats.solves <= 80, "{max_iter}: {} solves", s.stats.solves);
+        assert!(
+            s.stats.solves <= 80,
+            "{max_iter}: {} solves",
+            s.stats.solves
+        );
         // The gain, checked apart from the LMIs: stable at every vertex, and the frequency-
         // response peak at constant delays in [0, 0.3] s below the certified γ.
         let v = verify(
@@ -95,8 +102,15 @@ fn solves_failing_near_the_optimum_leave_the_best_certified_gamma() {
             None,
             &VerifySettings::default(),
         );
-        assert!(v.spectral_abscissa.iter().all(|a| *a < 0.0), "{max_iter}: {v:?}");
-        assert!(v.peak_below_gamma, "{max_iter}: peak {} vs γ {gamma}", v.peak_max);
+        assert!(
+            v.spectral_abscissa.iter().all(|a| *a < 0.0),
+            "{max_iter}: {v:?}"
+        );
+        assert!(
+            v.peak_below_gamma,
+            "{max_iter}: peak {} vs γ {gamma}",
+            v.peak_max
+        );
         println!(
             "max_iter {max_iter}: γ = {gamma:.5} (optimum {optimum:.5}), {} solves, {} unknown",
             s.stats.solves, s.stats.unknown

@@ -566,3 +566,81 @@ fn refactor(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {
     }
     Some((it, settled))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::catenary::CatenaryParams;
+    use crate::collector::{CollectorBox, CollectorParams, CollectorSchedule};
+    use crate::config::{ActiveSetSolver, SimConfig};
+    use crate::pantograph::PantographParams;
+    use crate::passage::train_on_catenary;
+
+    /// Two SSS400+ 150 m apart on a 10-span Wuhan–Guangzhou catenary, both collectors redrawn
+    /// every step in the seed's ±5 % box (seeds 0 and 1).
+    fn redrawn_pair(solver: ActiveSetSolver) -> SimConfig {
+        let mut params = CatenaryParams::wuhan_guangzhou();
+        params.n_spans = 10;
+        let cat = params.build().expect("preset builds");
+        let sss = PantographParams::sss400plus();
+        let (mut cfg, _) =
+            train_on_catenary(&cat, &sss, &[0.0, 150.0], 2, 300.0).expect("valid passage");
+        cfg.solver = solver;
+        let bounds = CollectorBox::relative(&sss, 0.05).expect("box");
+        cfg.collector_variation = (0..2)
+            .map(|seed| Some(CollectorSchedule::Uniform { bounds, seed }))
+            .collect();
+        cfg
+    }
+
+    /// A collector redraw the step cannot factorise — the trailing head's mass drawn at −50×
+    /// nominal from step 51, which validation rules out for any input (mass > 0) and which here
+    /// stands in for a corrupted draw — stops that step with `NotPositiveDefinite` naming the
+    /// step and time, leaves the state as it was after step 50, and once the draw is good again
+    /// the run continues bit-identically to one that never saw the fault (nothing of the failed
+    /// factorisation survives in the workspace). The refactoring active-set solver (a sparse
+    /// Cholesky per iteration): the low-rank one solves the capacitance system by LU and does
+    /// not test definiteness, so it steps through this draw (unreachable from valid input).
+    #[test]
+    fn an_unfactorisable_collector_redraw_stops_its_step_and_leaves_the_state() {
+        let solver = ActiveSetSolver::Refactor;
+        let cfg = redrawn_pair(solver);
+        let good = cfg.collector_variation[1].clone();
+        let mut model = Model::build(&cfg).expect("model builds");
+        let (mut state, mut ws) = (State::new(&model), Workspace::new(&model));
+        let (mut twin, mut twin_ws) = (State::new(&model), Workspace::new(&model));
+        for _ in 0..50 {
+            step(&model, &mut state, &mut ws, &[0.0, 0.0]).expect("good step");
+            step(&model, &mut twin, &mut twin_ws, &[0.0, 0.0]).expect("good step");
+        }
+        let mut values: Vec<CollectorParams> = (0..=50)
+            .map(|k| model.collector_at(1, k).expect("drawn"))
+            .collect();
+        let nominal = model.collector_nominal[1];
+        values.push(CollectorParams {
+            mass: -50.0 * nominal.mass,
+            ..nominal
+        });
+        model.config.collector_variation[1] = Some(CollectorSchedule::Sequence { values });
+        let before = state.clone();
+        let err = step(&model, &mut state, &mut ws, &[0.0, 0.0]).expect_err("bad draw");
+        let dt = model.coef.dt;
+        assert!(
+            matches!(err, StepError::NotPositiveDefinite { step: 51, time }
+                if (time - 51.0 * dt).abs() < 1e-12),
+            "{solver:?}: {err}"
+        );
+        assert_eq!(
+            state, before,
+            "{solver:?}: the failed step changed the state"
+        );
+        assert!(err.to_string().contains("step 51"), "{err}");
+
+        model.config.collector_variation[1] = good;
+        for _ in 0..20 {
+            step(&model, &mut state, &mut ws, &[0.0, 0.0]).expect("good again");
+            step(&model, &mut twin, &mut twin_ws, &[0.0, 0.0]).expect("twin");
+        }
+        assert_eq!(state, twin, "{solver:?}: the fault left a trace");
+    }
+}

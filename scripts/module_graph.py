@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Module dependency graph of each crate (top-level modules under src/, from every
-`crate::<module>` path in the code, doc comments excluded) and its cycles.
+`crate::<module>` path in the code, comments and `#[cfg(test)]` modules excluded: a unit test
+may build its fixture from any module without that module becoming a dependency of the
+library) and its cycles.
 
 Usage: python3 scripts/module_graph.py [--print]; exits 1 if any crate has a cycle.
 """
@@ -20,6 +22,28 @@ def module_of(src: Path, file: Path) -> str:
     return head[:-3] if head.endswith(".rs") else head
 
 
+def without_test_modules(lines: list) -> list:
+    """`lines` with every `#[cfg(test)] mod name { ... }` block removed (braces counted)."""
+    out, i = [], 0
+    while i < len(lines):
+        if lines[i].strip() == "#[cfg(test)]":
+            j = i + 1
+            while j < len(lines) and lines[j].strip().startswith("#["):
+                j += 1
+            if j < len(lines) and re.match(r"\s*(pub(\([a-z]+\))? )?mod \w+ \{", lines[j]):
+                depth = 0
+                while j < len(lines):
+                    depth += lines[j].count("{") - lines[j].count("}")
+                    j += 1
+                    if depth == 0:
+                        break
+                i = j
+                continue
+        out.append(lines[i])
+        i += 1
+    return out
+
+
 def graph(src: Path) -> dict:
     edges: dict = {}
     for file in src.rglob("*.rs"):
@@ -29,7 +53,9 @@ def graph(src: Path) -> dict:
         if m in ("lib", "main"):
             continue
         code = "\n".join(
-            line for line in file.read_text().splitlines() if not line.lstrip().startswith("//")
+            line
+            for line in without_test_modules(file.read_text().splitlines())
+            if not line.lstrip().startswith("//")
         )
         deps = set(PATH.findall(code))
         for group in GROUP.findall(code):

@@ -5,6 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export OPENBLAS_NUM_THREADS=1
 cargo fmt --all -- --check
+python3 scripts/module_graph.py
 cargo clippy --workspace --all-targets --release -- -D warnings
 cargo test --workspace --release
 if [ -d python/tests ]; then

@@ -25,10 +25,10 @@
 //! `k̃ = β/w`, `h = 0` (`A⁻¹e_h`, `A⁻¹d` precomputed), so the solve stays exact; the refactor path
 //! adds them to the matrix it factorises.
 
+use crate::active_set::{active_set_iterations, candidate_coefs, update_set};
 use crate::banded_step;
 use crate::config::ActiveSetSolver;
 use crate::contact::contact_force;
-use crate::dense;
 use crate::model::{spring_entries, Model};
 use crate::state::{ContactPoint, State, Workspace};
 use crate::step_error::StepError;
@@ -347,41 +347,6 @@ fn collector_entries(model: &Model, k: usize) -> ([(usize, f64); 2], usize) {
     }
 }
 
-/// `(k̃, h/k̃)` of candidate `i` (contacts first, then droppers, then collector terms).
-#[inline]
-pub(crate) fn candidate_coefs(model: &Model, ws: &Workspace, i: usize) -> (f64, f64) {
-    let np = ws.cv.len();
-    let nd = model.droppers.len();
-    if i < np {
-        (model.config.contact_stiffness, ws.cv[i].offset)
-    } else if i < np + nd {
-        let d = &model.droppers[i - np];
-        (-d.stiffness, d.pretension / d.stiffness)
-    } else {
-        (
-            ws.collector_beta[i - np - nd] / (1.0 + model.coef.alpha),
-            0.0,
-        )
-    }
-}
-
-/// Updates `ws.in_set` from `ws.g`; returns whether anything changed.
-pub(crate) fn update_set(model: &Model, ws: &mut Workspace) -> bool {
-    let np = ws.cv.len();
-    let mut changed = false;
-    for i in 0..ws.g.len() {
-        let now = if i < np {
-            ws.g[i] + ws.cv[i].offset > 0.0
-        } else {
-            let d = &model.droppers[i - np];
-            d.pretension + d.stiffness * ws.g[i] <= 0.0
-        };
-        changed |= now != ws.in_set[i];
-        ws.in_set[i] = now;
-    }
-    changed
-}
-
 /// `A⁻¹ v` of collector candidate `k`.
 #[inline]
 fn collector_col(model: &Model, k: usize) -> &[f64] {
@@ -410,56 +375,6 @@ fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
         (true, false) => model.droppers[j - np].dot(ws.rhs.col_as_slice(1 + i)),
         _ => model.dropper_gram[(i - np) * nd + (j - np)],
     }
-}
-
-/// Low-rank (Woodbury) active-set solve; writes `q_{n+1}` into `ws.p`. `None` if the small
-/// system is singular.
-/// The active-set iteration shared by the sparse and the banded low-rank solves: with
-/// `ws.vz = vᵢᵀz` and `gram(model, ws, i, j) = vᵢᵀA⁻¹vⱼ`, solves the capacitance system of the
-/// current set, updates the gaps `ws.g` and the set until it settles or the iteration limit.
-/// Returns `(iterations, settled)`, or `None` when the capacitance system is singular.
-pub(crate) fn active_set_iterations(
-    model: &Model,
-    ws: &mut Workspace,
-    w: f64,
-    gram: impl Fn(&Model, &Workspace, usize, usize) -> f64,
-) -> Option<(usize, bool)> {
-    let max_it = model.config.max_active_set_iterations;
-    let mut it = 0;
-    let mut settled = false;
-    while it < max_it {
-        it += 1;
-        ws.set.clear();
-        for i in 0..ws.in_set.len() {
-            if ws.in_set[i] {
-                ws.set.push(i);
-            }
-        }
-        let m = ws.set.len();
-        for a in 0..m {
-            let (kt, hk) = candidate_coefs(model, ws, ws.set[a]);
-            for b in 0..m {
-                ws.cap[a * m + b] = w * gram(model, ws, ws.set[a], ws.set[b]);
-            }
-            ws.cap[a * m + a] += 1.0 / kt;
-            ws.phi[a] = ws.vz[ws.set[a]] + hk;
-        }
-        if !dense::solve_in_place(&mut ws.cap[..m * m], m, &mut ws.phi[..m]) {
-            return None;
-        }
-        for i in 0..ws.g.len() {
-            let mut g = ws.vz[i];
-            for b in 0..m {
-                g -= w * gram(model, ws, i, ws.set[b]) * ws.phi[b];
-            }
-            ws.g[i] = g;
-        }
-        if !update_set(model, ws) {
-            settled = true;
-            break;
-        }
-    }
-    Some((it, settled))
 }
 
 fn low_rank(model: &Model, ws: &mut Workspace) -> Option<(usize, bool)> {

@@ -14,9 +14,11 @@
 // Index loops over several parallel arrays read more clearly in the numerical kernels.
 #![allow(clippy::needless_range_loop)]
 
+mod active_set;
 pub mod actuator;
 pub mod band;
 mod banded_step;
+mod banded_system;
 pub mod catenary;
 pub mod collector;
 pub mod config;
@@ -24,12 +26,14 @@ pub mod contact;
 pub mod control_model;
 pub mod dense;
 pub mod diag_band;
+mod dropper;
 pub mod error;
 pub mod estimation;
 mod influence;
 pub mod integrator;
 pub mod metrics;
 pub mod model;
+pub mod newmark;
 pub mod pantograph;
 pub mod passage;
 pub mod record;

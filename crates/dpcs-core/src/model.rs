@@ -24,118 +24,21 @@
 //! ```
 
 use crate::band::BandError;
-use crate::banded_step::{fold_coefficients, BandedData};
-use crate::catenary::{CatenaryMesh, Dropper};
+use crate::banded_system::BandedData;
+use crate::catenary::CatenaryMesh;
 use crate::collector::CollectorParams;
 use crate::config::{ActiveSetSolver, InitialCondition, Integrator, LinearSolver, SimConfig};
 use crate::contact::ContactVector;
+pub(crate) use crate::dropper::DropperVec;
 use crate::error::{require_non_negative, require_positive, ConfigError};
+use crate::newmark::fold_coefficients;
+pub use crate::newmark::StepCoefficients;
 use crate::pantograph::dynamics;
 use crate::sparse::{Cholesky, FactorError, SymPattern};
+use crate::statics::{static_equilibrium, StaticProblem};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;
-
-/// Newmark/HHT constants for the fixed step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepCoefficients {
-    /// HHT α (0 for Newmark).
-    pub alpha: f64,
-    /// Newmark β.
-    pub beta: f64,
-    /// Newmark γ.
-    pub gamma: f64,
-    /// Step [s].
-    pub dt: f64,
-    /// `1/(β dt²)`.
-    pub a0: f64,
-    /// `γ/(β dt)`.
-    pub a1: f64,
-    /// `1/(β dt)`.
-    pub a2: f64,
-    /// `1/(2β) − 1`.
-    pub a3: f64,
-    /// `γ/β − 1`.
-    pub b1: f64,
-    /// `dt (γ/(2β) − 1)`.
-    pub b2: f64,
-}
-
-impl StepCoefficients {
-    /// Constants of `integrator` at step `dt`.
-    pub fn new(integrator: Integrator, dt: f64) -> Self {
-        let alpha = integrator.alpha();
-        let beta = (1.0 - alpha).powi(2) / 4.0;
-        let gamma = 0.5 - alpha;
-        Self {
-            alpha,
-            beta,
-            gamma,
-            dt,
-            a0: 1.0 / (beta * dt * dt),
-            a1: gamma / (beta * dt),
-            a2: 1.0 / (beta * dt),
-            a3: 1.0 / (2.0 * beta) - 1.0,
-            b1: gamma / beta - 1.0,
-            b2: dt * (gamma / (2.0 * beta) - 1.0),
-        }
-    }
-}
-
-/// A dropper in global numbering: `v = e_upper − e_lower`, elongation `g = vᵀq`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct DropperVec {
-    pub upper: Option<usize>,
-    pub lower: Option<usize>,
-    pub stiffness: f64,
-    pub pretension: f64,
-}
-
-impl DropperVec {
-    fn from(d: &Dropper) -> Self {
-        Self {
-            upper: d.dof_upper,
-            lower: d.dof_lower,
-            stiffness: d.stiffness,
-            pretension: d.pretension,
-        }
-    }
-
-    #[inline]
-    pub fn dot(&self, x: &[f64]) -> f64 {
-        self.upper.map_or(0.0, |u| x[u]) - self.lower.map_or(0.0, |l| x[l])
-    }
-
-    #[inline]
-    pub fn axpy(&self, a: f64, x: &mut [f64]) {
-        if let Some(u) = self.upper {
-            x[u] += a;
-        }
-        if let Some(l) = self.lower {
-            x[l] -= a;
-        }
-    }
-
-    pub fn entries(&self) -> ([(usize, f64); 2], usize) {
-        let mut e = [(0, 0.0); 2];
-        let mut n = 0;
-        if let Some(u) = self.upper {
-            e[n] = (u, 1.0);
-            n += 1;
-        }
-        if let Some(l) = self.lower {
-            e[n] = (l, -1.0);
-            n += 1;
-        }
-        (e, n)
-    }
-
-    /// Tension at elongation `g` (0 when slack).
-    #[inline]
-    pub fn tension(&self, g: f64) -> f64 {
-        (self.pretension + self.stiffness * g).max(0.0)
-    }
-}
 
 /// The compiled model (immutable; build once, step many times).
 #[derive(Debug)]
@@ -471,7 +374,7 @@ impl Model {
             .iter()
             .map(|p| p.params.n_stages())
             .collect();
-        let droppers: Vec<DropperVec> = mesh.droppers.iter().map(DropperVec::from).collect();
+        let droppers: Vec<DropperVec> = mesh.droppers.iter().map(DropperVec::of).collect();
 
         // Triplets of the catenary (with taut droppers) and the pantographs.
         let mut k_cat: Vec<(usize, usize, f64)> = mesh.stiffness_linear.clone();
@@ -727,7 +630,19 @@ impl Model {
             .collect();
         if model.config.initial == InitialCondition::StaticEquilibrium && model.n_pantographs() > 0
         {
-            model.initial_q = crate::statics::static_equilibrium(&model, &full_stiffness)?;
+            let contacts = (0..model.n_pantographs())
+                .filter_map(|p| model.contact_vector(p, model.config.pantographs[p].x0))
+                .map(|(v, _, _)| v)
+                .collect();
+            model.initial_q = static_equilibrium(&StaticProblem {
+                pattern: &model.full_pattern,
+                k_full: &full_stiffness,
+                contact_stiffness: model.config.contact_stiffness,
+                contacts,
+                droppers: &model.droppers,
+                panto_force: &model.panto_force,
+                panto_first: &model.panto_first,
+            })?;
         }
         Ok(model)
     }

@@ -6,25 +6,48 @@
 //! negative) until it no longer changes, refactoring the full-pattern stiffness each time
 //! (symbolic analysis once). A handful of iterations: this runs once per model.
 
+use crate::contact::ContactVector;
+use crate::dropper::DropperVec;
 use crate::error::ConfigError;
-use crate::model::Model;
-use crate::sparse::{Cholesky, FactorError};
+use crate::sparse::{Cholesky, FactorError, SymPattern};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;
 
 const MAX_ITERATIONS: usize = 100;
 
-/// Static displacement of the model's pantographs pressing on the catenary at `x0`.
-pub(crate) fn static_equilibrium(model: &Model, k_full: &[f64]) -> Result<Vec<f64>, ConfigError> {
-    let n = model.n_dof;
-    let pat = &model.full_pattern;
-    let kc = model.config.contact_stiffness;
-    let contacts: Vec<_> = (0..model.n_pantographs())
-        .filter_map(|p| model.contact_vector(p, model.config.pantographs[p].x0))
-        .map(|(v, _, _)| v)
-        .collect();
+/// What the static problem needs of a model: the stiffness on its full pattern, the contacts at
+/// the start positions, the droppers and the pantographs' static forces.
+pub(crate) struct StaticProblem<'a> {
+    /// The symmetric pattern of `k_full`.
+    pub pattern: &'a SymPattern,
+    /// Stiffness values on `pattern` (all droppers taut, no contact).
+    pub k_full: &'a [f64],
+    /// Penalty contact stiffness [N/m].
+    pub contact_stiffness: f64,
+    /// Contact vector of each pantograph at its start position.
+    pub contacts: Vec<ContactVector>,
+    /// Every dropper.
+    pub droppers: &'a [DropperVec],
+    /// Static force on each stage of each pantograph [N] (lift and aerodynamic uplift).
+    pub panto_force: &'a [Vec<f64>],
+    /// First DOF of each pantograph.
+    pub panto_first: &'a [usize],
+}
+
+/// Static displacement of the pantographs pressing on the catenary at their start positions.
+pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>, ConfigError> {
+    let StaticProblem {
+        pattern: pat,
+        k_full,
+        contact_stiffness: kc,
+        ref contacts,
+        droppers,
+        panto_force,
+        panto_first,
+    } = *problem;
+    let n = pat.n();
     let mut active = vec![true; contacts.len()];
-    let mut slack = vec![false; model.droppers.len()];
+    let mut slack = vec![false; droppers.len()];
     let mut values = k_full.to_vec();
     let mut factor: Option<Cholesky> = None;
     let mut rhs = Mat::<f64>::zeros(n, 1);
@@ -40,9 +63,9 @@ pub(crate) fn static_equilibrium(model: &Model, k_full: &[f64]) -> Result<Vec<f6
         values.copy_from_slice(k_full);
         let b = rhs.col_as_slice_mut(0);
         b.fill(0.0);
-        for (p, f) in model.panto_force.iter().enumerate() {
+        for (p, f) in panto_force.iter().enumerate() {
             for (s, fs) in f.iter().enumerate() {
-                b[model.panto_first[p] + s] += fs;
+                b[panto_first[p] + s] += fs;
             }
         }
         for (c, _) in contacts.iter().zip(&active).filter(|(_, a)| **a) {
@@ -50,7 +73,7 @@ pub(crate) fn static_equilibrium(model: &Model, k_full: &[f64]) -> Result<Vec<f6
             pat.add_rank_one(kc, &ent[..m], &mut values);
             c.axpy(-kc * c.offset, b);
         }
-        for (d, _) in model.droppers.iter().zip(&slack).filter(|(_, s)| **s) {
+        for (d, _) in droppers.iter().zip(&slack).filter(|(_, s)| **s) {
             let (e, m) = d.entries();
             pat.add_rank_one(-d.stiffness, &e[..m], &mut values);
             d.axpy(d.pretension, b);
@@ -73,7 +96,7 @@ pub(crate) fn static_equilibrium(model: &Model, k_full: &[f64]) -> Result<Vec<f6
             changed |= now != *a;
             *a = now;
         }
-        for (d, s) in model.droppers.iter().zip(slack.iter_mut()) {
+        for (d, s) in droppers.iter().zip(slack.iter_mut()) {
             let now = d.pretension + d.stiffness * d.dot(q) <= 0.0;
             changed |= now != *s;
             *s = now;

@@ -348,13 +348,6 @@ pub(crate) fn spring_entries((h, next): (usize, Option<usize>)) -> ([(usize, f64
     }
 }
 
-fn not_pd(field: &str) -> ConfigError {
-    ConfigError::invalid(
-        field,
-        "matrix is not positive definite (is every wire held, every mass positive?)",
-    )
-}
-
 impl Model {
     /// Validates `config`, assembles the matrices, factorises the effective matrix (symbolic
     /// analysis once), precomputes the low-rank dropper data and finds the static initial state.
@@ -517,7 +510,14 @@ impl Model {
             FactorError::Symbolic => {
                 ConfigError::invalid("mesh", "symbolic factorisation failed (size)")
             }
-            FactorError::NotPositiveDefinite => not_pd("mesh"),
+            FactorError::NotPositiveDefinite { index } => ConfigError::invalid(
+                "mesh",
+                format!(
+                    "effective matrix not positive definite: pivot {index} at {} (is every \
+                     wire held, every mass positive?)",
+                    dof_place[index]
+                ),
+            ),
         })?;
 
         // Low-rank data: A⁻¹ v_d for every dropper and the dropper Gram matrix.
@@ -642,6 +642,7 @@ impl Model {
                 droppers: &model.droppers,
                 panto_force: &model.panto_force,
                 panto_first: &model.panto_first,
+                dof_place: &model.dof_place,
             })?;
         }
         Ok(model)

@@ -7,8 +7,10 @@
 //! caller-owned scratch memory, so the step loop allocates nothing.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -145,8 +147,13 @@ impl SymPattern {
 /// Why a numeric factorisation failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FactorError {
-    /// The matrix is not positive definite (a zero or negative pivot).
-    NotPositiveDefinite,
+    /// The matrix is not positive definite: the pivot of row/column `index` (in the matrix's
+    /// own numbering, the fill-reducing permutation undone) was zero or negative, all pivots
+    /// eliminated before it being positive.
+    NotPositiveDefinite {
+        /// Row/column of the failed pivot.
+        index: usize,
+    },
     /// The symbolic analysis failed (index overflow or out of memory).
     Symbolic,
 }
@@ -208,7 +215,20 @@ impl Cholesky {
                 Default::default(),
             )
             .map(|_| ())
-            .map_err(|_| FactorError::NotPositiveDefinite)
+            .map_err(|LltError::NonPositivePivot { index }| {
+                // faer 0.24's simplicial factorisation reports the failed column one-based
+                // (`k + 1`), its supernodal one zero-based.
+                let permuted = match self.symbolic.raw() {
+                    SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
+                    SymbolicCholeskyRaw::Supernodal(_) => index,
+                };
+                // faer factors P A Pᵀ; its row i is row fwd[i] of A.
+                let index = self
+                    .symbolic
+                    .perm()
+                    .map_or(permuted, |perm| perm.arrays().0[permuted]);
+                FactorError::NotPositiveDefinite { index }
+            })
     }
 
     /// Overwrites `rhs` (one column per right-hand side) with `A⁻¹ rhs`; allocation-free.
@@ -281,7 +301,64 @@ mod tests {
         v[p.find(2, 2).unwrap()] = -3.0;
         assert_eq!(
             Cholesky::new(&p, &v).unwrap_err(),
-            FactorError::NotPositiveDefinite
+            FactorError::NotPositiveDefinite { index: 2 }
         );
+    }
+
+    /// An arrow matrix (row 0 coupled to every other): the fill-reducing ordering eliminates
+    /// the hub last. A negative leaf fails at its own pivot, a negative hub after all leaves;
+    /// either way the error names the row in the matrix's numbering, not the permuted one.
+    #[test]
+    fn failed_pivot_is_named_in_the_original_numbering() {
+        let n = 12;
+        let p = SymPattern::from_entries(n, (1..n).map(|i| (i, 0)));
+        let arrow = |bad: usize| {
+            let mut v = vec![0.0; p.nnz()];
+            for i in 0..n {
+                v[p.find(i, i).unwrap()] = if i == bad { -1.0 } else { n as f64 + 1.0 };
+                if i > 0 {
+                    v[p.find(i, 0).unwrap()] = 1.0;
+                }
+            }
+            v
+        };
+        assert!(Cholesky::new(&p, &arrow(usize::MAX)).is_ok());
+        for bad in [0, 1, 7, n - 1] {
+            assert_eq!(
+                Cholesky::new(&p, &arrow(bad)).unwrap_err(),
+                FactorError::NotPositiveDefinite { index: bad },
+                "bad row {bad}"
+            );
+        }
+    }
+
+    /// The same on a dense pattern, which faer factors supernodally (it reports the column
+    /// zero-based there, one-based in the simplicial factorisation above).
+    #[test]
+    fn failed_pivot_is_named_in_the_supernodal_factorisation_too() {
+        let n = 120;
+        let p = SymPattern::from_entries(n, (0..n).flat_map(|i| (0..i).map(move |j| (i, j))));
+        let dense = |bad: usize| {
+            let mut v = vec![0.0; p.nnz()];
+            for i in 0..n {
+                v[p.find(i, i).unwrap()] = if i == bad { -1.0 } else { 2.0 };
+                for j in 0..i {
+                    v[p.find(i, j).unwrap()] = 1.0 / n as f64;
+                }
+            }
+            v
+        };
+        let ok = Cholesky::new(&p, &dense(usize::MAX)).unwrap();
+        assert!(matches!(
+            ok.symbolic.raw(),
+            SymbolicCholeskyRaw::Supernodal(_)
+        ));
+        for bad in [0, 5, 64, n - 1] {
+            assert_eq!(
+                Cholesky::new(&p, &dense(bad)).unwrap_err(),
+                FactorError::NotPositiveDefinite { index: bad },
+                "bad row {bad}"
+            );
+        }
     }
 }

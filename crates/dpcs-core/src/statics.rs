@@ -10,6 +10,7 @@ use crate::contact::ContactVector;
 use crate::dropper::DropperVec;
 use crate::error::ConfigError;
 use crate::sparse::{Cholesky, FactorError, SymPattern};
+use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;
 
@@ -32,6 +33,8 @@ pub(crate) struct StaticProblem<'a> {
     pub panto_force: &'a [Vec<f64>],
     /// First DOF of each pantograph.
     pub panto_first: &'a [usize],
+    /// What each DOF is (for errors).
+    pub dof_place: &'a [Place],
 }
 
 /// Static displacement of the pantographs pressing on the catenary at their start positions.
@@ -44,6 +47,7 @@ pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>
         droppers,
         panto_force,
         panto_first,
+        dof_place,
     } = *problem;
     let n = pat.n();
     let mut active = vec![true; contacts.len()];
@@ -53,9 +57,13 @@ pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>
     let mut rhs = Mat::<f64>::zeros(n, 1);
     let mut ent = [(0usize, 0.0f64); 5];
     let fail = |e: FactorError| match e {
-        FactorError::NotPositiveDefinite => ConfigError::invalid(
+        FactorError::NotPositiveDefinite { index } => ConfigError::invalid(
             "initial",
-            "static stiffness is not positive definite with this contact/dropper state",
+            format!(
+                "static stiffness is not positive definite with this contact/dropper state: \
+                 pivot {index} at {}",
+                dof_place[index]
+            ),
         ),
         FactorError::Symbolic => ConfigError::invalid("initial", "symbolic factorisation failed"),
     };

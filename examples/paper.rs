@@ -130,7 +130,7 @@ fn run_all(cat: &Catenary, jobs: Vec<Job>) -> Result<Vec<(String, PassageOutcome
 }
 
 fn stats_json(f: &ForceStats) -> Value {
-    json!({"mean": f.mean, "std": f.std, "max": f.max, "min": f.min, "q1": f.q1, "median": f.median, "q3": f.q3})
+    json!({"mean": f.mean, "std": f.std, "max": f.max, "min": f.min, "loss_pct": f.loss_pct, "q1": f.q1, "median": f.median, "q3": f.q3})
 }
 
 fn sd_red(passive: &PassageOutcome, active: &PassageOutcome) -> [f64; 2] {

@@ -9,7 +9,9 @@
 
 use dpcs_core::catenary::Catenary;
 use dpcs_core::collector::{CollectorBox, CollectorSchedule};
-use dpcs_core::metrics::{boxplot_stats, low_pass_zero_phase, MetricsError, EN50318_CUTOFF_HZ};
+use dpcs_core::metrics::{
+    boxplot_stats, low_pass_zero_phase, ContactForceStats, MetricsError, EN50318_CUTOFF_HZ,
+};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::{train_on_catenary, window_indices};
 use dpcs_core::{Model, NoObserver};
@@ -33,7 +35,8 @@ pub enum CaseError {
     Metrics(#[from] MetricsError),
 }
 
-/// Contact-force statistics of one pantograph over its window (20 Hz low-passed) [N].
+/// Contact-force statistics of one pantograph over its window (20 Hz low-passed) [N]: the
+/// EN 50318 statistics of [`ContactForceStats`] plus the quartiles of the seed's boxplots.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ForceStats {
     /// Mean.
@@ -44,6 +47,8 @@ pub struct ForceStats {
     pub max: f64,
     /// Minimum.
     pub min: f64,
+    /// Share of the window's unfiltered samples with F ≤ 0 [%].
+    pub loss_pct: f64,
     /// First quartile (type 5).
     pub q1: f64,
     /// Median.
@@ -206,14 +211,14 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
         let filtered = low_pass_zero_phase(&tr.contact_force, fs, EN50318_CUTOFF_HZ)?;
         let w = window_indices(&res.time, *win);
         let seg = &filtered[w.clone()];
+        let s = ContactForceStats::compute_with_loss_from(seg, &tr.contact_force[w])?;
         let b = boxplot_stats(seg)?;
-        let n = seg.len() as f64;
-        let var = seg.iter().map(|f| (f - b.mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         force.push(ForceStats {
-            mean: b.mean,
-            std: var.sqrt(),
-            max: seg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            min: seg.iter().copied().fold(f64::INFINITY, f64::min),
+            mean: s.mean,
+            std: s.std,
+            max: s.max,
+            min: s.min,
+            loss_pct: s.loss_pct,
             q1: b.q1,
             median: b.median,
             q3: b.q3,

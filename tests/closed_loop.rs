@@ -272,3 +272,29 @@ fn redrawn_collectors_reach_the_plant_and_keep_the_loop_bounded() {
         );
     }
 }
+
+/// The cases' statistics are the core's EN 50318 metrics: a passive passage through
+/// `run_passage` and the same train through `train_on_catenary` + `simulate` +
+/// `passage_metrics` give the same mean, σ, max, min and loss of contact, bit for bit.
+#[test]
+fn passage_statistics_are_the_en50318_metrics_of_the_same_run() {
+    use dpcs::core::passage::{passage_metrics, train_on_catenary};
+    let cat = short_catenary();
+    let p = passage(320.0, None);
+    let o = run_passage(&cat, &p).unwrap();
+    let (cfg, plan) =
+        train_on_catenary(&cat, &p.plant, &p.offsets_m, p.analysed_spans, p.speed_kmh).unwrap();
+    let model = dpcs::core::Model::build(&cfg).unwrap();
+    let result = dpcs::core::simulation::simulate(&model).unwrap();
+    let metrics = passage_metrics(&model, &plan, &result).unwrap();
+    assert_eq!(o.force.len(), 2);
+    for (f, m) in o.force.iter().zip(&metrics) {
+        assert_eq!(
+            [f.mean, f.std, f.max, f.min, f.loss_pct],
+            [m.mean, m.std, m.max, m.min, m.loss_pct]
+        );
+        // The quartiles sit inside the range and around the mean of a near-symmetric force.
+        assert!(f.min < f.q1 && f.q1 < f.median && f.median < f.q3 && f.q3 < f.max);
+        assert!((f.median - f.mean).abs() < f.std, "{f:?}");
+    }
+}

@@ -26,21 +26,31 @@
 //! - loss of contact is counted on the *unfiltered* force as the share of samples with F ≤ 0 (the
 //!   unilateral contact gives exactly zero while separated; the low-pass would smear those intervals);
 //! - quantiles are Hyndman–Fan type 5 (MATLAB's `quantile`/`prctile`/`boxplot`).
+//!
+//! Beyond EN 50318 (issue 17's post-processing): contact-loss events ([`ContactLoss`]), the
+//! Welch PSD and σ per frequency band ([`welch_psd`], [`band_std`]), statistics per span
+//! ([`span_stats`]) and a filter of any cut-off and order ([`contact_stats_filtered`]).
 
 mod acceptance;
+mod contact_loss;
 mod error;
 mod lowpass;
 mod quantile;
+mod span_stats;
+mod spectrum;
 mod stats;
 
 pub use acceptance::{AcceptancePass, AcceptanceRanges};
+pub use contact_loss::{ContactLoss, ContactLossEvent};
 pub use error::MetricsError;
 pub use lowpass::{low_pass_zero_phase, LowPass, EN50318_CUTOFF_HZ, EN50318_ORDER};
 pub use quantile::{
     boxplot_stats, boxplot_stats_with_whisker, quantile_sorted_type5, quantile_type5,
     quantiles_type5, BoxplotStats,
 };
+pub use span_stats::{span_stats, SpanStats};
+pub use spectrum::{band_std, welch_psd, BandStd, FrequencyBand, Psd, SpatialPsd};
 pub use stats::{
-    en50318_contact_stats, sd_reduction_pct, sd_reduction_pct_of_series, ContactForceStats,
-    En50318Metrics, MaxUplift,
+    contact_stats_filtered, en50318_contact_stats, sd_reduction_pct, sd_reduction_pct_of_series,
+    ContactForceStats, En50318Metrics, MaxUplift,
 };

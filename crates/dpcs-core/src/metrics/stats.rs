@@ -84,7 +84,19 @@ pub fn en50318_contact_stats(
     sample_rate_hz: f64,
     window: Range<usize>,
 ) -> Result<ContactForceStats, MetricsError> {
-    let filter = LowPass::en50318(sample_rate_hz)?;
+    contact_stats_filtered(force, &LowPass::en50318(sample_rate_hz)?, window)
+}
+
+/// [`en50318_contact_stats`] with another low-pass (cut-off, order) in place of the EN 50318
+/// one: the whole record filtered by `filter` (zero phase), statistics over `window`, loss of
+/// contact on the unfiltered samples. With [`LowPass::en50318`] it is `en50318_contact_stats`.
+///
+/// Errors: as [`en50318_contact_stats`] (`filter` is already designed and checked).
+pub fn contact_stats_filtered(
+    force: &[f64],
+    filter: &LowPass,
+    window: Range<usize>,
+) -> Result<ContactForceStats, MetricsError> {
     require_samples("force", force, 2)?;
     if window.start >= window.end || window.end > force.len() {
         return Err(ConfigError::invalid(

@@ -23,6 +23,7 @@ pub mod config;
 pub mod contact;
 pub mod control_model;
 pub mod dense;
+pub mod design_report;
 pub mod diag_band;
 pub mod error;
 pub mod estimation;

@@ -19,4 +19,5 @@ pub mod run_error;
 pub mod run_log;
 pub mod scenario;
 pub mod scenario_control;
+pub mod scenario_postprocess;
 pub mod validation;

@@ -23,8 +23,10 @@
 
 use std::path::{Path, PathBuf};
 
+use dpcs_core::design_report::mean_dropper_spacing;
 use dpcs_core::metrics::En50318Metrics;
-use dpcs_core::passage::passage_metrics;
+use dpcs_core::passage::passage_metrics_filtered;
+use dpcs_core::postprocess::{passage_postprocess, PantographPostprocess, SpanLayout};
 use dpcs_core::record::{PantographMetrics, RecordError, RunMetrics};
 use dpcs_core::{
     advance, AdvanceError, ConfigError, Driver, Model, NoObserver, Observer, SimResult, State,
@@ -415,8 +417,13 @@ pub struct PantographReport {
     pub label: String,
     /// Pantograph name (preset).
     pub name: String,
-    /// EN 50318 statistics over its passage of the analysed section.
+    /// EN 50318 statistics over its passage of the analysed section (low-passed at
+    /// `postprocess.filter_cutoff_hz` when the scenario sets it).
     pub metrics: En50318Metrics,
+    /// Contact-loss events, band σ, PSD and per-span statistics over the same passage; only
+    /// with a `[postprocess]` section (absent from the JSON otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub postprocess: Option<PantographPostprocess>,
 }
 
 /// One pantograph's closed loop in a report.
@@ -677,27 +684,61 @@ impl ScenarioRun {
         ))
     }
 
-    /// EN 50318 statistics of each pantograph over its own passage of the analysed section;
-    /// needs the run to have passed the end of the section.
+    /// EN 50318 statistics of each pantograph over its own passage of the analysed section
+    /// (low-passed as `[postprocess]` says, else at 20 Hz); needs the run to have passed the end
+    /// of the section.
     pub fn metrics(&self) -> Result<Vec<En50318Metrics>, RunError> {
-        Ok(passage_metrics(
+        let model = self.run.model();
+        let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+        let options = self
+            .scenario
+            .postprocess
+            .as_ref()
+            .map(|p| p.options())
+            .unwrap_or_default();
+        let filter = options
+            .filter(fs)
+            .map_err(|e| e.map_field(|f| format!("postprocess.{f}")))?;
+        Ok(passage_metrics_filtered(
+            &self.built.plan,
+            self.run.result(),
+            &filter,
+        )?)
+    }
+
+    /// The `[postprocess]` figures of each pantograph over its own passage (`None` without the
+    /// section); needs the run to have passed the end of the section.
+    pub fn postprocess(&self) -> Result<Option<Vec<PantographPostprocess>>, RunError> {
+        let Some(section) = &self.scenario.postprocess else {
+            return Ok(None);
+        };
+        let params = &self.built.catenary.params;
+        let layout = SpanLayout {
+            span_length_m: params.span_length,
+            dropper_spacing_m: mean_dropper_spacing(params),
+        };
+        Ok(Some(passage_postprocess(
             self.run.model(),
             &self.built.plan,
             self.run.result(),
-        )?)
+            layout,
+            &section.options(),
+        )?))
     }
 
     /// The statistics, or the run log closed as partial with the reason they could not be
     /// computed.
     fn metrics_or_abort(&mut self) -> Result<Vec<PantographReport>, RunError> {
-        match self.metrics() {
-            Ok(m) => Ok(m
+        let both = self.metrics().and_then(|m| Ok((m, self.postprocess()?)));
+        match both {
+            Ok((m, post)) => Ok(m
                 .iter()
                 .enumerate()
                 .map(|(i, m)| PantographReport {
                     label: pantograph_prefix(i),
                     name: self.built.pantograph_names[i].clone(),
                     metrics: *m,
+                    postprocess: post.as_ref().map(|p| p[i].clone()),
                 })
                 .collect()),
             Err(e) => {

@@ -14,6 +14,10 @@
 //! assert!(err.to_string().contains("sped") && err.to_string().contains("line 2"));
 //! ```
 //!
+//! The optional `[postprocess]` section ([`crate::scenario_postprocess::PostprocessSection`])
+//! sets the statistics' low-pass and adds contact-loss events, band σ, the PSD and per-span
+//! statistics to the report.
+//!
 //! The optional `[control]` section ([`crate::scenario_control::ControlSection`]) makes the
 //! pantographs active: controller design, actuator delay and force bound, sensors, estimator,
 //! control rate and the design's uncertainty box; `dpcs run` then runs the closed loop.
@@ -56,6 +60,10 @@ pub struct Scenario {
     pub recording: RecordingSection,
     /// Active control (design and closed loop); default none (passive pantographs).
     pub control: Option<crate::scenario_control::ControlSection>,
+    /// Post-processing (filter, contact-loss events, bands, PSD, per-span statistics); default
+    /// none (the EN 50318 statistics at 20 Hz only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub postprocess: Option<crate::scenario_postprocess::PostprocessSection>,
 }
 
 /// Catenary preset and overrides of its most-varied parameters.
@@ -275,6 +283,7 @@ impl Default for Scenario {
             output: OutputSection::default(),
             recording: RecordingSection::default(),
             control: None,
+            postprocess: None,
         }
     }
 }
@@ -519,6 +528,15 @@ impl Scenario {
         }
         self.check_integrator(&cat, v, plan.duration)?;
         self.check_windows(&plan)?;
+        if let Some(pp) = &self.postprocess {
+            let fs = 1.0 / (self.integrator.dt_s * self.output.decimation as f64);
+            let shortest = plan
+                .windows
+                .iter()
+                .map(|&(ta, tb)| tb.min(plan.duration) - ta)
+                .fold(f64::INFINITY, f64::min);
+            pp.validate(fs, shortest)?;
+        }
         if let Some(c) = &self.control {
             c.validate()?;
             c.check_against_run(self.integrator.dt_s, plan.duration)?;

@@ -257,3 +257,62 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_no_file() {
     assert!(unmounted);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn report_prints_the_static_design_figures_of_the_scenario_catenary() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/scenarios/en50318.toml"
+    );
+    let out = dpcs()
+        .arg("report")
+        .arg(file)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The formulas of docs/design-report.md from the preset's raw wire data at 300 km/h.
+    let p = dpcs::scenario::catenary_preset("en50318_2002").unwrap();
+    let (tc, rc) = (p.contact_wire.tension, p.contact_wire.density);
+    let (tm, rm) = (p.messenger_wire.tension, p.messenger_wire.density);
+    let c = (tc / rc).sqrt();
+    let speed = 300.0 / 3.6;
+    let alpha = (c - speed) / (c + speed);
+    let r = (tc * rc).sqrt() / ((tc * rc).sqrt() + (tm * rm).sqrt());
+    let w = &v["waves"];
+    let get = |x: &serde_json::Value| x.as_f64().unwrap();
+    assert!((get(&w["contact_wire"]["wave_speed_m_s"]) - c).abs() < 1e-9);
+    assert!((get(&w["doppler_factor"]) - alpha).abs() < 1e-12);
+    assert!((get(&w["reflection_coefficient"]) - r).abs() < 1e-12);
+    assert!((get(&w["amplification_coefficient"]) - r / alpha).abs() < 1e-12);
+    // 300 km/h against c = 121.7 m/s: v/c = 0.68, under the 0.7 guideline.
+    assert!(w["warnings"].as_array().unwrap().is_empty());
+    let e = &v["elasticity"];
+    let eps = get(&e["non_uniformity"]);
+    let (emax, emin) = (get(&e["max_m_per_n"]), get(&e["min_m_per_n"]));
+    assert!((eps - (emax - emin) / (emax + emin)).abs() < 1e-15 && eps > 0.0);
+    assert_eq!(e["x_m"].as_array().unwrap().len(), 201);
+    // The table form names the figures; a bad scenario exits with 2.
+    let out = dpcs().arg("report").arg(file).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Doppler") && text.contains("non-uniformity"),
+        "{text}"
+    );
+    let dir = temp_dir("report");
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "speed_kmh = 500\n[catenary]\npreset = \"en50318_2002\"\n",
+    )
+    .unwrap();
+    let out = dpcs().arg("report").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("speed_kmh"));
+}

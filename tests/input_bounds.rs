@@ -279,6 +279,7 @@ fn check_and_build_agree_on_the_default_and_example_scenarios() {
         "en50318.toml",
         "controlled.toml",
         "explicit_pantograph.json",
+        "postprocess.toml",
     ] {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("examples/scenarios")

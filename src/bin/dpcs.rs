@@ -12,6 +12,8 @@ use std::sync::Arc;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use dpcs::control_setup::design_scenario;
+use dpcs::core::design_report::DesignReport;
+use dpcs::core::postprocess::PantographPostprocess;
 use dpcs::core::{Model, Observer, State};
 use dpcs::design::DesignError;
 use dpcs::run::{RunError, RunReport, ScenarioRun};
@@ -62,6 +64,16 @@ enum Command {
         /// Scenario file.
         file: PathBuf,
         /// Print the designs as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the scenario catenary's static design report at the scenario speed: wave speeds,
+    /// v/c (warning above 0.7), Doppler factor, reflection and amplification coefficients,
+    /// passing frequencies, elasticity of the central span and its non-uniformity.
+    Report {
+        /// Scenario file.
+        file: PathBuf,
+        /// Print the report as JSON (elasticity profile included).
         #[arg(long)]
         json: bool,
     },
@@ -117,6 +129,7 @@ fn main() -> ExitCode {
         Command::Run { file, mcap, json } => run(file, mcap, json),
         Command::Validate { case, json } => validate(case, json),
         Command::Design { file, json } => design(file, json),
+        Command::Report { file, json } => report(file, json),
         Command::Presets => presets(),
     };
     match outcome {
@@ -211,6 +224,11 @@ fn print_report(r: &RunReport) {
             m.loss_pct
         );
     }
+    for p in &r.pantographs {
+        if let Some(pp) = &p.postprocess {
+            print_postprocess(&p.label, pp);
+        }
+    }
     if let Some(c) = &r.control {
         for p in &c.pantographs {
             let rmse = p.estimation_rmse;
@@ -232,6 +250,45 @@ fn print_report(r: &RunReport) {
     }
     if let Some(path) = &r.mcap {
         println!("  run log: {}", path.display());
+    }
+}
+
+/// The `[postprocess]` figures of one pantograph, summarised (the arrays are in `--json`).
+fn print_postprocess(label: &str, pp: &PantographPostprocess) {
+    let l = &pp.contact_loss;
+    println!(
+        "  {label:<6} filter {} Hz order {}; contact loss: {} events, {:.4} s total, longest {:.4} s, {:.3} % of time, {:.3} % of distance",
+        pp.filter_cutoff_hz,
+        pp.filter_order,
+        l.count,
+        l.total_duration_s,
+        l.longest_duration_s,
+        l.time_share_pct,
+        l.distance_share_pct
+    );
+    for b in &pp.bands {
+        println!(
+            "  {label:<6} σ {:>6.2}–{:<6.2} Hz: {:.2} N",
+            b.band.low_hz, b.band.high_hz, b.std
+        );
+    }
+    if let Some(psd) = &pp.psd {
+        println!(
+            "  {label:<6} PSD: {} segments of {} samples, peak at {} Hz; span passing {:.3} Hz, dropper passing {:.3} Hz",
+            psd.frequency.segments,
+            psd.frequency.segment_len,
+            psd.frequency
+                .peak_hz()
+                .map_or("-".to_string(), |f| format!("{f:.3}")),
+            psd.span_passing_hz,
+            psd.dropper_passing_hz
+        );
+    }
+    for s in &pp.spans {
+        println!(
+            "  {label:<6} span {:>2} [{:.0}, {:.0}] m: mean {:.2} N, σ {:.2} N, max {:.2} N, min {:.2} N",
+            s.span, s.x_start_m, s.x_end_m, s.mean, s.std, s.max, s.min
+        );
     }
 }
 
@@ -308,6 +365,56 @@ fn design(file: PathBuf, json: bool) -> Result<(), Failure> {
             "  K = [{}]  (x = [y1, y1', y2, y2', y3, y3', ξ], SI)",
             k.join(", ")
         );
+    }
+    Ok(())
+}
+
+fn report(file: PathBuf, json: bool) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(bad_input)?;
+    let in_file = |e: &dyn std::fmt::Display| bad_input(format!("{}: {e}", file.display()));
+    scenario.check().map_err(|e| in_file(&e))?;
+    let params = scenario.catenary_params().map_err(|e| in_file(&e))?;
+    let catenary = params.build().map_err(|e| in_file(&e))?;
+    let r = DesignReport::compute(&catenary, scenario.speed_kmh / 3.6)
+        .map_err(|e| (RUN_FAILED, e.to_string()))?;
+    if json {
+        let text = serde_json::to_string_pretty(&r).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    let w = &r.waves;
+    println!("{} at {} km/h", r.catenary, scenario.speed_kmh);
+    for (name, wire) in [
+        ("contact wire", &w.contact_wire),
+        ("messenger", &w.messenger_wire),
+    ] {
+        println!(
+            "  {name:<13} T {:>8.0} N, ρ {:.3} kg/m: c = {:.2} m/s ({:.1} km/h), Z = {:.1} N·s/m",
+            wire.tension_n,
+            wire.density_kg_m,
+            wire.wave_speed_m_s,
+            3.6 * wire.wave_speed_m_s,
+            wire.impedance_n_s_m
+        );
+    }
+    println!(
+        "  v/c = {:.3}, Doppler α = {:.4}, reflection r = {:.4}, amplification γ = {:.4}",
+        w.speed_ratio, w.doppler_factor, w.reflection_coefficient, w.amplification_coefficient
+    );
+    println!(
+        "  span passing {:.3} Hz (L = {} m), dropper passing {:.3} Hz (spacing {:.3} m)",
+        w.span_passing_hz, w.span_length_m, w.dropper_passing_hz, w.dropper_spacing_m
+    );
+    let e = &r.elasticity;
+    println!(
+        "  elasticity of the central span: {:.4} to {:.4} mm/N (mean {:.4}), non-uniformity {:.4}",
+        1e3 * e.min_m_per_n,
+        1e3 * e.max_m_per_n,
+        1e3 * e.mean_m_per_n,
+        e.non_uniformity
+    );
+    for warning in &w.warnings {
+        println!("  warning: {warning}");
     }
     Ok(())
 }

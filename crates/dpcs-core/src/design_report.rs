@@ -101,11 +101,7 @@ impl WaveFigures {
         let v = speed_m_s;
         let alpha = (c - v) / (c + v);
         let r = cw.impedance_n_s_m / (cw.impedance_n_s_m + mw.impedance_n_s_m);
-        let pos = &params.droppers.positions;
-        let dropper_spacing_m = match (pos.first(), pos.last()) {
-            (Some(a), Some(b)) if pos.len() > 1 => (b - a) / (pos.len() - 1) as f64,
-            _ => params.span_length,
-        };
+        let dropper_spacing_m = mean_dropper_spacing(params);
         let mut warnings = Vec::new();
         if v / c > SPEED_RATIO_WARNING {
             warnings.push(format!(
@@ -129,6 +125,16 @@ impl WaveFigures {
             dropper_passing_hz: v / dropper_spacing_m,
             warnings,
         })
+    }
+}
+
+/// Mean distance between neighbouring droppers of a span, `(x_last − x_first)/(n − 1)` [m]; the
+/// span length with a single dropper.
+pub fn mean_dropper_spacing(params: &CatenaryParams) -> f64 {
+    let pos = &params.droppers.positions;
+    match (pos.first(), pos.last()) {
+        (Some(a), Some(b)) if pos.len() > 1 => (b - a) / (pos.len() - 1) as f64,
+        _ => params.span_length,
     }
 }
 

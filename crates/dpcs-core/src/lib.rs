@@ -33,6 +33,7 @@ pub mod metrics;
 pub mod model;
 pub mod pantograph;
 pub mod passage;
+pub mod postprocess;
 pub mod record;
 pub mod simulation;
 pub mod sparse;

@@ -11,7 +11,7 @@
 //! ```
 
 use crate::error::{require_non_negative, require_positive, ConfigError};
-use crate::metrics::{en50318_contact_stats, En50318Metrics, MaxUplift, MetricsError};
+use crate::metrics::{contact_stats_filtered, En50318Metrics, LowPass, MaxUplift, MetricsError};
 use crate::model::Model;
 use crate::simulation::SimResult;
 
@@ -101,6 +101,16 @@ pub fn passage_metrics(
     result: &SimResult,
 ) -> Result<Vec<En50318Metrics>, MetricsError> {
     let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    passage_metrics_filtered(plan, result, &LowPass::en50318(fs)?)
+}
+
+/// [`passage_metrics`] with the contact force low-passed by `filter` (designed for the output
+/// rate `1/(dt · output.decimation)`) instead of the EN 50318 filter.
+pub fn passage_metrics_filtered(
+    plan: &PassagePlan,
+    result: &SimResult,
+    filter: &LowPass,
+) -> Result<Vec<En50318Metrics>, MetricsError> {
     let supports: Vec<usize> = result
         .support_x
         .iter()
@@ -114,7 +124,7 @@ pub fn passage_metrics(
         .zip(&plan.windows)
         .map(|(tr, &win)| {
             let w = window_indices(&result.time, win);
-            let stats = en50318_contact_stats(&tr.contact_force, fs, w)?;
+            let stats = contact_stats_filtered(&tr.contact_force, filter, w)?;
             let uplift = if result.support_uplift.is_empty() || supports.is_empty() {
                 None
             } else {

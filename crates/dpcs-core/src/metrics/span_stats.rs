@@ -30,7 +30,7 @@ pub struct SpanStats {
 /// Statistics of `force` [N] per span of `section = (x_a, x_b)` [m] cut into spans of
 /// `span_length_m`, the samples assigned by the pantograph position `x_m` [m]: a sample at `x`
 /// belongs to the span `[x_a + kL, x_a + (k+1)L)` (the last span also holds `x_b`); samples
-/// outside the section are ignored.
+/// outside the section (by more than 1e-9 m) are ignored.
 ///
 /// Errors: `force` and `x_m` of different lengths or non-finite; `span_length_m` not > 0; a
 /// section that is not a whole number of spans (to 1e-9 of a span); a span with fewer than
@@ -63,8 +63,11 @@ pub fn span_stats(
     }
     let n_spans = n_spans as usize;
     let mut groups: Vec<Vec<f64>> = vec![Vec::new(); n_spans];
+    // Positions computed from sample times carry rounding: a sample within 1e-9 m of an end
+    // of the section belongs to it.
+    let tol = 1e-9;
     for (&f, &x) in force.iter().zip(x_m) {
-        if x < a || x > b {
+        if !(a - tol..=b + tol).contains(&x) {
             continue;
         }
         let k = (((x - a) / span_length_m).floor() as usize).min(n_spans - 1);

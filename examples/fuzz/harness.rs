@@ -21,7 +21,7 @@ use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 
 /// Top-level keys of a scenario: every error's key must start with one.
-pub const SCENARIO_KEYS: [&str; 8] = [
+pub const SCENARIO_KEYS: [&str; 9] = [
     "speed_kmh",
     "catenary",
     "pantographs",
@@ -30,6 +30,7 @@ pub const SCENARIO_KEYS: [&str; 8] = [
     "output",
     "recording",
     "control",
+    "postprocess",
 ];
 
 /// The seed corpus.

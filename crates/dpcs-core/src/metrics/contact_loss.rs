@@ -131,8 +131,9 @@ impl ContactLoss {
                 length_m: end_x_m - start_x_m,
             });
         }
-        let total_duration_s: f64 = events.iter().map(|e| e.duration_s).sum();
-        let lost_length: f64 = events.iter().map(|e| e.length_m).sum();
+        // Folded from +0.0: an empty f64 `sum()` is −0.0, which would print as "-0".
+        let total_duration_s = events.iter().fold(0.0, |a, e| a + e.duration_s);
+        let lost_length = events.iter().fold(0.0, |a, e| a + e.length_m);
         let covered = x_end - x_m[0];
         Ok(Self {
             count: events.len(),
@@ -199,6 +200,11 @@ mod tests {
         let (t, x) = clock(500);
         let none = ContactLoss::from_series(&vec![120.0; 500], &t, &x).unwrap();
         assert_eq!((none.count, none.events.len()), (0, 0));
+        // +0, not −0 (reports print the sign).
+        assert!(none.total_duration_s.is_sign_positive());
+        assert!(
+            none.time_share_pct.is_sign_positive() && none.distance_share_pct.is_sign_positive()
+        );
         assert_eq!(
             (
                 none.total_duration_s,

@@ -690,12 +690,7 @@ impl ScenarioRun {
     pub fn metrics(&self) -> Result<Vec<En50318Metrics>, RunError> {
         let model = self.run.model();
         let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
-        let options = self
-            .scenario
-            .postprocess
-            .as_ref()
-            .map(|p| p.options())
-            .unwrap_or_default();
+        let options = self.scenario.postprocess.clone().unwrap_or_default();
         let filter = options
             .filter(fs)
             .map_err(|e| e.map_field(|f| format!("postprocess.{f}")))?;
@@ -722,7 +717,7 @@ impl ScenarioRun {
             &self.built.plan,
             self.run.result(),
             layout,
-            &section.options(),
+            section,
         )?))
     }
 

@@ -535,7 +535,7 @@ impl Scenario {
                 .iter()
                 .map(|&(ta, tb)| tb.min(plan.duration) - ta)
                 .fold(f64::INFINITY, f64::min);
-            pp.validate(fs, shortest)?;
+            crate::scenario_postprocess::check(pp, fs, shortest)?;
         }
         if let Some(c) = &self.control {
             c.validate()?;

@@ -20,16 +20,22 @@ use crate::model::Model;
 use crate::passage::{window_indices, PassagePlan};
 use crate::simulation::SimResult;
 
-/// What to compute, in SI units.
+/// What to compute, in SI units; also the `[postprocess]` section of a scenario file (missing
+/// keys take the defaults, unknown keys are refused).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct PostprocessOptions {
-    /// Low-pass cut-off [Hz] (EN 50318: 20).
+    /// Low-pass cut-off of the statistics [Hz]; default 20 (EN 50318); in (0, f_s/2) with f_s
+    /// the output rate.
     pub filter_cutoff_hz: f64,
-    /// Single-pass Butterworth order (EN 50318 convention of the project: 4).
+    /// Single-pass Butterworth order (the filter runs forward and backward); default 4 (the
+    /// project's EN 50318 convention); 1..=10.
     pub filter_order: usize,
-    /// Bands for the σ per band (none: not computed).
+    /// Frequency bands `{ low_hz, high_hz }` for σ per band of the unfiltered force; default
+    /// none (not computed); 0 ≤ low_hz < high_hz ≤ f_s/2.
     pub bands: Vec<FrequencyBand>,
-    /// Welch segment length [s] (none: no PSD).
+    /// Welch PSD segment length [s]; default none (no PSD); at least 4 samples and at most the
+    /// shortest analysed window.
     pub psd_segment_s: Option<f64>,
 }
 

@@ -204,7 +204,7 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
     };
     let model = run.model();
     let res = run.result();
-    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let fs = model.output_rate_hz();
     let mut force = Vec::new();
     let mut u_applied_max_abs = Vec::new();
     for (tr, win) in res.pantographs.iter().zip(&plan.windows) {

@@ -571,7 +571,7 @@ pub fn identify_contact(
         speed_kmh,
     )?;
     let model = Model::build(&cfg)?;
-    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let fs = model.output_rate_hz();
     let passive = simulate_with(&model, &mut Passive)?;
     let noise = (0..model.n_pantographs())
         .map(|p| {

@@ -689,7 +689,7 @@ impl ScenarioRun {
     /// of the section.
     pub fn metrics(&self) -> Result<Vec<En50318Metrics>, RunError> {
         let model = self.run.model();
-        let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+        let fs = model.output_rate_hz();
         let options = self.scenario.postprocess.clone().unwrap_or_default();
         let filter = options
             .filter(fs)

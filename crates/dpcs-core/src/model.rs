@@ -703,6 +703,11 @@ impl Model {
         self.coef.dt
     }
 
+    /// Sample rate of the recorded signals, one sample every `output.decimation` steps [Hz].
+    pub fn output_rate_hz(&self) -> f64 {
+        1.0 / (self.coef.dt * self.config.output.decimation as f64)
+    }
+
     /// Number of steps of the configured duration.
     pub fn n_steps(&self) -> u64 {
         self.n_steps

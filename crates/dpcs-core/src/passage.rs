@@ -100,7 +100,7 @@ pub fn passage_metrics(
     plan: &PassagePlan,
     result: &SimResult,
 ) -> Result<Vec<En50318Metrics>, MetricsError> {
-    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let fs = model.output_rate_hz();
     passage_metrics_filtered(plan, result, &LowPass::en50318(fs)?)
 }
 

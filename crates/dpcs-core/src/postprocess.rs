@@ -153,7 +153,7 @@ pub fn passage_postprocess(
     layout: SpanLayout,
     options: &PostprocessOptions,
 ) -> Result<Vec<PantographPostprocess>, MetricsError> {
-    let fs = 1.0 / (model.dt() * model.config().output.decimation as f64);
+    let fs = model.output_rate_hz();
     let filter = options.filter(fs)?;
     let v = model.speed();
     result

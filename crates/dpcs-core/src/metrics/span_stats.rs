@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{require_samples, MetricsError};
+use super::stats::ContactForceStats;
 use crate::error::{require_positive, ConfigError};
 
 /// Mean, σ, maximum and minimum of the force while the pantograph is over one span.
@@ -78,18 +79,16 @@ pub fn span_stats(
         .enumerate()
         .map(|(k, g)| {
             require_samples(&format!("spans[{k}]"), g, 2)?;
-            let n = g.len() as f64;
-            let mean = g.iter().sum::<f64>() / n;
-            let var = g.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let stats = ContactForceStats::compute(g)?;
             Ok(SpanStats {
                 span: k,
                 x_start_m: a + k as f64 * span_length_m,
                 x_end_m: a + (k + 1) as f64 * span_length_m,
                 samples: g.len(),
-                mean,
-                std: var.sqrt(),
-                max: g.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                min: g.iter().copied().fold(f64::INFINITY, f64::min),
+                mean: stats.mean,
+                std: stats.std,
+                max: stats.max,
+                min: stats.min,
             })
         })
         .collect()

@@ -65,6 +65,16 @@ pub struct BandStd {
     pub std: f64,
 }
 
+/// Weight of bin `k` of an `n`-point real FFT in a one-sided spectrum: 2 for the bins that stand
+/// for a ± pair, 1 for DC and (even `n`) the Nyquist bin.
+fn one_sided_weight(k: usize, n: usize) -> f64 {
+    if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+        1.0
+    } else {
+        2.0
+    }
+}
+
 /// One-sided spectrum of the mean-removed `x` (bins k = 0..=n/2).
 fn real_spectrum(x: &[f64], mean: f64) -> Result<Vec<Complex<f64>>, MetricsError> {
     let mut planner = RealFftPlanner::<f64>::new();
@@ -95,12 +105,7 @@ pub fn band_std(
     let mean = x.iter().sum::<f64>() / n as f64;
     let spectrum = real_spectrum(x, mean)?;
     let last = n / 2;
-    // |X_k|² counts twice for the bins that stand for a ± pair (all but DC and, for even n,
-    // Nyquist).
-    let power = |k: usize| {
-        let twice = k != 0 && !(n.is_multiple_of(2) && k == last);
-        spectrum[k].norm_sqr() * if twice { 2.0 } else { 1.0 }
-    };
+    let power = |k: usize| spectrum[k].norm_sqr() * one_sided_weight(k, n);
     let bin_of = |f: f64| (f * n as f64 / sample_rate_hz).ceil() as usize;
     Ok(bands
         .iter()
@@ -220,10 +225,7 @@ pub fn welch_psd(x: &[f64], sample_rate_hz: f64, segment_len: usize) -> Result<P
     let density = acc
         .iter()
         .enumerate()
-        .map(|(k, a)| {
-            let twice = k != 0 && !(m.is_multiple_of(2) && k == last);
-            a * scale * if twice { 2.0 } else { 1.0 }
-        })
+        .map(|(k, a)| a * scale * one_sided_weight(k, m))
         .collect();
     let resolution_hz = sample_rate_hz / m as f64;
     Ok(Psd {

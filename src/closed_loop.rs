@@ -37,19 +37,21 @@
 
 use std::time::Instant;
 
-use dpcs_core::actuator::{Actuator, DelayModel};
+use dpcs_core::actuator::{Actuator, ActuatorMemory, DelayModel};
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::estimation::{
-    pantograph_model, Arrival, EstimationError, Estimator, IntermittentKalman,
-    PantographModelConfig, RobustEstimator, Sensor, SensorConfig, Signal,
+    pantograph_model, Arrival, EstimationError, Estimator, EstimatorMemory, IntermittentKalman,
+    PantographModelConfig, RobustEstimator, Sensor, SensorConfig, SensorMemory, Signal,
 };
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{Actuation, Model, State};
 use dpcs_lmi::synth::Controller;
 use nalgebra::DMatrix;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use crate::feedforward::{FeedforwardReport, FeedforwardSettings, HarmonicLearner, PathModel};
+use crate::feedforward::{
+    FeedforwardReport, FeedforwardSettings, HarmonicLearner, LearnerMemory, PathModel,
+};
 
 /// Why a closed loop could not be built or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -235,7 +237,7 @@ pub struct PantographLoopSpec {
 }
 
 /// Running squared-error sums of the estimate over a time window.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct EstimationErrorStats {
     /// Σ (x̂ − x)² per mechanical state.
     pub sum_sq: [f64; 6],
@@ -311,6 +313,47 @@ struct PantographLoop {
     u_max_abs: f64,
     errors: EstimationErrorStats,
     window: (f64, f64),
+}
+
+/// What one pantograph's loop carries from one control instant to the next (estimator, sensors,
+/// actuator, learner, integral state, latest readings and sums), for a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PantographLoopMemory {
+    estimator: EstimatorMemory,
+    sensor: SensorMemory,
+    force_sensor: SensorMemory,
+    actuator: ActuatorMemory,
+    learner: Option<LearnerMemory>,
+    x_ref: [f64; 6],
+    xi: f64,
+    last_force: f64,
+    applied_sum: f64,
+    applied_n: u32,
+    started: bool,
+    y: [f64; 6],
+    arrived: [bool; 6],
+    force_y: f64,
+    force_arrived: bool,
+    command: f64,
+    command_saturated: f64,
+    feedforward_part: f64,
+    applied: f64,
+    // NaN before the first control instant.
+    #[serde(with = "dpcs_core::portable_f64")]
+    sampled_at: f64,
+    u_max_abs: f64,
+    errors: EstimationErrorStats,
+}
+
+/// What a [`ClosedLoop`] carries between plant steps ([`ClosedLoop::memory`]): serialisable, so
+/// that a controlled run can be checkpointed and resumed bit-identically on a loop built from
+/// the same scenario. The gains, models, settings and error windows are not part of it: they
+/// come from the rebuilt loop.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoopMemory {
+    loops: Vec<PantographLoopMemory>,
+    next_control: f64,
+    busy_s: f64,
 }
 
 /// The closed loops of all pantographs, as one [`Actuation`].
@@ -479,6 +522,133 @@ impl ClosedLoop {
             .iter()
             .map(|l| l.learner.as_ref().map(FeedforwardReport::of))
             .collect()
+    }
+
+    /// The loop's memory between plant steps, for a checkpoint.
+    ///
+    /// Errors: the loop has failed ([`check`](Self::check)'s error): a run stops there and is
+    /// not continued.
+    pub fn memory(&self) -> Result<LoopMemory, LoopError> {
+        self.check()?;
+        let loops = self
+            .loops
+            .iter()
+            .map(|l| PantographLoopMemory {
+                estimator: l.estimator.memory(),
+                sensor: l.sensor.memory(),
+                force_sensor: l.force_sensor.memory(),
+                actuator: l.actuator.memory(),
+                learner: l.learner.as_ref().map(HarmonicLearner::memory),
+                x_ref: l.x_ref,
+                xi: l.xi,
+                last_force: l.last_force,
+                applied_sum: l.applied_sum,
+                applied_n: l.applied_n,
+                started: l.started,
+                y: l.y,
+                arrived: l.arrived,
+                force_y: l.force_y,
+                force_arrived: l.force_arrived,
+                command: l.command,
+                command_saturated: l.command_saturated,
+                feedforward_part: l.feedforward_part,
+                applied: l.applied,
+                sampled_at: l.sampled_at,
+                u_max_abs: l.u_max_abs,
+                errors: l.errors,
+            })
+            .collect();
+        Ok(LoopMemory {
+            loops,
+            next_control: self.next_control,
+            busy_s: self.busy_s,
+        })
+    }
+
+    /// Continues from `memory` (taken with [`memory`](Self::memory) on a loop built from the
+    /// same scenario); `field` prefixes the error keys (e.g. `checkpoint.control`).
+    ///
+    /// Errors: another pantograph count, estimator size, delay line or harmonic count, a
+    /// learner present in one and not the other (`field.loops[p].*`). Nothing is changed then.
+    pub fn restore(&mut self, field: &str, memory: &LoopMemory) -> Result<(), ConfigError> {
+        if memory.loops.len() != self.loops.len() {
+            return Err(ConfigError::invalid(
+                format!("{field}.loops"),
+                format!(
+                    "has {} pantograph loops, this closed loop has {}",
+                    memory.loops.len(),
+                    self.loops.len()
+                ),
+            ));
+        }
+        // Check every part on copies first (the estimators in place, undone on a refusal): a
+        // refusal half-way must leave this loop as it was.
+        let mut restored = Vec::with_capacity(self.loops.len());
+        for (p, (l, m)) in self.loops.iter().zip(&memory.loops).enumerate() {
+            let at = format!("{field}.loops[{p}]");
+            let mut actuator = l.actuator.clone();
+            actuator.restore(&format!("{at}.actuator"), &m.actuator)?;
+            let learner = match (&l.learner, &m.learner) {
+                (None, None) => None,
+                (Some(h), Some(hm)) => {
+                    let mut h = h.clone();
+                    h.restore(&format!("{at}.learner"), hm)?;
+                    Some(h)
+                }
+                (have, _) => {
+                    return Err(ConfigError::invalid(
+                        format!("{at}.learner"),
+                        if have.is_some() {
+                            "is missing; this loop has a learning feedforward"
+                        } else {
+                            "is present; this loop has no learning feedforward"
+                        },
+                    ))
+                }
+            };
+            restored.push((actuator, learner));
+        }
+        let before: Vec<EstimatorMemory> =
+            self.loops.iter().map(|l| l.estimator.memory()).collect();
+        for p in 0..self.loops.len() {
+            let at = format!("{field}.loops[{p}].estimator");
+            if let Err(e) = self.loops[p]
+                .estimator
+                .restore(&at, &memory.loops[p].estimator)
+            {
+                for (l, b) in self.loops.iter_mut().zip(&before).take(p) {
+                    l.estimator.restore(field, b)?;
+                }
+                return Err(e);
+            }
+        }
+        for ((l, m), (actuator, learner)) in self.loops.iter_mut().zip(&memory.loops).zip(restored)
+        {
+            l.actuator = actuator;
+            l.learner = learner;
+            l.sensor.restore(&m.sensor);
+            l.force_sensor.restore(&m.force_sensor);
+            l.x_ref = m.x_ref;
+            l.xi = m.xi;
+            l.last_force = m.last_force;
+            l.applied_sum = m.applied_sum;
+            l.applied_n = m.applied_n;
+            l.started = m.started;
+            l.y = m.y;
+            l.arrived = m.arrived;
+            l.force_y = m.force_y;
+            l.force_arrived = m.force_arrived;
+            l.command = m.command;
+            l.command_saturated = m.command_saturated;
+            l.feedforward_part = m.feedforward_part;
+            l.applied = m.applied;
+            l.sampled_at = m.sampled_at;
+            l.u_max_abs = m.u_max_abs;
+            l.errors = m.errors;
+        }
+        self.next_control = memory.next_control;
+        self.busy_s = memory.busy_s;
+        Ok(())
     }
 
     /// Number of pantograph loops.

@@ -354,7 +354,7 @@ pub fn learning_loop_margin(
 }
 
 /// Why a harmonic is (not) adapted.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum HarmonicStatus {
     /// Adapting.
     Learning,
@@ -422,6 +422,89 @@ pub struct HarmonicLearner {
     acc_n: u32,
     frozen_steps: u64,
     updates: u64,
+}
+
+/// What one harmonic remembers: coefficient, open span sum, reference level, status.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct HarmonicMemory {
+    c: [f64; 2],
+    // The reported coefficient (equal to c except between a warm start and the first update).
+    coefficient: [f64; 2],
+    acc: [f64; 2],
+    // NaN until the first span closes.
+    #[serde(with = "dpcs_core::portable_f64")]
+    reference: f64,
+    #[serde(with = "dpcs_core::portable_f64")]
+    last_amplitude: f64,
+    status: HarmonicStatus,
+}
+
+/// What a [`HarmonicLearner`] carries from one control instant to the next, for a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnerMemory {
+    harmonics: Vec<HarmonicMemory>,
+    span_index: Option<i64>,
+    spans_closed: usize,
+    acc_n: u32,
+    frozen_steps: u64,
+    updates: u64,
+}
+
+impl HarmonicLearner {
+    /// The coefficients, span sums, divergence watch and counters:
+    /// [`restore`](Self::restore) on a learner built the same way continues identically.
+    pub fn memory(&self) -> LearnerMemory {
+        LearnerMemory {
+            harmonics: self
+                .harmonics
+                .iter()
+                .map(|h| HarmonicMemory {
+                    c: [h.c.re, h.c.im],
+                    coefficient: h.report.coefficient,
+                    acc: [h.acc.re, h.acc.im],
+                    reference: h.reference,
+                    last_amplitude: h.report.last_amplitude,
+                    status: h.report.status,
+                })
+                .collect(),
+            span_index: self.span_index,
+            spans_closed: self.spans_closed,
+            acc_n: self.acc_n,
+            frozen_steps: self.frozen_steps,
+            updates: self.updates,
+        }
+    }
+
+    /// Continues from `memory` (taken with [`memory`](Self::memory)).
+    ///
+    /// Errors: another harmonic count (`field.harmonics`: a learner of another speed, span or
+    /// frequency limit).
+    pub fn restore(&mut self, field: &str, memory: &LearnerMemory) -> Result<(), ConfigError> {
+        if memory.harmonics.len() != self.harmonics.len() {
+            return Err(ConfigError::invalid(
+                format!("{field}.harmonics"),
+                format!(
+                    "has {} harmonics, this learner has {}",
+                    memory.harmonics.len(),
+                    self.harmonics.len()
+                ),
+            ));
+        }
+        for (h, m) in self.harmonics.iter_mut().zip(&memory.harmonics) {
+            h.c = Complex::new(m.c[0], m.c[1]);
+            h.acc = Complex::new(m.acc[0], m.acc[1]);
+            h.reference = m.reference;
+            h.report.coefficient = m.coefficient;
+            h.report.last_amplitude = m.last_amplitude;
+            h.report.status = m.status;
+        }
+        self.span_index = memory.span_index;
+        self.spans_closed = memory.spans_closed;
+        self.acc_n = memory.acc_n;
+        self.frozen_steps = memory.frozen_steps;
+        self.updates = memory.updates;
+        Ok(())
+    }
 }
 
 impl HarmonicLearner {

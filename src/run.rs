@@ -34,7 +34,7 @@ use dpcs_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{ClosedLoop, LoopError, LoopSettings};
+use crate::closed_loop::{ClosedLoop, LoopError, LoopMemory, LoopSettings};
 use crate::control_setup::{closed_loop_for_built, PantographDesign, ScenarioLoop};
 use crate::design::Design;
 pub use crate::run_error::RunError;
@@ -59,15 +59,18 @@ impl Progress {
     }
 }
 
-/// A run's plant state and record between chunks, serialisable (JSON via serde): resuming from
-/// it on the same model continues bit-identically. The closed loop's estimator, sensors and
-/// actuator buffers are not part of it yet, so only a passive run can be checkpointed.
+/// A run's plant state, record and closed-loop memory between chunks, serialisable (JSON via
+/// serde): resuming from it on the same model (and a closed loop built from the same scenario)
+/// continues bit-identically.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Checkpoint {
     /// The plant state.
     pub state: State,
     /// The record up to `state`.
     pub result: SimResult,
+    /// The closed loop's estimators, sensors, actuators and learners (none: a passive run).
+    #[serde(default)]
+    pub control: Option<LoopMemory>,
 }
 
 /// The one run engine (MuJoCo's model/data split carried to a run): the immutable [`Model`],
@@ -159,12 +162,16 @@ impl Run {
         Self::from_state(model, state, result, control, log)
     }
 
-    /// A passive run continuing from `checkpoint` (taken on a run of the same model), logging
-    /// to `log` from there on.
+    /// A run continuing from `checkpoint` (taken on a run of the same model), with `control`
+    /// built as the original's was (from the same scenario; none for a passive run) and set to
+    /// the checkpoint's loop memory, logging to `log` from there on.
     ///
-    /// Errors: a checkpoint whose sizes do not match `model` (`checkpoint.state.*`).
+    /// Errors: a checkpoint whose sizes do not match `model` (`checkpoint.state.*`), a loop
+    /// memory without a loop or the reverse, or one that does not fit `control`
+    /// (`checkpoint.control.*`).
     pub fn resume(
         model: Model,
+        mut control: Option<ClosedLoop>,
         checkpoint: Checkpoint,
         log: Option<RunLog>,
     ) -> Result<Self, RunError> {
@@ -199,11 +206,27 @@ impl Run {
             )
             .into());
         }
+        match (&mut control, &checkpoint.control) {
+            (None, None) => {}
+            (Some(c), Some(m)) => c.restore("checkpoint.control", m)?,
+            (Some(_), None) => return Err(ConfigError::invalid(
+                "checkpoint.control",
+                "is missing: the checkpoint is of a passive run and cannot resume a closed loop",
+            )
+            .into()),
+            (None, Some(_)) => {
+                return Err(ConfigError::invalid(
+                    "checkpoint.control",
+                    "holds a closed loop's memory: resume it with the loop built from its scenario",
+                )
+                .into())
+            }
+        }
         Ok(Self::from_state(
             model,
             checkpoint.state,
             checkpoint.result,
-            None,
+            control,
             log,
         ))
     }
@@ -356,21 +379,21 @@ impl Run {
         Ok(())
     }
 
-    /// A checkpoint of the plant between chunks.
+    /// A checkpoint of the plant and the closed loop between chunks.
     ///
-    /// Errors: a controlled run (its loop state is not serialisable yet: `control`).
+    /// Errors: the closed loop has failed (its error; such a run does not continue).
     pub fn checkpoint(&self) -> Result<Checkpoint, RunError> {
-        if self.control.is_some() {
-            return Err(ConfigError::invalid(
-                "control",
-                "a closed-loop run cannot be checkpointed (the estimator, sensor and actuator \
-                 states are not serialised yet); checkpoint passive runs",
-            )
-            .into());
-        }
+        let control = match &self.control {
+            None => None,
+            Some(c) => Some(
+                c.memory()
+                    .map_err(|source| RunError::Loop { source, log: None })?,
+            ),
+        };
         Ok(Checkpoint {
             state: self.state.clone(),
             result: self.result.clone(),
+            control,
         })
     }
 
@@ -596,6 +619,31 @@ impl ScenarioRun {
             design,
             build_s,
         })
+    }
+
+    /// [`new`](Self::new) continuing from `checkpoint` (taken on a run of the same scenario,
+    /// e.g. [`checkpoint`](Self::checkpoint) written as JSON): the scenario is built again (the
+    /// model, and for a controlled scenario its loop and design), set to the checkpoint, and the
+    /// run log (if any) starts there.
+    ///
+    /// Errors: those of [`new`](Self::new) and of [`Run::resume`].
+    pub fn resume(
+        scenario: Scenario,
+        checkpoint: Checkpoint,
+        mcap: Option<&Path>,
+    ) -> Result<Self, RunError> {
+        let mut out = Self::without_log(scenario)?;
+        let Run { model, control, .. } = out.run;
+        out.run = Run::resume(model, control, checkpoint, None)?;
+        if let Some(path) = out.log_path(mcap.map(Path::to_path_buf)) {
+            out.start_log(&path)?;
+        }
+        Ok(out)
+    }
+
+    /// [`Run::checkpoint`] of this run.
+    pub fn checkpoint(&self) -> Result<Checkpoint, RunError> {
+        self.run.checkpoint()
     }
 
     /// The run log path a run uses: `mcap` if given, else the scenario's `recording.mcap`.

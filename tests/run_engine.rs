@@ -93,7 +93,7 @@ fn a_json_checkpoint_resumes_bit_identically() {
     drop(first);
     let checkpoint: Checkpoint = serde_json::from_str(&text).unwrap();
     assert_eq!(checkpoint.state.step, 1234);
-    let mut resumed = Run::resume(build_model(&built).unwrap(), checkpoint, None).unwrap();
+    let mut resumed = Run::resume(build_model(&built).unwrap(), None, checkpoint, None).unwrap();
     resumed.advance(u64::MAX, &mut NoObserver).unwrap();
     assert!(resumed.progress().is_done());
     assert_same_record(resumed.result(), whole.result());
@@ -107,16 +107,92 @@ fn a_checkpoint_of_another_model_is_refused_with_the_field() {
     run.advance(10, &mut NoObserver).unwrap();
     let mut checkpoint = run.checkpoint().unwrap();
     checkpoint.state.q.pop();
-    let e = Run::resume(build_model(&built).unwrap(), checkpoint, None).unwrap_err();
+    let e = Run::resume(build_model(&built).unwrap(), None, checkpoint, None).unwrap_err();
     assert!(e.to_string().contains("checkpoint.state.q"), "{e}");
     assert!(e.is_bad_input());
 }
 
+/// [`small_scenario`] in closed loop with everything that carries memory between steps: the
+/// robust estimator, packet loss, a time-varying random delay and the learning feedforward.
+fn small_scenario_with_loop_memory() -> dpcs::scenario::Scenario {
+    let mut s = small_controlled_scenario();
+    let c = s.control.as_mut().unwrap();
+    c.delay.kind = dpcs::scenario_control::DelayKind::TimeVarying;
+    c.delay.min_ms = Some(0.0);
+    c.delay.max_ms = Some(20.0);
+    c.sensors.arrival_probability = 0.8;
+    c.feedforward = Some(Default::default());
+    s
+}
+
 #[test]
-fn a_controlled_run_cannot_be_checkpointed_yet() {
-    let run = ScenarioRun::new(small_controlled_scenario(), None).unwrap();
-    let e = run.run().checkpoint().unwrap_err();
-    assert!(e.to_string().contains("control"), "{e}");
+fn a_json_checkpoint_of_a_controlled_run_resumes_bit_identically() {
+    let scenario = small_scenario_with_loop_memory();
+    let whole = run_quiet(&scenario, None).unwrap();
+
+    let mut first = ScenarioRun::without_log(scenario.clone()).unwrap();
+    // Mid-run: commands in flight, the learner inside a span, the estimator after losses.
+    first.advance(1234, &mut NoObserver).unwrap();
+    let text = serde_json::to_string(&first.checkpoint().unwrap()).unwrap();
+    drop(first);
+    let checkpoint: Checkpoint = serde_json::from_str(&text).unwrap();
+    assert!(checkpoint.control.is_some());
+    let mut resumed = ScenarioRun::resume(scenario, checkpoint, None).unwrap();
+    assert_eq!(resumed.run().state().step, 1234);
+    resumed.run_to_end(500, &mut NoObserver, |_| true).unwrap();
+    let report = resumed.finish().unwrap();
+    assert_same_record(&report.result, &whole.result);
+    for (a, b) in report.pantographs.iter().zip(&whole.pantographs) {
+        assert_eq!(a.metrics, b.metrics);
+    }
+    let (a, b) = (report.control.unwrap(), whole.control.unwrap());
+    for (a, b) in a.pantographs.iter().zip(&b.pantographs) {
+        assert_eq!(a.design.gain, b.design.gain);
+        assert_eq!(a.u_max_abs_n, b.u_max_abs_n);
+        assert_eq!(a.saturated_commands, b.saturated_commands);
+        assert_eq!(a.commands, b.commands);
+        assert_eq!(a.estimation_rmse, b.estimation_rmse);
+        let (fa, fb) = (
+            a.feedforward.as_ref().unwrap(),
+            b.feedforward.as_ref().unwrap(),
+        );
+        assert_eq!(
+            serde_json::to_value(fa).unwrap(),
+            serde_json::to_value(fb).unwrap()
+        );
+        // The learner did learn before the checkpoint and after it.
+        assert!(fa.harmonics.iter().any(|h| h.coefficient != [0.0; 2]));
+    }
+}
+
+#[test]
+fn a_checkpoint_resumes_only_a_run_of_its_own_kind() {
+    let controlled = small_scenario_with_loop_memory();
+    let mut run = ScenarioRun::without_log(controlled.clone()).unwrap();
+    run.advance(50, &mut NoObserver).unwrap();
+    let with_loop = run.checkpoint().unwrap();
+    let built = controlled.build().unwrap();
+    let e = Run::resume(build_model(&built).unwrap(), None, with_loop.clone(), None).unwrap_err();
+    assert!(e.to_string().contains("checkpoint.control"), "{e}");
+    assert!(e.is_bad_input());
+
+    let passive = {
+        let mut p = Run::new(build_model(&built).unwrap(), None, None);
+        p.advance(50, &mut NoObserver).unwrap();
+        p.checkpoint().unwrap()
+    };
+    let e = ScenarioRun::resume(controlled.clone(), passive, None).unwrap_err();
+    assert!(e.to_string().contains("checkpoint.control"), "{e}");
+
+    // A loop memory of another delay line (40 ms max instead of 20 ms) is refused by name.
+    let mut longer = controlled;
+    longer.control.as_mut().unwrap().delay.max_ms = Some(40.0);
+    let e = ScenarioRun::resume(longer, with_loop, None).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("checkpoint.control.loops[0].actuator.pending"),
+        "{e}"
+    );
 }
 
 #[test]

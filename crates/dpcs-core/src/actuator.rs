@@ -27,8 +27,8 @@
 //! assert_eq!(a.applied(0.030), 100.0);
 //! ```
 
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{require_non_negative, require_positive, ConfigError};
@@ -123,7 +123,7 @@ impl DelayModel {
     }
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Pending {
     issued: f64,
     arrives: f64,
@@ -135,7 +135,8 @@ struct Pending {
 pub struct Actuator {
     delay: DelayModel,
     u_max: f64,
-    rng: StdRng,
+    // rand's StdRng is this generator; named here so that its state serialises.
+    rng: ChaCha12Rng,
     /// Commands in flight (newest arrived) or the recent command history (time-varying), in
     /// issue order (a ring of fixed capacity).
     pending: Vec<Pending>,
@@ -153,7 +154,72 @@ pub struct Actuator {
     commands: u64,
 }
 
+/// What an [`Actuator`] remembers between calls (the delay line, the applied command, the
+/// counters and the generator's state), for a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ActuatorMemory {
+    rng: ChaCha12Rng,
+    pending: Vec<Pending>,
+    head: usize,
+    len: usize,
+    #[serde(with = "crate::portable_f64")]
+    applied_issued: f64,
+    applied_value: f64,
+    last_delay: f64,
+    #[serde(with = "crate::portable_f64::pair")]
+    dropped: (f64, f64),
+    saturated: u64,
+    commands: u64,
+}
+
 impl Actuator {
+    /// The delay line, applied command, counters and generator state:
+    /// [`restore`](Self::restore) on an actuator of the same settings continues identically.
+    pub fn memory(&self) -> ActuatorMemory {
+        ActuatorMemory {
+            rng: self.rng.clone(),
+            pending: self.pending.clone(),
+            head: self.head,
+            len: self.len,
+            applied_issued: self.applied_issued,
+            applied_value: self.applied_value,
+            last_delay: self.last_delay,
+            dropped: self.dropped,
+            saturated: self.saturated,
+            commands: self.commands,
+        }
+    }
+
+    /// Continues from `memory` (taken with [`memory`](Self::memory)).
+    ///
+    /// Errors: a delay line of another capacity or inconsistent ring indices (`field`), i.e. a
+    /// memory of an actuator with another delay range or control period.
+    pub fn restore(&mut self, field: &str, memory: &ActuatorMemory) -> Result<(), ConfigError> {
+        let cap = self.pending.len();
+        if memory.pending.len() != cap || memory.head >= cap || memory.len > cap {
+            return Err(ConfigError::invalid(
+                format!("{field}.pending"),
+                format!(
+                    "holds {} commands (head {}, length {}); this actuator's delay line holds {cap}",
+                    memory.pending.len(),
+                    memory.head,
+                    memory.len
+                ),
+            ));
+        }
+        self.rng = memory.rng.clone();
+        self.pending.copy_from_slice(&memory.pending);
+        self.head = memory.head;
+        self.len = memory.len;
+        self.applied_issued = memory.applied_issued;
+        self.applied_value = memory.applied_value;
+        self.last_delay = memory.last_delay;
+        self.dropped = memory.dropped;
+        self.saturated = memory.saturated;
+        self.commands = memory.commands;
+        Ok(())
+    }
+
     /// A new actuator with `|u| ≤ u_max` [N] (> 0), commands at intervals of at least
     /// `control_period` [s] (> 0, sizes the delay line), applied force `initial` [N] until the
     /// first command arrives, and the random delays seeded by `seed`.
@@ -172,7 +238,7 @@ impl Actuator {
         Ok(Self {
             delay,
             u_max,
-            rng: StdRng::seed_from_u64(seed),
+            rng: ChaCha12Rng::seed_from_u64(seed),
             pending: vec![
                 Pending {
                     issued: 0.0,

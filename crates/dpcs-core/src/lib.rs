@@ -37,6 +37,7 @@ pub mod model;
 pub mod newmark;
 pub mod pantograph;
 pub mod passage;
+pub mod portable_f64;
 pub mod postprocess;
 pub mod record;
 pub mod simulation;

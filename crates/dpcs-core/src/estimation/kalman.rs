@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 use super::dense::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
-    Estimator,
+    Estimator, EstimatorMemory,
 };
 use crate::error::ConfigError;
 
@@ -192,6 +192,21 @@ impl Estimator for IntermittentKalman {
         self.x.copy_from_slice(x0);
         self.p.copy_from(p0);
         self.steps = 0;
+        Ok(())
+    }
+    fn memory(&self) -> EstimatorMemory {
+        EstimatorMemory {
+            estimate: self.x.clone(),
+            covariance: self.p.clone(),
+            steps: self.steps,
+            moments: None,
+        }
+    }
+    fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
+        memory.check(field, self.model.n_states(), false)?;
+        self.x.copy_from_slice(&memory.estimate);
+        self.p.copy_from(&memory.covariance);
+        self.steps = memory.steps;
         Ok(())
     }
 }

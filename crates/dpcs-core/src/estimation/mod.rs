@@ -49,7 +49,7 @@ pub use kalman::IntermittentKalman;
 pub use model::{require_spd, whiten, DiscreteModel, ModelSensitivity};
 pub use pantograph_model::{pantograph_model, PantographEstimationModel, PantographModelConfig};
 pub use robust::{closed_form_prediction, direct_form_prediction, RobustEstimator};
-pub use sensor::{ArrivalMode, Sensor, SensorConfig, Signal};
+pub use sensor::{ArrivalMode, Sensor, SensorConfig, SensorMemory, Signal};
 pub use unknown_arrival::UnknownArrivalFilter;
 
 use nalgebra::DMatrix;
@@ -138,6 +138,71 @@ pub trait Estimator {
     fn covariance(&self) -> &DMatrix<f64>;
     /// Restarts from estimate `x0` with covariance `p0` (symmetric positive definite).
     fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError>;
+    /// What the estimator carries from step to step, for a checkpoint.
+    fn memory(&self) -> EstimatorMemory;
+    /// Continues from `memory` (taken with [`memory`](Estimator::memory) on an estimator of the
+    /// same kind and model): the following steps are bit-identical to the original's.
+    ///
+    /// Errors: sizes that do not match, non-finite entries, missing or unexpected moments
+    /// (`field.*`).
+    fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError>;
+}
+
+/// An estimator's memory between steps ([`Estimator::memory`]): serialisable, so a run with a
+/// closed loop can be checkpointed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EstimatorMemory {
+    /// Estimate x̂ (length n).
+    pub estimate: Vec<f64>,
+    /// (Pseudo-)covariance P (n×n).
+    pub covariance: DMatrix<f64>,
+    /// Steps taken.
+    pub steps: u64,
+    /// The unknown-arrival filter's first and second moments of the state (none for the others).
+    pub moments: Option<(Vec<f64>, DMatrix<f64>)>,
+}
+
+impl EstimatorMemory {
+    /// Checks the sizes and finiteness against an estimator of `n` states, and that moments are
+    /// present exactly when `with_moments`.
+    pub(crate) fn check(
+        &self,
+        field: &str,
+        n: usize,
+        with_moments: bool,
+    ) -> Result<(), ConfigError> {
+        check_vector(&format!("{field}.estimate"), &self.estimate, n)?;
+        check_matrix(&format!("{field}.covariance"), &self.covariance, n)?;
+        match (&self.moments, with_moments) {
+            (Some((m, s)), true) => {
+                check_vector(&format!("{field}.moments.0"), m, n)?;
+                check_matrix(&format!("{field}.moments.1"), s, n)
+            }
+            (None, false) => Ok(()),
+            (_, true) => Err(ConfigError::invalid(
+                format!("{field}.moments"),
+                "this estimator (unknown arrival) needs the state's moments",
+            )),
+            (_, false) => Err(ConfigError::invalid(
+                format!("{field}.moments"),
+                "this estimator carries no moments: the memory is of another kind",
+            )),
+        }
+    }
+}
+
+/// Checks a square matrix's size and finiteness.
+fn check_matrix(field: &str, m: &DMatrix<f64>, n: usize) -> Result<(), ConfigError> {
+    if m.shape() != (n, n) {
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be {n}×{n}, got {}×{}", m.nrows(), m.ncols()),
+        ));
+    }
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(ConfigError::invalid(field, "all entries must be finite"));
+    }
+    Ok(())
 }
 
 /// Checks a runtime vector's length and finiteness.

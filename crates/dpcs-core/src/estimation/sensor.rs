@@ -10,8 +10,8 @@
 //! seeded generator, so runs are reproducible.
 
 use nalgebra::DMatrix;
-use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
@@ -158,20 +158,40 @@ impl SensorConfig {
 #[derive(Debug, Clone)]
 pub struct Sensor {
     config: SensorConfig,
-    rng: StdRng,
+    // rand's StdRng is this generator; named here so that its state serialises.
+    rng: ChaCha12Rng,
+}
+
+/// What a [`Sensor`] remembers between draws (its generator's state), for a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorMemory {
+    rng: ChaCha12Rng,
 }
 
 impl Sensor {
     /// A sensor for a chain of `n_stages` stages.
     pub fn new(config: SensorConfig, n_stages: usize) -> Result<Self, ConfigError> {
         config.validate(n_stages)?;
-        let rng = StdRng::seed_from_u64(config.seed);
+        let rng = ChaCha12Rng::seed_from_u64(config.seed);
         Ok(Self { config, rng })
     }
 
     /// The settings.
     pub fn config(&self) -> &SensorConfig {
         &self.config
+    }
+
+    /// The generator's state: [`restore`](Self::restore) on a sensor of the same settings
+    /// continues the same draws.
+    pub fn memory(&self) -> SensorMemory {
+        SensorMemory {
+            rng: self.rng.clone(),
+        }
+    }
+
+    /// Continues from `memory` (taken with [`memory`](Self::memory)).
+    pub fn restore(&mut self, memory: &SensorMemory) {
+        self.rng = memory.rng.clone();
     }
 
     /// Draws one measurement of the true `state` (≥ 2·n_stages entries) and contact-force

@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use super::dense::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
-    Estimator,
+    Estimator, EstimatorMemory,
 };
 use crate::error::ConfigError;
 
@@ -179,6 +179,25 @@ impl Estimator for UnknownArrivalFilter {
         let x0v = nalgebra::DVector::from_column_slice(x0);
         self.second = p0 + &x0v * x0v.transpose();
         self.steps = 0;
+        Ok(())
+    }
+    fn memory(&self) -> EstimatorMemory {
+        EstimatorMemory {
+            estimate: self.x.clone(),
+            covariance: self.p.clone(),
+            steps: self.steps,
+            moments: Some((self.mean.clone(), self.second.clone())),
+        }
+    }
+    fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
+        memory.check(field, self.model.n_states(), true)?;
+        self.x.copy_from_slice(&memory.estimate);
+        self.p.copy_from(&memory.covariance);
+        if let Some((mean, second)) = &memory.moments {
+            self.mean.copy_from_slice(mean);
+            self.second.copy_from(second);
+        }
+        self.steps = memory.steps;
         Ok(())
     }
 }

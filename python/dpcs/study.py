@@ -7,9 +7,11 @@ A *point* maps dotted scenario keys (the JSON form's names, list entries by inde
 
 :func:`grid` crosses value lists, :func:`random_points` draws ranges (seeded); :func:`run_study`
 runs every point on an executor — local processes by default, or anything with the
-``concurrent.futures`` ``submit``/``result`` surface, e.g. a Dask ``distributed.Client`` for a
-cluster (tasks and results are small picklable values: scenario JSON in, a flat dict out; no
-shared state). For a controlled point the same scenario without ``control`` runs once as its
+``concurrent.futures`` ``submit``/``result`` surface: a Dask ``distributed.Client`` as it is
+(run through its executor with ``pure=False``, so a retry is a new run), Ray through
+:class:`RayExecutor` (Ray has no ``concurrent.futures`` executor of its own). Tasks and results
+are small picklable values — scenario JSON in, a flat dict out; no shared state — so every
+backend gives the same table, row for row (``wall_s`` aside). For a controlled point the same scenario without ``control`` runs once as its
 passive baseline and the row gets the SD reduction per pantograph. A point that fails — bad
 input or a run that stops — is retried ``retries`` times and then kept as a row with
 ``ok = False`` and the error's type, field and message; nothing is dropped (bad input —
@@ -29,8 +31,9 @@ import csv
 import itertools
 import os
 import tempfile
+import threading
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
@@ -42,6 +45,7 @@ from .errors import DpcsError, InputError, InvalidError
 
 __all__ = [
     "Point",
+    "RayExecutor",
     "StudyTable",
     "evaluate",
     "grid",
@@ -229,6 +233,82 @@ def _finished_file(path: Path, write: Callable[[Any], None], *, text: bool) -> P
     return path
 
 
+class RayExecutor(Executor):
+    """A :class:`concurrent.futures.Executor` whose calls run as Ray tasks, for
+    :func:`run_study` on a Ray cluster (Ray has no executor of this kind; ``ray.util``'s pools
+    have another surface). ``options`` are Ray's task options (``num_cpus=1``, ``max_retries``,
+    …). Connect first with ``ray.init(...)`` (``address=...`` for a cluster, nothing for a local
+    instance); without it Ray starts a local instance at the first task, as it always does.
+
+    A task's own exception is raised from ``result()`` as the task raised it (Ray's
+    ``RayTaskError`` wrapper taken off, its ``cause`` kept), so a failed point's row reads the same
+    as on local processes or Dask; Ray's own failures (a worker that died, a lost object) are
+    raised as Ray raises them. :meth:`shutdown` waits for (or cancels) this executor's tasks and
+    leaves the Ray connection open: it belongs to the caller."""
+
+    def __init__(self, **options: Any) -> None:
+        import ray  # type: ignore[import-not-found]
+
+        self._ray = ray
+        self._options = options
+        self._remote: Dict[Callable[..., Any], Any] = {}
+        self._pending: Dict[int, Any] = {}  # id → ObjectRef of the tasks not yet finished
+        self._lock = threading.Lock()
+        self._shutdown = False
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> "Future[Any]":
+        """Runs ``fn(*args, **kwargs)`` as a Ray task; returns its future."""
+        with self._lock:
+            if self._shutdown:
+                raise RuntimeError("cannot schedule new futures after shutdown")
+            remote = self._remote.get(fn)
+            if remote is None:
+                remote = self._ray.remote(**self._options)(fn) if self._options else (
+                    self._ray.remote(fn)
+                )
+                self._remote[fn] = remote
+            ref = remote.remote(*args, **kwargs)
+            self._pending[id(ref)] = ref
+        out: "Future[Any]" = Future()
+        out.set_running_or_notify_cancel()
+        ref.future().add_done_callback(lambda done: self._settle(ref, done, out))
+        return out
+
+    def _settle(self, ref: Any, done: "Future[Any]", out: "Future[Any]") -> None:
+        with self._lock:
+            self._pending.pop(id(ref), None)
+        err = done.exception()
+        if err is None:
+            out.set_result(done.result())
+            return
+        cause = getattr(err, "cause", None)
+        if isinstance(err, self._ray.exceptions.RayTaskError) and isinstance(cause, Exception):
+            err = cause
+        out.set_exception(err)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        """No new tasks; ``cancel_futures`` cancels the unfinished ones, ``wait`` waits for the
+        rest. The Ray connection stays open."""
+        with self._lock:
+            self._shutdown = True
+            refs = list(self._pending.values())
+        if cancel_futures:
+            for ref in refs:
+                self._ray.cancel(ref)
+        if wait and refs:
+            self._ray.wait(refs, num_returns=len(refs))
+
+
+def _as_executor(executor: Any) -> Any:
+    """A Dask ``distributed.Client`` becomes its executor with ``pure=False``: Dask otherwise keys
+    a task by its function and arguments, so resubmitting a failed point would hand back the same
+    failed future instead of running it again."""
+    get_executor = getattr(executor, "get_executor", None)
+    if type(executor).__module__.split(".")[0] == "distributed" and callable(get_executor):
+        return get_executor(pure=False)
+    return executor
+
+
 def _passive_json(scenario: Scenario) -> Optional[str]:
     if scenario.control is None:
         return None
@@ -249,7 +329,8 @@ def run_study(
     """Runs ``base`` changed by each point on ``executor`` (default: a local
     :class:`~concurrent.futures.ProcessPoolExecutor`, one process per core) and returns one row
     per point. ``executor`` only needs ``submit(fn, *args)`` returning futures with
-    ``result()`` — a Dask ``distributed.Client`` works as is. ``baseline``: run each distinct
+    ``result()`` — a Dask ``distributed.Client`` works as is, Ray through :class:`RayExecutor`.
+    ``baseline``: run each distinct
     passive version of the controlled points once and add the SD reduction. ``progress(done,
     total)`` is called as runs finish."""
     if retries < 0:
@@ -279,7 +360,9 @@ def run_study(
         point_jobs.append((own, passive))
 
     owned = executor is None
-    pool: Any = ProcessPoolExecutor(max_workers=os.cpu_count() or 1) if owned else executor
+    pool: Any = (
+        ProcessPoolExecutor(max_workers=os.cpu_count() or 1) if owned else _as_executor(executor)
+    )
     outcomes: Dict[str, Dict[str, Any]] = {}
     try:
         futures = {key: pool.submit(evaluate, key) for key in jobs}

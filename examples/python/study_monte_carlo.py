@@ -2,14 +2,16 @@
 sensor-loss rates and noise seeds, as one tidy table (dpcs.study).
 
     python examples/python/study_monte_carlo.py [--n 32] [--spans 20] [--out study.csv]
-                                               [--dask tcp://scheduler:8786]
+                                               [--dask tcp://scheduler:8786 | --ray auto]
 
 Controller III for a time-varying 0–30 ms actuator delay is designed once (the base scenario's
 first run) and its gain is then fixed for every point, so each point is one simulation: speed
 uniform on [320, 360] km/h, arrival probability of the sensor packets uniform on [0.7, 1.0], a
 random sensor seed. Each distinct passive version of the points runs once as its baseline.
 Points run on local processes (one per core) or, with ``--dask``, on a Dask cluster
-(``distributed.Client``). Prints the mean, minimum and maximum SD reduction per pantograph and
+(``distributed.Client``), or with ``--ray ADDRESS`` on a Ray cluster (``ray.init(address=...)``,
+``auto`` for the one this machine belongs to, ``local`` for a new local instance) through
+:class:`dpcs.study.RayExecutor`. Prints the mean, minimum and maximum SD reduction per pantograph and
 writes the table as CSV (and Parquet next to it if pandas and pyarrow are installed).
 """
 
@@ -28,7 +30,9 @@ def main() -> int:
     ap.add_argument("--n", type=int, default=32, help="points (default 32)")
     ap.add_argument("--spans", type=int, default=20, help="catenary spans (default 20)")
     ap.add_argument("--out", default="study.csv", help="CSV table (default study.csv)")
-    ap.add_argument("--dask", default=None, help="address of a Dask scheduler")
+    group = ap.add_mutually_exclusive_group()
+    group.add_argument("--dask", default=None, help="address of a Dask scheduler")
+    group.add_argument("--ray", default=None, help="Ray cluster address, 'auto' or 'local'")
     args = ap.parse_args()
 
     control = dpcs.Control(
@@ -64,6 +68,13 @@ def main() -> int:
         from distributed import Client  # type: ignore[import-not-found]
 
         executor = Client(args.dask)
+    elif args.ray:
+        import ray  # type: ignore[import-not-found]
+
+        from dpcs.study import RayExecutor
+
+        ray.init(address=None if args.ray == "local" else args.ray)
+        executor = RayExecutor(num_cpus=1)
 
     def progress(done: int, total: int) -> None:
         print(f"\r{done}/{total} runs", end="", flush=True)

@@ -11,12 +11,12 @@ runs every point on an executor — local processes by default, or anything with
 (run through its executor with ``pure=False``, so a retry is a new run), Ray through
 :class:`RayExecutor` (Ray has no ``concurrent.futures`` executor of its own). Tasks and results
 are small picklable values — scenario JSON in, a flat dict out; no shared state — so every
-backend gives the same table, row for row (``wall_s`` aside). For a controlled point the same scenario without ``control`` runs once as its
-passive baseline and the row gets the SD reduction per pantograph. A point that fails — bad
-input or a run that stops — is retried ``retries`` times and then kept as a row with
-``ok = False`` and the error's type, field and message; nothing is dropped (bad input —
-:class:`~dpcs.InputError`, e.g. a speed out of its bound — is not retried). Study runs write no
-MCAP run logs (``recording.mcap`` is cleared: the runs would share one path).
+backend gives the same table, row for row (``wall_s`` aside). For a controlled point the same
+scenario without ``control`` runs once as its passive baseline and the row gets the SD reduction
+per pantograph. A point that fails — bad input or a run that stops — is retried ``retries`` times
+and then kept as a row with ``ok = False`` and the error's type, field and message; nothing is
+dropped (bad input — :class:`~dpcs.InputError`, e.g. a speed out of its bound — is not retried).
+Study runs write no MCAP run logs (``recording.mcap`` is cleared: the runs would share one path).
 
 Columns of a row: the point's keys; ``ok``, ``error``, ``error_type``, ``error_field``,
 ``attempts``, ``wall_s``; per pantograph ``i`` (0 leads) the EN 50318 statistics
@@ -263,9 +263,8 @@ class RayExecutor(Executor):
                 raise RuntimeError("cannot schedule new futures after shutdown")
             remote = self._remote.get(fn)
             if remote is None:
-                remote = self._ray.remote(**self._options)(fn) if self._options else (
-                    self._ray.remote(fn)
-                )
+                decorate = self._ray.remote(**self._options) if self._options else self._ray.remote
+                remote = decorate(fn)
                 self._remote[fn] = remote
             ref = remote.remote(*args, **kwargs)
             self._pending[id(ref)] = ref
@@ -330,9 +329,8 @@ def run_study(
     :class:`~concurrent.futures.ProcessPoolExecutor`, one process per core) and returns one row
     per point. ``executor`` only needs ``submit(fn, *args)`` returning futures with
     ``result()`` — a Dask ``distributed.Client`` works as is, Ray through :class:`RayExecutor`.
-    ``baseline``: run each distinct
-    passive version of the controlled points once and add the SD reduction. ``progress(done,
-    total)`` is called as runs finish."""
+    ``baseline``: run each distinct passive version of the controlled points once and add the SD
+    reduction. ``progress(done, total)`` is called as runs finish."""
     if retries < 0:
         raise _invalid("retries", f"{retries}: must be >= 0")
     rows: List[Dict[str, Any]] = []

@@ -20,4 +20,5 @@ pub mod run_log;
 pub mod scenario;
 pub mod scenario_control;
 pub mod scenario_postprocess;
+pub mod sweep;
 pub mod validation;

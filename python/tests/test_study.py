@@ -114,3 +114,41 @@ def test_the_default_executor_runs_points_in_processes() -> None:
     assert row["ok"], row
     direct = dpcs.Simulation(with_fields(base, {"speed_kmh": 330.0})).run()
     assert row["p0_std_n"] == direct.metrics[0].std
+
+
+def test_the_command_line_sweep_gives_the_same_table(tmp_path: Path) -> None:
+    """`dpcs sweep FILE --json` (the Rust sweep on threads) and `run_study` (local processes)
+    on the same base and grid: the same rows, column for column (`wall_s` aside)."""
+    import json
+    import os
+    import subprocess
+
+    exe = Path(os.environ.get("CARGO_TARGET_DIR", Path(__file__).parents[2] / "target"))
+    exe = exe / "release" / "dpcs"
+    if not exe.exists():
+        pytest.skip(f"{exe} not built (cargo build --release --bin dpcs)")
+    base = short_scenario(analysed_spans=2)
+    (tmp_path / "base.json").write_text(base.to_json())
+    speeds = [250.0, 300.0, 900.0]  # 900 km/h is beyond the wave speed: a failed row
+    (tmp_path / "sweep.toml").write_text(
+        'base = "base.json"\nworkers = 2\n[[axis]]\nkey = "speed_kmh"\n'
+        f"values = {speeds}\n"
+    )
+    out = subprocess.run(
+        [str(exe), "sweep", str(tmp_path / "sweep.toml"), "--json"],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert out.returncode == 1, out.stderr  # one point failed
+    cli = json.loads(out.stdout)
+    table = run_study(base, grid({"speed_kmh": speeds}))
+    assert len(cli) == len(table.rows) == 3
+    for c, p in zip(cli, table.rows):
+        assert c["speed_kmh"] == p["speed_kmh"]
+        assert c["ok"] == p["ok"]
+        if not p["ok"]:
+            assert c["error_field"] == p["error_field"] == "speed_kmh"
+            continue
+        stats = [k for k in p if k.startswith("p") and k[1].isdigit()]
+        assert len(stats) == 16
+        for k in stats:
+            assert c[k] == p[k], k

@@ -77,6 +77,22 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a sweep file: a base scenario changed along axes of dotted scenario keys, every
+    /// point on local threads, one row per point (the point, ok/error, wall time, each
+    /// pantograph's EN 50318 statistics, and for controlled points |u|max, saturations and the
+    /// SD reduction against the passive run). Keys and columns are those of Python's
+    /// `dpcs.study`; the file's keys are documented in `src/sweep.rs`. Exit code 1 if any point
+    /// failed (its row says why), 2 for a bad sweep file.
+    Sweep {
+        /// Sweep file (.toml).
+        file: PathBuf,
+        /// Write the table as CSV here (finished or absent).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Print the table as JSON (one object per row) instead of a summary.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the catenary and pantograph presets with their provenance.
     Presets,
 }
@@ -130,6 +146,7 @@ fn main() -> ExitCode {
         Command::Validate { case, json } => validate(case, json),
         Command::Design { file, json } => design(file, json),
         Command::Report { file, json } => report(file, json),
+        Command::Sweep { file, csv, json } => sweep(file, csv, json),
         Command::Presets => presets(),
     };
     match outcome {
@@ -367,6 +384,83 @@ fn design(file: PathBuf, json: bool) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+fn sweep(file: PathBuf, csv: Option<PathBuf>, json: bool) -> Result<(), Failure> {
+    use dpcs::sweep::{run_sweep, to_csv, to_json, SweepFile};
+    let sweep = SweepFile::from_file(&file).map_err(bad_input)?;
+    let dir = file.parent().unwrap_or(std::path::Path::new("."));
+    let base = sweep.base_scenario(dir).map_err(bad_input)?;
+    let points = sweep
+        .points()
+        .map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
+    let threads = sweep
+        .threads()
+        .map_err(|e| bad_input(format!("{}: {e}", file.display())))?;
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    let rows = run_sweep(&base, &points, threads, sweep.baseline, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    if let Some(path) = &csv {
+        write_finished(path, to_csv(&rows).as_bytes())
+            .map_err(|e| (RUN_FAILED, format!("{}: {e}", path.display())))?;
+    }
+    if json {
+        println!("{:#}", to_json(&rows));
+    } else {
+        for row in &rows {
+            let cells: Vec<String> = row
+                .iter()
+                .filter(|(k, _)| {
+                    !k.contains('_')
+                        || k.ends_with("std_n")
+                        || k.ends_with("sd_reduction_pct")
+                        || points
+                            .first()
+                            .is_some_and(|p| p.iter().any(|(pk, _)| pk == k))
+                        || k == "error"
+                })
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, v)| match v.as_f64() {
+                    Some(x) if k.ends_with("_n") || k.ends_with("_pct") => format!("{k}={x:.3}"),
+                    _ => format!("{k}={v}"),
+                })
+                .collect();
+            println!("{}", cells.join("  "));
+        }
+    }
+    let failed = rows
+        .iter()
+        .filter(|r| {
+            r.iter()
+                .any(|(k, v)| k == "ok" && v == &serde_json::Value::Bool(false))
+        })
+        .count();
+    if failed > 0 {
+        return Err((
+            RUN_FAILED,
+            format!(
+                "{failed} of {} points failed (their rows say why)",
+                rows.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes `bytes` beside `path` and renames it there: the file is finished or absent.
+fn write_finished(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map_or("table".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let out = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if out.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    out
 }
 
 fn report(file: PathBuf, json: bool) -> Result<(), Failure> {

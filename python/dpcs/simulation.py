@@ -186,6 +186,21 @@ class Simulation:
             path = self._sim.run(progress, None if mcap is None else os.fspath(mcap))
         return _result(self._sim, self.done, None if path is None else Path(path))
 
+    def checkpoint(self) -> str:
+        """The run so far as JSON text — the plant state, the record and, in closed loop, the
+        estimators, sensor and actuator generators, delay lines and feedforward learners —
+        for :meth:`resume`. Raises the loop's error if the closed loop has failed."""
+        return str(self._sim.checkpoint_json())
+
+    @classmethod
+    def resume(cls, scenario: Scenario, checkpoint: str) -> "Simulation":
+        """A simulation of ``scenario`` continued from ``checkpoint`` (:meth:`checkpoint` of a
+        run of the same scenario, e.g. read back from a file): it is built again (a controlled
+        scenario's design included) and then continues bit-identically to the run the
+        checkpoint was taken on. A checkpoint of another scenario raises
+        :class:`~dpcs.InvalidError` naming the mismatched ``checkpoint.*`` field."""
+        return cls._wrap(_dpcs.Simulation.resume(scenario.to_json(), checkpoint), scenario)
+
     def step(self, n: int = 1, actuator_forces: Optional[Sequence[float]] = None) -> float:
         """Takes ``n`` steps with the scenario's actuation (closed loop or passive) or with
         ``actuator_forces`` [N], one per pantograph, held over the ``n`` steps (the closed loop

@@ -177,3 +177,32 @@ def test_cli_and_python_runs_are_bit_identical(tmp_path: Path) -> None:
         for k in ("reference_force_n", "u_max_abs_n", "saturated_commands", "commands",
                   "estimation_rmse"):
             assert mine[k] == theirs[k], k
+
+
+def test_a_checkpoint_of_a_controlled_run_resumes_bit_identically() -> None:
+    """`Simulation.checkpoint()` mid-run (random time-varying delay, packet loss, learning
+    feedforward) and `Simulation.resume` on a freshly built simulation: the same contact and
+    control forces, bit for bit, as the run that was not interrupted."""
+    scenario = short_scenario(
+        control=dpcs.Control(
+            controller="I",
+            delay={"kind": "time_varying", "min_ms": 0.0, "max_ms": 20.0},
+            feedforward={},
+        )
+    )
+    whole = dpcs.Simulation(scenario).run()
+    first = dpcs.Simulation(scenario)
+    first.step(1500)
+    text = first.checkpoint()
+    json.loads(text)  # plain JSON, storable as it is
+    resumed = dpcs.Simulation.resume(scenario, text)
+    assert resumed.step_index == 1500
+    r = resumed.run()
+    assert np.array_equal(r.contact_force, whole.contact_force)
+    assert np.array_equal(r.control_force, whole.control_force)
+    assert [m.std for m in r.metrics] == [m.std for m in whole.metrics]
+    # A checkpoint of another scenario is refused, naming the field.
+    other = short_scenario(catenary=dpcs.Catenary(n_spans=14))
+    with pytest.raises(dpcs.InvalidError) as e:
+        dpcs.Simulation.resume(other, text)
+    assert "checkpoint" in str(e.value)

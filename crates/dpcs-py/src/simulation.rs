@@ -8,8 +8,9 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use dpcs::core::error::ConfigError;
 use dpcs::core::NoObserver;
-use dpcs::run::{RunError, ScenarioRun};
+use dpcs::run::{Checkpoint, RunError, ScenarioRun};
 use dpcs::scenario::Scenario;
 
 use crate::errors::{scenario_err, Failure};
@@ -131,6 +132,31 @@ impl Simulation {
             })
             .map_err(|e| py_err(py, e))?;
         Ok(p.time_s)
+    }
+
+    /// The run's checkpoint as JSON: the plant state, the record so far and, in closed loop,
+    /// the estimators, sensor and actuator generators, delay lines and learners.
+    fn checkpoint_json(&self, py: Python<'_>) -> PyResult<String> {
+        let checkpoint = self.lock().checkpoint().map_err(|e| py_err(py, e))?;
+        serde_json::to_string(&checkpoint)
+            .map_err(|e| py_err(py, ConfigError::invalid("checkpoint", e.to_string()).into()))
+    }
+
+    /// A simulation of the scenario JSON continued from `checkpoint_json` (taken on a run of
+    /// the same scenario): built again, then set to the checkpoint.
+    #[staticmethod]
+    fn resume(py: Python<'_>, scenario_json: &str, checkpoint_json: &str) -> PyResult<Self> {
+        let scenario = parse(py, scenario_json)?;
+        let checkpoint: Checkpoint = serde_json::from_str(checkpoint_json).map_err(|e| {
+            py_err(
+                py,
+                ConfigError::invalid("checkpoint", format!("not a dpcs checkpoint: {e}")).into(),
+            )
+        })?;
+        let run = py
+            .detach(|| ScenarioRun::resume(scenario, checkpoint, None))
+            .map_err(|e| py_err(py, e))?;
+        Ok(Self::new_run(run))
     }
 
     /// Whether the scenario runs in closed loop (it has a `control` section).

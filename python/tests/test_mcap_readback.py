@@ -3,7 +3,7 @@ set, message counts, values consistent with the report and with the sensor model
 metadata, and a diverging run that leaves a readable partial log and exit code 1.
 
 The binary is ``$DPCS_BIN`` if set, else ``target/release/dpcs`` (``scripts/test.sh`` builds it
-before pytest); if neither exists it is built with ``cargo build --release --bin dpcs``.
+before pytest); if neither exists the tests skip, naming the command that builds it.
 """
 
 from __future__ import annotations
@@ -56,10 +56,9 @@ def dpcs_bin() -> Path:
     env = os.environ.get("DPCS_BIN")
     path = Path(env) if env else REPO / "target" / "release" / "dpcs"
     if not path.exists():
-        subprocess.run(
-            ["cargo", "build", "--release", "--bin", "dpcs"], cwd=REPO, check=True
-        )
-    assert path.exists(), f"no dpcs binary at {path}"
+        # `scripts/test.sh` builds it in `cargo test --release`; building it here instead would
+        # resolve other features and compile every dependency again (15 minutes on 2 cores).
+        pytest.skip(f"{path} not built (cargo build --release --bin dpcs, or set DPCS_BIN)")
     return path
 
 

@@ -18,6 +18,7 @@ pub mod run;
 pub mod run_error;
 pub mod run_log;
 pub mod scenario;
+pub mod scenario_catenary;
 pub mod scenario_control;
 pub mod scenario_postprocess;
 pub mod validation;

@@ -39,6 +39,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::presets::{
     catenary_preset, pantograph_preset, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
+pub use crate::scenario_catenary::{CatenarySection, DEFAULT_CATENARY_PRESET};
 
 /// A run, as written in a scenario file. Field names carry their unit where they have one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,7 +47,8 @@ pub use crate::presets::{
 pub struct Scenario {
     /// Train speed [km/h]; default 360; > 0 and below the contact-wire wave speed.
     pub speed_kmh: f64,
-    /// The catenary: a preset and overrides.
+    /// The catenary: a preset and overrides, or a catenary of one's own (`params` inline or
+    /// `file`).
     pub catenary: CatenarySection,
     /// The pantographs, leading first; default two SSS400+ 150 m apart; at least one.
     pub pantographs: Vec<PantographSection>,
@@ -64,44 +66,6 @@ pub struct Scenario {
     /// none (the EN 50318 statistics at 20 Hz only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub postprocess: Option<crate::scenario_postprocess::PostprocessSection>,
-}
-
-/// Catenary preset and overrides of its most-varied parameters.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CatenarySection {
-    /// Preset name: `wuhan_guangzhou` (default), `en50318_2002` or `benchmark_55m`
-    /// (`dpcs presets` lists them with their provenance).
-    pub preset: String,
-    /// Number of spans; default: the preset's (20 / 10 / 10); ≥ 1.
-    pub n_spans: Option<usize>,
-    /// Largest finite-element length [m]; default: the preset's (0.5); in (0, span length].
-    pub element_length_m: Option<f64>,
-    /// Contact-wire tension [N]; default: the preset's (30 000 / 20 000 / 22 000); > 0.
-    pub contact_tension_n: Option<f64>,
-    /// Messenger-wire tension [N]; default: the preset's (21 000 / 16 000 / 16 000); > 0.
-    pub messenger_tension_n: Option<f64>,
-    /// Contact-wire pre-sag at mid-span [m]; default: the preset's; ≥ 0, < encumbrance.
-    pub presag_m: Option<f64>,
-    /// Rayleigh mass coefficient α [1/s]; default: the preset's (0.0125); ≥ 0.
-    pub rayleigh_alpha: Option<f64>,
-    /// Rayleigh stiffness coefficient β [s]; default: the preset's (1e-4); ≥ 0.
-    pub rayleigh_beta: Option<f64>,
-}
-
-impl Default for CatenarySection {
-    fn default() -> Self {
-        Self {
-            preset: "wuhan_guangzhou".into(),
-            n_spans: None,
-            element_length_m: None,
-            contact_tension_n: None,
-            messenger_tension_n: None,
-            presag_m: None,
-            rayleigh_alpha: None,
-            rayleigh_beta: None,
-        }
-    }
 }
 
 /// One pantograph: a preset or explicit parameters, and its place in the train.
@@ -332,7 +296,7 @@ fn unknown_key(message: &str) -> Option<String> {
 }
 
 /// 1-based line and column of byte `offset` in `text`.
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
+pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
     let column = before
@@ -389,7 +353,7 @@ impl Scenario {
             Some("json") => Self::from_json_str(&text),
             _ => return Err(ScenarioError::Format(path.to_path_buf())),
         };
-        parsed.map_err(|e| match e {
+        let mut scenario = parsed.map_err(|e| match e {
             ScenarioError::Parse {
                 line,
                 column,
@@ -404,7 +368,11 @@ impl Scenario {
                 message,
             },
             other => other,
-        })
+        })?;
+        // `catenary.file` is written relative to the scenario, not to where dpcs runs.
+        let dir = path.parent().unwrap_or_else(|| Path::new(""));
+        scenario.catenary.resolve_file_against(dir);
+        Ok(scenario)
     }
 
     /// The scenario as JSON (what run logs store as metadata).
@@ -413,32 +381,10 @@ impl Scenario {
         serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
     }
 
-    /// The catenary parameters: the preset with the overrides applied (not yet validated).
+    /// The catenary parameters (not yet validated): the preset with the overrides applied, or
+    /// the user's own (`catenary.params` or `catenary.file`); see [`CatenarySection::resolve`].
     pub fn catenary_params(&self) -> Result<CatenaryParams, ConfigError> {
-        let c = &self.catenary;
-        let mut p = catenary_preset(&c.preset)?;
-        if let Some(n) = c.n_spans {
-            p.n_spans = n;
-        }
-        if let Some(h) = c.element_length_m {
-            p.mesh.element_length = h;
-        }
-        if let Some(t) = c.contact_tension_n {
-            p.contact_wire.tension = t;
-        }
-        if let Some(t) = c.messenger_tension_n {
-            p.messenger_wire.tension = t;
-        }
-        if let Some(s) = c.presag_m {
-            p.presag = s;
-        }
-        if let Some(a) = c.rayleigh_alpha {
-            p.rayleigh.alpha = a;
-        }
-        if let Some(b) = c.rayleigh_beta {
-            p.rayleigh.beta = b;
-        }
-        Ok(p)
+        self.catenary.resolve()
     }
 
     /// The parameters of pantograph `index` (preset or explicit, with the lift override).
@@ -477,7 +423,8 @@ impl Scenario {
     /// The passage plan on a contact wire covering `wire` [m], after every cheap check.
     fn plan_passage(&self, wire: (f64, f64)) -> Result<PassagePlan, ConfigError> {
         let cat = self.catenary_params()?;
-        cat.validate().map_err(catenary_field)?;
+        cat.validate()
+            .map_err(|e| self.catenary.scenario_field(e))?;
         require_positive("speed_kmh", self.speed_kmh)?;
         let v = self.speed_kmh / 3.6;
         let wave = (cat.contact_wire.tension / cat.contact_wire.density).sqrt();
@@ -683,7 +630,10 @@ impl Scenario {
         let pantos = (0..self.pantographs.len())
             .map(|i| self.pantograph_params(i))
             .collect::<Result<Vec<_>, _>>()?;
-        let catenary = self.catenary_params()?.build().map_err(catenary_field)?;
+        let catenary = self
+            .catenary_params()?
+            .build()
+            .map_err(|e| self.catenary.scenario_field(e))?;
         let plan = self.plan_passage(catenary.mesh.contact_range())?;
         let setups = pantos
             .iter()
@@ -743,25 +693,6 @@ pub struct BuiltScenario {
     /// The shape-found catenary the model's mesh comes from (the controller design's
     /// control-oriented model is computed on it, so a controlled run builds it once).
     pub catenary: dpcs_core::catenary::Catenary,
-}
-
-/// Renames a catenary-parameter field to the scenario key that overrides it (`catenary.` +
-/// the parameter path otherwise).
-fn catenary_field(e: ConfigError) -> ConfigError {
-    e.map_field(|field| {
-        let f = field.strip_prefix("catenary.").unwrap_or(field);
-        let key = match f {
-            "n_spans" => "n_spans",
-            "mesh.element_length" => "element_length_m",
-            "contact_wire.tension" => "contact_tension_n",
-            "messenger_wire.tension" => "messenger_tension_n",
-            "presag" => "presag_m",
-            "rayleigh.alpha" => "rayleigh_alpha",
-            "rayleigh.beta" => "rayleigh_beta",
-            other => other,
-        };
-        format!("catenary.{key}")
-    })
 }
 
 /// The largest decimation whose sample rate `1/(dt · d)` exceeds [`MIN_OUTPUT_RATE_HZ`]; 0 if

@@ -146,7 +146,7 @@ fn out_of_range_values_name_the_scenario_field() {
         "passage.analysed_spans"
     );
     assert_eq!(
-        build_err(with(&|s| s.catenary.preset = "nope".into())),
+        build_err(with(&|s| s.catenary.preset = Some("nope".into()))),
         "catenary.preset"
     );
     assert_eq!(

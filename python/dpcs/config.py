@@ -194,13 +194,16 @@ class _Section(_JsonConfig):
 
 
 class Catenary(_Section):
-    """The ``catenary`` section: a preset and overrides of its most-varied parameters.
+    """The ``catenary`` section: a preset and overrides of its most-varied parameters, or a
+    catenary of one's own given whole.
 
     Presets (:func:`catenary_presets`): ``wuhan_guangzhou`` (default: 20 spans of 50 m),
     ``en50318_2002`` (the standard's reference model), ``benchmark_55m``. Overrides, ``None``
     keeping the preset's value: ``n_spans``, ``element_length_m``, ``contact_tension_n``,
     ``messenger_tension_n``, ``presag_m``, ``rayleigh_alpha`` [1/s], ``rayleigh_beta`` [s].
-    :meth:`params` gives the full parameter set.
+    Instead of a preset: ``params`` (a full ``CatenaryParams`` dict, as :meth:`params` returns)
+    or ``file`` (a ``.json`` or ``.toml`` file holding one); either excludes the preset and the
+    overrides. :meth:`params` gives the full parameter set.
     """
 
     _kind = "catenary"
@@ -208,8 +211,10 @@ class Catenary(_Section):
 
     def __init__(
         self,
-        preset: str = "wuhan_guangzhou",
+        preset: Optional[str] = None,
         *,
+        params: Optional[Dict[str, Any]] = None,
+        file: Union[str, "os.PathLike[str]", None] = None,
         n_spans: Optional[int] = None,
         element_length_m: Optional[float] = None,
         contact_tension_n: Optional[float] = None,
@@ -220,6 +225,8 @@ class Catenary(_Section):
     ) -> None:
         super().__init__(
             preset=preset,
+            params=params,
+            file=file,
             n_spans=n_spans,
             element_length_m=element_length_m,
             contact_tension_n=contact_tension_n,
@@ -245,12 +252,16 @@ class Catenary(_Section):
         return cls("benchmark_55m", **overrides)
 
     def params(self) -> Dict[str, Any]:
-        """The full catenary parameters (``CatenaryParams``): the preset with the overrides."""
+        """The full catenary parameters (``CatenaryParams``): the preset with the overrides, or
+        the catenary of one's own (read from ``file``)."""
         return json.loads(_dpcs.catenary_params(self.to_json()))
 
     def __repr__(self) -> str:
         rest = self._changed(skip=("preset",))
-        return f"Catenary({self._data['preset']!r}{', ' + rest if rest else ''})"
+        preset = self._data.get("preset")
+        head = repr(preset) if preset is not None else ""
+        sep = ", " if head and rest else ""
+        return f"Catenary({head}{sep}{rest})"
 
 
 class Pantograph(_Section):

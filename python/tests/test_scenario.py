@@ -151,3 +151,27 @@ def test_value_errors_name_the_field_with_the_rust_message() -> None:
         )
     assert e.value.field == "passage.analysed_spans"
     assert dpcs.Scenario().validate() == dpcs.Scenario()
+
+
+def test_a_catenary_of_ones_own_inline_or_from_a_file() -> None:
+    """`Catenary(params=...)` and `Catenary(file=...)` are the scenario's `[catenary] params` and
+    `file`: the example file (a copy of benchmark_55m on 6 spans) gives the preset's parameters,
+    and a preset key next to them is refused naming the keys."""
+    scenarios = REPO / "examples" / "scenarios"
+    own = dpcs.Scenario.from_file(scenarios / "own_catenary.toml")
+    assert own.catenary.preset is None
+    from_file = own.catenary.params()
+    preset = dpcs.Catenary("benchmark_55m", n_spans=6, element_length_m=1.0).params()
+    assert from_file["name"] == "my_line"
+    assert {**from_file, "name": "benchmark_55m"} == preset
+    inline = dpcs.Catenary(params=preset)
+    assert inline.params() == preset and inline.preset is None
+    assert dpcs.Catenary(file=scenarios / "own_catenary_line.json").params() == from_file
+    assert dpcs.Scenario.from_json(dpcs.Scenario(catenary=inline).to_json()).catenary == inline
+    with pytest.raises(dpcs.InvalidError, match="catenary.n_spans") as e:
+        dpcs.Catenary(params=preset, n_spans=4).params()
+    assert e.value.field == "catenary.params"
+    bad = {**preset, "contact_wire": {**preset["contact_wire"], "tension": -1.0}}
+    with pytest.raises(dpcs.OutOfRangeError) as e:
+        dpcs.Scenario(catenary=dpcs.Catenary(params=bad)).validate()
+    assert e.value.field == "catenary.params.contact_wire.tension"

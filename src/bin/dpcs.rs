@@ -374,7 +374,9 @@ fn report(file: PathBuf, json: bool) -> Result<(), Failure> {
     let in_file = |e: &dyn std::fmt::Display| bad_input(format!("{}: {e}", file.display()));
     scenario.check().map_err(|e| in_file(&e))?;
     let params = scenario.catenary_params().map_err(|e| in_file(&e))?;
-    let catenary = params.build().map_err(|e| in_file(&e))?;
+    let catenary = params
+        .build()
+        .map_err(|e| in_file(&scenario.catenary.scenario_field(e)))?;
     let r = DesignReport::compute(&catenary, scenario.speed_kmh / 3.6)
         .map_err(|e| (RUN_FAILED, e.to_string()))?;
     if json {

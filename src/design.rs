@@ -123,6 +123,14 @@ impl ControlOrientedModel {
         margin: f64,
     ) -> Result<Self, DesignError> {
         let l = catenary.params.span_length;
+        if !catenary.params.has_equal_spans() {
+            // The fit below is a Fourier series in the span period.
+            return Err(ConfigError::invalid(
+                "catenary.span_lengths",
+                "the control-oriented model fits a stiffness periodic in the span: active control needs equal spans",
+            )
+            .into());
+        }
         let (x0, _) = catenary.params.central_spans("com.spans", spans)?;
         if !(margin.is_finite() && (0.0..0.5).contains(&margin)) {
             return Err(ConfigError::out_of_range("com.margin", margin, "in [0, 0.5)").into());

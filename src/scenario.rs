@@ -102,8 +102,8 @@ pub struct PassageSection {
     /// Spans in the middle of the catenary over which each pantograph's statistics are taken;
     /// default 8; in [1, n_spans].
     pub analysed_spans: usize,
-    /// Distance of the rearmost pantograph's start from the wire's start [m]; default: half a
-    /// span; ≥ 0.
+    /// Distance of the rearmost pantograph's start from the wire's start [m]; default: half
+    /// the first span; ≥ 0.
     pub start_margin_m: Option<f64>,
     /// Distance the rearmost pantograph runs past the analysed section [m]; default 5; ≥ 0.
     pub end_margin_m: f64,
@@ -458,7 +458,7 @@ impl Scenario {
             &offsets,
             cat.shortest_element().min(cat.mesh.element_length),
         )?;
-        let span = cat.span_length;
+        let span = cat.span_length_of(0);
         let section = cat.central_spans("passage.analysed_spans", self.passage.analysed_spans)?;
         let mut plan = PassagePlan::new(
             wire,
@@ -476,6 +476,12 @@ impl Scenario {
         self.check_integrator(&cat, v, plan.duration)?;
         self.check_windows(&plan)?;
         if let Some(pp) = &self.postprocess {
+            if !cat.has_equal_spans() {
+                return Err(ConfigError::invalid(
+                    "postprocess",
+                    "the per-span statistics and the span-passing line assume equal spans; catenary.span_lengths gives unequal ones (run without [postprocess])",
+                ));
+            }
             let fs = 1.0 / (self.integrator.dt_s * self.output.decimation as f64);
             let shortest = plan
                 .windows

@@ -242,3 +242,43 @@ fn unreadable_or_malformed_files_name_the_file_line_and_column() {
         other => panic!("{other}"),
     }
 }
+
+#[test]
+fn a_catenary_with_unequal_spans_runs_from_the_scenario() {
+    // The EN 50318 case on 5 spans whose central one is 72 m (droppers scaled by 72/60).
+    let mut p = CatenaryParams::en50318_2002();
+    p.n_spans = 5;
+    p.span_lengths = Some(vec![60.0, 60.0, 72.0, 60.0, 60.0]);
+    p.mesh.element_length = 1.0;
+    let mut s = Scenario::from_file(example("en50318.toml")).unwrap();
+    s.catenary = CatenarySection::with_params(p.clone());
+    s.passage.analysed_spans = 1;
+    let b = s.build().unwrap();
+    assert_eq!(b.plan.section, (120.0, 192.0));
+    let r = run_quiet(&s, None).unwrap();
+    let m = &r.pantographs[0].metrics;
+    assert!(m.mean > 50.0 && m.std > 1.0 && m.min > 0.0, "{m:?}");
+    assert!(m.uplift_max_mm.unwrap() > 1.0, "{m:?}");
+
+    // The same line with equal 60 m spans: the long span lowers the mean stiffness under the
+    // pantograph, so the 72 m span's peak uplift is larger.
+    let mut q = p.clone();
+    q.span_lengths = None;
+    s.catenary = CatenarySection::with_params(q);
+    let r60 = run_quiet(&s, None).unwrap();
+    let m60 = &r60.pantographs[0].metrics;
+    println!("72 m span: {m:?}\n60 m span: {m60:?}");
+    assert!(m.uplift_max_mm.unwrap() > m60.uplift_max_mm.unwrap());
+
+    // Bad span lengths and the outputs that assume equal spans are refused by key.
+    let mut bad = p.clone();
+    bad.span_lengths = Some(vec![60.0, 60.0, 72.0]);
+    s.catenary = CatenarySection::with_params(bad);
+    assert_eq!(
+        s.build().unwrap_err().field(),
+        "catenary.params.span_lengths"
+    );
+    s.catenary = CatenarySection::with_params(p);
+    s.postprocess = Some(Default::default());
+    assert_eq!(s.build().unwrap_err().field(), "postprocess");
+}

@@ -67,7 +67,7 @@ pub struct WaveFigures {
     pub reflection_coefficient: f64,
     /// Amplification coefficient γ = r/α.
     pub amplification_coefficient: f64,
-    /// Span length L [m].
+    /// Span length L [m] (the reference span `span_length` when the spans differ).
     pub span_length_m: f64,
     /// Mean distance between neighbouring droppers of a span [m] (the span length with one
     /// dropper).
@@ -76,7 +76,8 @@ pub struct WaveFigures {
     pub span_passing_hz: f64,
     /// Dropper-passing frequency v/(dropper spacing) [Hz].
     pub dropper_passing_hz: f64,
-    /// Design warnings (v/c above [`SPEED_RATIO_WARNING`]).
+    /// Design warnings (v/c above [`SPEED_RATIO_WARNING`]; unequal spans, whose passing
+    /// frequencies differ from the reference span's).
     pub warnings: Vec<String>,
 }
 
@@ -103,6 +104,14 @@ impl WaveFigures {
         let r = cw.impedance_n_s_m / (cw.impedance_n_s_m + mw.impedance_n_s_m);
         let dropper_spacing_m = mean_dropper_spacing(params);
         let mut warnings = Vec::new();
+        if !params.has_equal_spans() {
+            warnings.push(format!(
+                "unequal spans ({:.3} to {:.3} m): the span- and dropper-passing frequencies are the reference span's ({} m)",
+                params.shortest_span(),
+                params.support_positions().windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max),
+                params.span_length
+            ));
+        }
         if v / c > SPEED_RATIO_WARNING {
             warnings.push(format!(
                 "v/c = {:.3} > {SPEED_RATIO_WARNING}: {:.1} km/h is above 70 % of the contact-wire wave speed {:.1} km/h",

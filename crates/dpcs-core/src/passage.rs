@@ -142,7 +142,7 @@ pub fn passage_metrics_filtered(
 
 /// A train of identical pantographs (`offsets` behind the leader, e.g. `[0, 150]`) on a built
 /// catenary, with statistics over the middle `analysed_spans` spans: the seed's set-up. The
-/// rearmost pantograph starts half a span after the wire's start; the run ends 5 m after it leaves
+/// rearmost pantograph starts half the first span after the wire's start; the run ends 5 m after it leaves
 /// the section.
 pub fn train_on_catenary(
     catenary: &crate::catenary::Catenary,
@@ -151,7 +151,7 @@ pub fn train_on_catenary(
     analysed_spans: usize,
     speed_kmh: f64,
 ) -> Result<(crate::config::SimConfig, PassagePlan), ConfigError> {
-    let span = catenary.params.span_length;
+    let span = catenary.params.span_length_of(0);
     let section = catenary
         .params
         .central_spans("analysed_spans", analysed_spans)?;

@@ -112,20 +112,17 @@ pub(crate) fn shortest_interval(p: &CatenaryParams) -> f64 {
 
 /// Stations (sorted, merged within 1e-9 m) with the element cuts between them.
 fn station_grid(p: &CatenaryParams) -> Vec<f64> {
-    let l = p.span_length;
-    let mut marks: Vec<f64> = Vec::new();
-    for k in 0..=p.n_spans {
-        marks.push(k as f64 * l);
-    }
+    let supports = p.support_positions();
+    let mut marks: Vec<f64> = supports.clone();
     for k in 0..p.n_spans {
-        for &d in &p.droppers.positions {
-            marks.push(k as f64 * l + d);
+        for d in p.dropper_positions_in(k) {
+            marks.push(supports[k] + d);
         }
     }
     if let Some(s) = &p.stitch_wire {
-        for k in 1..p.n_spans {
-            marks.push(k as f64 * l - 0.5 * s.length);
-            marks.push(k as f64 * l + 0.5 * s.length);
+        for &c in &supports[1..p.n_spans] {
+            marks.push(c - 0.5 * s.length);
+            marks.push(c + 0.5 * s.length);
         }
     }
     marks.sort_by(f64::total_cmp);
@@ -152,11 +149,11 @@ fn station(grid: &[f64], x: f64) -> usize {
 /// Lays the catenary out. `p` must be valid.
 pub(crate) fn layout(p: &CatenaryParams) -> Layout {
     let grid = station_grid(p);
-    let l = p.span_length;
+    let support_x = p.support_positions();
     let n_st = grid.len();
     let z_contact_end = p.contact_height;
     let z_messenger_support = p.contact_height + p.encumbrance;
-    let support_station = |k: usize| station(&grid, k as f64 * l);
+    let support_station = |k: usize| station(&grid, support_x[k]);
     let is_support: Vec<Option<usize>> = {
         let mut v = vec![None; n_st];
         for k in 0..=p.n_spans {
@@ -168,7 +165,7 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
     let stitch_ranges: Vec<(usize, usize)> = match &p.stitch_wire {
         Some(s) => (1..p.n_spans)
             .map(|k| {
-                let c = k as f64 * l;
+                let c = support_x[k];
                 (
                     station(&grid, c - 0.5 * s.length),
                     station(&grid, c + 0.5 * s.length),
@@ -262,8 +259,9 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
 
     let mut droppers = Vec::new();
     for k in 0..p.n_spans {
-        for (j, &d) in p.droppers.positions.iter().enumerate() {
-            let x = k as f64 * l + d;
+        let lk = p.span_length_of(k);
+        for (j, d) in p.dropper_positions_in(k).into_iter().enumerate() {
+            let x = support_x[k] + d;
             let i = station(&grid, x);
             let upper = match stitch_at(i) {
                 Some(s) => stitch[s][i - stitch_ranges[s].0],
@@ -275,7 +273,7 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
                 index_in_span: j,
                 upper,
                 lower: contact[i],
-                target_z: p.design_height(d),
+                target_z: p.design_height_in_span(lk, d),
             });
         }
     }

@@ -56,7 +56,8 @@ impl DropperStiffness {
     }
 }
 
-/// The droppers of one span (every span has the same layout).
+/// The droppers of one span (every span has the same layout, scaled to its length when the
+/// spans differ: see [`CatenaryParams::span_lengths`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DropperParams {
@@ -112,7 +113,8 @@ impl Default for MeshParams {
     }
 }
 
-/// A stitched (or simple) catenary of equal spans, anchored at both ends with constant tension.
+/// A stitched (or simple) catenary of equal spans (or of the lengths `span_lengths` gives),
+/// anchored at both ends with constant tension.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CatenaryParams {
@@ -120,8 +122,16 @@ pub struct CatenaryParams {
     pub name: String,
     /// Span length (distance between supports) [m]; > 0.
     pub span_length: f64,
-    /// Number of spans; ≥ 1. Supports sit at `x = k · span_length`, `k = 0..=n_spans`.
+    /// Number of spans; ≥ 1. Supports sit at `x = k · span_length`, `k = 0..=n_spans` (at the
+    /// running sums of `span_lengths` when given).
     pub n_spans: usize,
+    /// Length of each span, first span first [m]: `n_spans` values, each > 0; `None` (the
+    /// default, absent from the JSON) is `n_spans` spans of `span_length`. With unequal spans,
+    /// `span_length` is the reference span: the dropper layout (`droppers.positions`) is written
+    /// for it and span `k` has its droppers at `positions · span_lengths[k] / span_length`; the
+    /// pre-sag `presag` at mid-span and the stitch-wire length are the same in every span.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub span_lengths: Option<Vec<f64>>,
     /// Height of the messenger above the contact wire at the supports [m]; > 0.
     pub encumbrance: f64,
     /// Contact-wire design height at the droppers (before pre-sag) [m]; > 0. It sets the datum
@@ -130,7 +140,8 @@ pub struct CatenaryParams {
     /// presets) and is reported in [`super::StaticReport::support_contact_heights`].
     pub contact_height: f64,
     /// Contact-wire pre-sag at mid-span [m]; ≥ 0 and < encumbrance. The design height at a
-    /// dropper at `ξ` from the support is `contact_height − 4·presag·ξ(L − ξ)/L²`.
+    /// dropper at `ξ` from the support of a span of length `L` is
+    /// `contact_height − 4·presag·ξ(L − ξ)/L²`.
     pub presag: f64,
     /// Contact wire.
     pub contact_wire: WireParams,
@@ -177,17 +188,74 @@ impl CatenaryParams {
             ));
         }
         let first = (n - spans) / 2;
-        let l = self.span_length;
-        Ok((first as f64 * l, (first + spans) as f64 * l))
+        let supports = self.support_positions();
+        Ok((supports[first], supports[first + spans]))
+    }
+
+    /// Whether every span has the reference length `span_length` (`span_lengths` absent, or
+    /// every entry equal to it).
+    pub fn has_equal_spans(&self) -> bool {
+        self.span_lengths
+            .as_ref()
+            .is_none_or(|ls| ls.iter().all(|&l| l == self.span_length))
+    }
+
+    /// Length of span `k` [m] (`k < n_spans`).
+    pub fn span_length_of(&self, k: usize) -> f64 {
+        match &self.span_lengths {
+            Some(ls) => ls[k],
+            None => self.span_length,
+        }
+    }
+
+    /// Stations of the `n_spans + 1` supports [m]: `k · span_length`, or the running sums of
+    /// `span_lengths`.
+    pub fn support_positions(&self) -> Vec<f64> {
+        match &self.span_lengths {
+            None => (0..=self.n_spans)
+                .map(|k| k as f64 * self.span_length)
+                .collect(),
+            Some(ls) => std::iter::once(0.0)
+                .chain(ls.iter().scan(0.0, |x, l| {
+                    *x += l;
+                    Some(*x)
+                }))
+                .collect(),
+        }
+    }
+
+    /// Dropper positions from the left support of span `k` [m]: `droppers.positions` scaled by
+    /// `span_lengths[k] / span_length` (unchanged for a span of the reference length).
+    pub fn dropper_positions_in(&self, k: usize) -> Vec<f64> {
+        let scale = self.span_length_of(k) / self.span_length;
+        if scale == 1.0 {
+            return self.droppers.positions.clone();
+        }
+        self.droppers.positions.iter().map(|d| d * scale).collect()
+    }
+
+    /// The shortest span [m].
+    pub fn shortest_span(&self) -> f64 {
+        match &self.span_lengths {
+            Some(ls) => ls.iter().copied().fold(f64::INFINITY, f64::min),
+            None => self.span_length,
+        }
     }
 
     /// Checks every field; errors name the field as `catenary.<path>`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let l = self.span_length;
-        require_positive("catenary.span_length", l)?;
+        require_positive("catenary.span_length", self.span_length)?;
         if self.n_spans == 0 {
             return Err(ConfigError::out_of_range("catenary.n_spans", 0.0, ">= 1"));
         }
+        self.validate_span_lengths()?;
+        // Every rule below that bounds a length by "the span" bounds it by the shortest one.
+        let l = self.shortest_span();
+        let shortest = if self.span_lengths.is_some() {
+            "the shortest span"
+        } else {
+            "span_length"
+        };
         require_positive("catenary.encumbrance", self.encumbrance)?;
         require_positive("catenary.contact_height", self.contact_height)?;
         require_non_negative("catenary.presag", self.presag)?;
@@ -217,7 +285,7 @@ impl CatenaryParams {
                 return Err(ConfigError::out_of_range(
                     "catenary.stitch_wire.length",
                     s.length,
-                    format!("< span_length ({l} m)"),
+                    format!("< {shortest} ({l} m)"),
                 ));
             }
         }
@@ -236,7 +304,7 @@ impl CatenaryParams {
             return Err(ConfigError::out_of_range(
                 "catenary.mesh.element_length",
                 self.mesh.element_length,
-                format!("<= span_length ({l} m)"),
+                format!("<= {shortest} ({l} m)"),
             ));
         }
         self.validate_mesh_size()
@@ -287,6 +355,26 @@ impl CatenaryParams {
         Ok(())
     }
 
+    fn validate_span_lengths(&self) -> Result<(), ConfigError> {
+        let Some(ls) = &self.span_lengths else {
+            return Ok(());
+        };
+        if ls.len() != self.n_spans {
+            return Err(ConfigError::invalid(
+                "catenary.span_lengths",
+                format!(
+                    "{} lengths given for n_spans = {}: one per span",
+                    ls.len(),
+                    self.n_spans
+                ),
+            ));
+        }
+        for (k, &l) in ls.iter().enumerate() {
+            require_positive(&format!("catenary.span_lengths[{k}]"), l)?;
+        }
+        Ok(())
+    }
+
     fn validate_droppers(&self) -> Result<(), ConfigError> {
         let d = &self.droppers;
         let l = self.span_length;
@@ -315,15 +403,25 @@ impl CatenaryParams {
                     ),
                 ));
             }
-            if let Some(s) = &self.stitch_wire {
-                let half = 0.5 * s.length;
-                if (p - half).abs() < 1e-6 || (l - p - half).abs() < 1e-6 {
-                    return Err(ConfigError::invalid(
-                        field,
-                        format!(
-                            "a dropper at {p} m coincides with a stitch-wire clamp ({half} m from a support); move it onto the stitch or the messenger"
-                        ),
-                    ));
+        }
+        if let Some(s) = &self.stitch_wire {
+            let half = 0.5 * s.length;
+            for k in 0..self.n_spans {
+                let lk = self.span_length_of(k);
+                for (i, &p) in self.dropper_positions_in(k).iter().enumerate() {
+                    if (p - half).abs() < 1e-6 || (lk - p - half).abs() < 1e-6 {
+                        let place = if self.has_equal_spans() {
+                            String::new()
+                        } else {
+                            format!(" in span {k} (scaled to {lk} m)")
+                        };
+                        return Err(ConfigError::invalid(
+                            format!("catenary.droppers.positions[{i}]"),
+                            format!(
+                                "a dropper at {p} m{place} coincides with a stitch-wire clamp ({half} m from a support); move it onto the stitch or the messenger"
+                            ),
+                        ));
+                    }
                 }
             }
         }
@@ -340,14 +438,23 @@ impl CatenaryParams {
         require_non_negative("catenary.droppers.clamp_mass_lower", d.clamp_mass_lower)
     }
 
-    /// Design height of the contact wire at `xi` from a span's left support [m] (parabolic pre-sag).
+    /// Design height of the contact wire at `xi` from the left support of a span of the
+    /// reference length `span_length` [m] (parabolic pre-sag).
     pub fn design_height(&self, xi: f64) -> f64 {
-        let l = self.span_length;
+        self.design_height_in_span(self.span_length, xi)
+    }
+
+    /// Design height of the contact wire at `xi` from the left support of a span of length `l`
+    /// [m].
+    pub fn design_height_in_span(&self, l: f64, xi: f64) -> f64 {
         self.contact_height - 4.0 * self.presag * xi * (l - xi) / (l * l)
     }
 
     /// Total model length [m].
     pub fn total_length(&self) -> f64 {
-        self.span_length * self.n_spans as f64
+        match &self.span_lengths {
+            Some(ls) => ls.iter().sum(),
+            None => self.span_length * self.n_spans as f64,
+        }
     }
 }

@@ -24,7 +24,7 @@
 use std::path::{Path, PathBuf};
 
 use dpcs_core::design_report::mean_dropper_spacing;
-use dpcs_core::metrics::En50318Metrics;
+use dpcs_core::metrics::{dropper_force_stats, DropperForceStats, En50318Metrics};
 use dpcs_core::passage::passage_metrics_filtered;
 use dpcs_core::postprocess::{passage_postprocess, PantographPostprocess, SpanLayout};
 use dpcs_core::record::{PantographMetrics, RecordError, RunMetrics};
@@ -512,6 +512,10 @@ pub struct RunReport {
     pub control: Option<ControlReport>,
     /// The finished run log, if one was written.
     pub mcap: Option<PathBuf>,
+    /// Each dropper's force extremes and slack counts over the whole run, with
+    /// `output.droppers = true` (absent from the JSON otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub droppers: Option<Vec<DropperForceStats>>,
     /// The in-memory signals (not serialised).
     #[serde(skip)]
     pub result: SimResult,
@@ -777,6 +781,19 @@ impl ScenarioRun {
         let run_metrics = self.run_metrics(&pantographs);
         let mcap = self.run.finish_log(&run_metrics)?;
         let result = self.run.result().clone();
+        let droppers = if self.scenario.output.droppers {
+            let x: Vec<f64> = self
+                .run
+                .model()
+                .mesh()
+                .droppers
+                .iter()
+                .map(|d| d.x)
+                .collect();
+            Some(dropper_force_stats(&result.dropper_force, &x)?)
+        } else {
+            None
+        };
         Ok(RunReport {
             catenary: self.built.catenary_name.clone(),
             speed_kmh: self.scenario.speed_kmh,
@@ -788,6 +805,7 @@ impl ScenarioRun {
             pantographs,
             control: self.control_report(),
             mcap,
+            droppers,
             result,
         })
     }

@@ -199,6 +199,10 @@ pub struct OutputSection {
     pub decimation: usize,
     /// Keep support uplift every `field_decimation` steps; default 1; ≥ 1.
     pub field_decimation: usize,
+    /// Also keep every dropper's force every `field_decimation` steps and report each
+    /// dropper's smallest and largest force and its slack samples and events over the whole run
+    /// (`RunReport::droppers`); default false (memory: droppers × samples).
+    pub droppers: bool,
 }
 
 impl Default for OutputSection {
@@ -206,6 +210,7 @@ impl Default for OutputSection {
         Self {
             decimation: 1,
             field_decimation: 1,
+            droppers: false,
         }
     }
 }
@@ -673,7 +678,7 @@ impl Scenario {
             decimation: self.output.decimation,
             field_decimation: self.output.field_decimation,
             supports: true,
-            droppers: false,
+            droppers: self.output.droppers,
         };
         Ok(BuiltScenario {
             config,

@@ -13,6 +13,7 @@ use std::sync::Arc;
 use clap::{Parser, Subcommand, ValueEnum};
 use dpcs::control_setup::design_scenario;
 use dpcs::core::design_report::DesignReport;
+use dpcs::core::metrics::DropperForceStats;
 use dpcs::core::postprocess::PantographPostprocess;
 use dpcs::core::{Model, Observer, State};
 use dpcs::design::DesignError;
@@ -229,6 +230,9 @@ fn print_report(r: &RunReport) {
             print_postprocess(&p.label, pp);
         }
     }
+    if let Some(d) = &r.droppers {
+        print_droppers(d);
+    }
     if let Some(c) = &r.control {
         for p in &c.pantographs {
             let rmse = p.estimation_rmse;
@@ -250,6 +254,25 @@ fn print_report(r: &RunReport) {
     }
     if let Some(path) = &r.mcap {
         println!("  run log: {}", path.display());
+    }
+}
+
+/// The dropper-force figures, summarised (each dropper's are in `--json`).
+fn print_droppers(d: &[DropperForceStats]) {
+    let slack: Vec<&DropperForceStats> = d.iter().filter(|s| s.slack_samples > 0).collect();
+    let min = d.iter().min_by(|a, b| a.min_n.total_cmp(&b.min_n));
+    let max = d.iter().max_by(|a, b| a.max_n.total_cmp(&b.max_n));
+    if let (Some(lo), Some(hi)) = (min, max) {
+        println!(
+            "  droppers: force {:.1} N (x = {:.2} m) to {:.1} N (x = {:.2} m); {} of {} went slack, {} slack events in all",
+            lo.min_n,
+            lo.x_m,
+            hi.max_n,
+            hi.x_m,
+            slack.len(),
+            d.len(),
+            slack.iter().map(|s| s.slack_events).sum::<usize>()
+        );
     }
 }
 

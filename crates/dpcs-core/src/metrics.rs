@@ -29,10 +29,12 @@
 //!
 //! Beyond EN 50318 (issue 17's post-processing): contact-loss events ([`ContactLoss`]), the
 //! Welch PSD and σ per frequency band ([`welch_psd`], [`band_std`]), statistics per span
-//! ([`span_stats`]) and a filter of any cut-off and order ([`contact_stats_filtered`]).
+//! ([`span_stats`]), a filter of any cut-off and order ([`contact_stats_filtered`]) and each
+//! dropper's force extremes and slack counts ([`dropper_force_stats`]).
 
 mod acceptance;
 mod contact_loss;
+mod dropper_stats;
 mod error;
 mod lowpass;
 mod quantile;
@@ -42,6 +44,7 @@ mod stats;
 
 pub use acceptance::{AcceptancePass, AcceptanceRanges};
 pub use contact_loss::{ContactLoss, ContactLossEvent};
+pub use dropper_stats::{dropper_force_stats, DropperForceStats};
 pub use error::MetricsError;
 pub use lowpass::{low_pass_zero_phase, LowPass, EN50318_CUTOFF_HZ, EN50318_ORDER};
 pub use quantile::{

@@ -188,8 +188,18 @@ impl CatenaryParams {
             ));
         }
         let first = (n - spans) / 2;
-        let supports = self.support_positions();
-        Ok((supports[first], supports[first + spans]))
+        match &self.span_lengths {
+            // O(1) for equal spans: no station list of a line that may not have passed its
+            // size check yet.
+            None => {
+                let l = self.span_length;
+                Ok((first as f64 * l, (first + spans) as f64 * l))
+            }
+            Some(_) => {
+                let supports = self.support_positions();
+                Ok((supports[first], supports[first + spans]))
+            }
+        }
     }
 
     /// Whether every span has the reference length `span_length` (`span_lengths` absent, or
@@ -406,7 +416,10 @@ impl CatenaryParams {
         }
         if let Some(s) = &self.stitch_wire {
             let half = 0.5 * s.length;
-            for k in 0..self.n_spans {
+            // Equal spans share one layout: check it once (n_spans may be huge here, before
+            // the mesh-size check); with span_lengths, one per entry given.
+            let distinct = self.span_lengths.as_ref().map_or(1, Vec::len);
+            for k in 0..distinct {
                 let lk = self.span_length_of(k);
                 for (i, &p) in self.dropper_positions_in(k).iter().enumerate() {
                     if (p - half).abs() < 1e-6 || (lk - p - half).abs() < 1e-6 {

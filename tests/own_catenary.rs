@@ -104,6 +104,8 @@ mesh = { element_length = 1.0 }
     let mut s = s;
     assert_eq!(s.build().unwrap_err().field(), "passage.analysed_spans");
     s.passage.analysed_spans = 2;
+    // Two pantographs 150 m apart do not fit before a section of a 240 m line: one does.
+    s.pantographs.truncate(1);
     let b = s.build().unwrap();
     assert_eq!(b.catenary_name, "hand");
     assert_eq!(b.config.mesh.span_length, 60.0);

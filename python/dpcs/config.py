@@ -251,6 +251,11 @@ class Catenary(_Section):
         """The 55 m-span benchmark catenary."""
         return cls("benchmark_55m", **overrides)
 
+    @property
+    def preset(self) -> Optional[str]:
+        """The preset's name; ``None`` for a catenary of one's own (``params`` or ``file``)."""
+        return self._data.get("preset")  # type: ignore[no-any-return]
+
     def params(self) -> Dict[str, Any]:
         """The full catenary parameters (``CatenaryParams``): the preset with the overrides, or
         the catenary of one's own (read from ``file``)."""

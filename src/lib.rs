@@ -22,4 +22,5 @@ pub mod scenario_catenary;
 pub mod scenario_control;
 pub mod scenario_postprocess;
 pub mod sweep;
+mod text_position;
 pub mod validation;

@@ -40,6 +40,7 @@ pub use crate::presets::{
     catenary_preset, pantograph_preset, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
 pub use crate::scenario_catenary::{CatenarySection, DEFAULT_CATENARY_PRESET};
+use crate::text_position::line_column;
 
 /// A run, as written in a scenario file. Field names carry their unit where they have one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -298,17 +299,6 @@ pub enum ScenarioError {
 fn unknown_key(message: &str) -> Option<String> {
     let rest = message.split("unknown field `").nth(1)?;
     Some(rest.split('`').next()?.to_string())
-}
-
-/// 1-based line and column of byte `offset` in `text`.
-pub(crate) fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before
-        .rfind('\n')
-        .map_or(before.len(), |i| before.len() - i - 1)
-        + 1;
-    (line, column)
 }
 
 impl Scenario {

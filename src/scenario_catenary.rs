@@ -273,9 +273,9 @@ fn read_params_file(path: &Path) -> Result<CatenaryParams, ConfigError> {
             ))
         }),
         Some("toml") => toml::from_str(&text).map_err(|e| {
-            let (line, column) = e
-                .span()
-                .map_or((0, 0), |s| crate::scenario::line_column(&text, s.start));
+            let (line, column) = e.span().map_or((0, 0), |s| {
+                crate::text_position::line_column(&text, s.start)
+            });
             bad(format!(
                 "{}: line {line}, column {column}: {}",
                 path.display(),

@@ -294,36 +294,16 @@ struct PantographLoop {
     sensor: Sensor,
     force_sensor: Sensor,
     actuator: Actuator,
-    x_ref: [f64; 6],
-    xi: f64,
-    last_force: f64,
-    applied_sum: f64,
-    applied_n: u32,
-    started: bool,
-    y: [f64; 6],
-    arrived: [bool; 6],
-    force_y: f64,
-    force_arrived: bool,
-    command: f64,
-    command_saturated: f64,
-    feedforward_part: f64,
     learner: Option<HarmonicLearner>,
-    applied: f64,
-    sampled_at: f64,
-    u_max_abs: f64,
-    errors: EstimationErrorStats,
+    vars: LoopVars,
     window: (f64, f64),
 }
 
-/// What one pantograph's loop carries from one control instant to the next (estimator, sensors,
-/// actuator, learner, integral state, latest readings and sums), for a checkpoint.
+/// The loop's plain values carried from one control instant to the next: integral state,
+/// latest readings and command, applied-force sums, |u|max and error sums (a checkpoint holds
+/// them as they are).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-struct PantographLoopMemory {
-    estimator: EstimatorMemory,
-    sensor: SensorMemory,
-    force_sensor: SensorMemory,
-    actuator: ActuatorMemory,
-    learner: Option<LearnerMemory>,
+struct LoopVars {
     x_ref: [f64; 6],
     xi: f64,
     last_force: f64,
@@ -343,6 +323,18 @@ struct PantographLoopMemory {
     sampled_at: f64,
     u_max_abs: f64,
     errors: EstimationErrorStats,
+}
+
+/// What one pantograph's loop carries from one control instant to the next (estimator, sensors,
+/// actuator, learner and the plain values), for a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PantographLoopMemory {
+    estimator: EstimatorMemory,
+    sensor: SensorMemory,
+    force_sensor: SensorMemory,
+    actuator: ActuatorMemory,
+    learner: Option<LearnerMemory>,
+    vars: LoopVars,
 }
 
 /// What a [`ClosedLoop`] carries between plant steps ([`ClosedLoop::memory`]): serialisable, so
@@ -468,7 +460,7 @@ impl ClosedLoop {
 
     /// Largest |commanded force after saturation| per pantograph [N].
     pub fn u_max_abs(&self) -> Vec<f64> {
-        self.loops.iter().map(|l| l.u_max_abs).collect()
+        self.loops.iter().map(|l| l.vars.u_max_abs).collect()
     }
 
     /// Saturated commands and total commands per pantograph.
@@ -501,18 +493,18 @@ impl ClosedLoop {
             *e = *x;
         }
         Some(LoopSnapshot {
-            time: l.sampled_at,
-            y: l.y,
-            arrived: l.arrived,
-            force_y: l.force_y,
-            force_arrived: l.force_arrived,
+            time: l.vars.sampled_at,
+            y: l.vars.y,
+            arrived: l.vars.arrived,
+            force_y: l.vars.force_y,
+            force_arrived: l.vars.force_arrived,
             estimate,
-            xi: l.xi,
-            command: l.command,
-            command_saturated: l.command_saturated,
-            feedforward: l.feedforward_part,
+            xi: l.vars.xi,
+            command: l.vars.command,
+            command_saturated: l.vars.command_saturated,
+            feedforward: l.vars.feedforward_part,
             delay: l.actuator.last_delay(),
-            applied: l.applied,
+            applied: l.vars.applied,
         })
     }
 
@@ -539,23 +531,7 @@ impl ClosedLoop {
                 force_sensor: l.force_sensor.memory(),
                 actuator: l.actuator.memory(),
                 learner: l.learner.as_ref().map(HarmonicLearner::memory),
-                x_ref: l.x_ref,
-                xi: l.xi,
-                last_force: l.last_force,
-                applied_sum: l.applied_sum,
-                applied_n: l.applied_n,
-                started: l.started,
-                y: l.y,
-                arrived: l.arrived,
-                force_y: l.force_y,
-                force_arrived: l.force_arrived,
-                command: l.command,
-                command_saturated: l.command_saturated,
-                feedforward_part: l.feedforward_part,
-                applied: l.applied,
-                sampled_at: l.sampled_at,
-                u_max_abs: l.u_max_abs,
-                errors: l.errors,
+                vars: l.vars.clone(),
             })
             .collect();
         Ok(LoopMemory {
@@ -628,23 +604,7 @@ impl ClosedLoop {
             l.learner = learner;
             l.sensor.restore(&m.sensor);
             l.force_sensor.restore(&m.force_sensor);
-            l.x_ref = m.x_ref;
-            l.xi = m.xi;
-            l.last_force = m.last_force;
-            l.applied_sum = m.applied_sum;
-            l.applied_n = m.applied_n;
-            l.started = m.started;
-            l.y = m.y;
-            l.arrived = m.arrived;
-            l.force_y = m.force_y;
-            l.force_arrived = m.force_arrived;
-            l.command = m.command;
-            l.command_saturated = m.command_saturated;
-            l.feedforward_part = m.feedforward_part;
-            l.applied = m.applied;
-            l.sampled_at = m.sampled_at;
-            l.u_max_abs = m.u_max_abs;
-            l.errors = m.errors;
+            l.vars = m.vars.clone();
         }
         self.next_control = memory.next_control;
         self.busy_s = memory.busy_s;
@@ -658,7 +618,7 @@ impl ClosedLoop {
 
     /// Estimation-error sums per pantograph over its window.
     pub fn estimation_errors(&self) -> Vec<EstimationErrorStats> {
-        self.loops.iter().map(|l| l.errors).collect()
+        self.loops.iter().map(|l| l.vars.errors).collect()
     }
 
     fn control(&mut self, model: &Model, state: &State) -> Result<(), LoopError> {
@@ -669,11 +629,11 @@ impl ClosedLoop {
                 truth[2 * s] = state.stage_displacement(model, p, s);
                 truth[2 * s + 1] = state.stage_velocity(model, p, s);
             }
-            if !l.started {
-                l.x_ref = truth;
-                l.started = true;
+            if !l.vars.started {
+                l.vars.x_ref = truth;
+                l.vars.started = true;
             }
-            for (t, r) in truth.iter_mut().zip(&l.x_ref) {
+            for (t, r) in truth.iter_mut().zip(&l.vars.x_ref) {
                 *t -= r;
             }
             let force_dev = state.contacts[p].force - l.fr;
@@ -685,12 +645,12 @@ impl ClosedLoop {
                 source: e,
             };
             l.sensor
-                .measure(&truth, force_dev, &mut l.y, &mut l.arrived)
+                .measure(&truth, force_dev, &mut l.vars.y, &mut l.vars.arrived)
                 .map_err(|e| failed(e.into()))?;
             l.force_sensor
                 .measure(&truth, force_dev, &mut yf, &mut af)
                 .map_err(|e| failed(e.into()))?;
-            let readings = l.y.iter().zip(&l.arrived).zip(STATE_CHANNELS);
+            let readings = l.vars.y.iter().zip(&l.vars.arrived).zip(STATE_CHANNELS);
             let force_reading = (&yf[0], &af[0]);
             for ((value, _), channel) in readings
                 .chain(std::iter::once((force_reading, "contact force")))
@@ -706,39 +666,39 @@ impl ClosedLoop {
                 }
             }
             if state.step > 0 {
-                let u_avg = if l.applied_n > 0 {
-                    l.applied_sum / l.applied_n as f64
+                let u_avg = if l.vars.applied_n > 0 {
+                    l.vars.applied_sum / l.vars.applied_n as f64
                 } else {
                     0.0
                 };
                 l.estimator
-                    .step(&[u_avg], &l.y, Arrival::Channels(&l.arrived))
+                    .step(&[u_avg], &l.vars.y, Arrival::Channels(&l.vars.arrived))
                     .map_err(failed)?;
                 if af[0] {
-                    l.last_force = yf[0];
+                    l.vars.last_force = yf[0];
                 }
-                l.xi += l.last_force * ts;
+                l.vars.xi += l.vars.last_force * ts;
             } else if af[0] {
-                l.last_force = yf[0];
+                l.vars.last_force = yf[0];
             }
-            l.applied_sum = 0.0;
-            l.applied_n = 0;
+            l.vars.applied_sum = 0.0;
+            l.vars.applied_n = 0;
             let xh = l.estimator.estimate();
             if state.time >= l.window.0 && state.time <= l.window.1 {
-                for (i, s) in l.errors.sum_sq.iter_mut().enumerate() {
+                for (i, s) in l.vars.errors.sum_sq.iter_mut().enumerate() {
                     let e = xh[i] - truth[i];
                     *s += e * e;
                 }
-                l.errors.n += 1;
+                l.vars.errors.n += 1;
             }
-            let mut u = l.gain[6] * l.xi;
+            let mut u = l.gain[6] * l.vars.xi;
             for (g, x) in l.gain.iter().zip(xh) {
                 u += g * x;
             }
             let x_contact = state.contacts[p].x;
             if let Some(learner) = &l.learner {
-                l.feedforward_part = learner.output(x_contact);
-                u += l.feedforward_part;
+                l.vars.feedforward_part = learner.output(x_contact);
+                u += l.vars.feedforward_part;
             }
             let sat = l.actuator.command(state.time, u);
             if let Some(learner) = &mut l.learner {
@@ -747,12 +707,12 @@ impl ClosedLoop {
                 let reading = (state.step > 0 && af[0]).then_some(yf[0]);
                 learner.update(x_contact, state.time, reading, saturated);
             }
-            l.u_max_abs = l.u_max_abs.max(sat.abs());
-            l.force_y = yf[0];
-            l.force_arrived = af[0];
-            l.command = u;
-            l.command_saturated = sat;
-            l.sampled_at = state.time;
+            l.vars.u_max_abs = l.vars.u_max_abs.max(sat.abs());
+            l.vars.force_y = yf[0];
+            l.vars.force_arrived = af[0];
+            l.vars.command = u;
+            l.vars.command_saturated = sat;
+            l.vars.sampled_at = state.time;
         }
         Ok(())
     }
@@ -850,24 +810,26 @@ fn build_loop(
             0.0,
             seed.wrapping_add(2),
         )?,
-        x_ref: [0.0; 6],
-        xi: 0.0,
-        last_force: 0.0,
-        applied_sum: 0.0,
-        applied_n: 0,
-        started: false,
-        y: [0.0; 6],
-        arrived: [false; 6],
-        force_y: 0.0,
-        force_arrived: false,
-        command: 0.0,
-        command_saturated: 0.0,
-        feedforward_part: 0.0,
         learner,
-        applied: 0.0,
-        sampled_at: f64::NAN,
-        u_max_abs: 0.0,
-        errors: EstimationErrorStats::default(),
+        vars: LoopVars {
+            x_ref: [0.0; 6],
+            xi: 0.0,
+            last_force: 0.0,
+            applied_sum: 0.0,
+            applied_n: 0,
+            started: false,
+            y: [0.0; 6],
+            arrived: [false; 6],
+            force_y: 0.0,
+            force_arrived: false,
+            command: 0.0,
+            command_saturated: 0.0,
+            feedforward_part: 0.0,
+            applied: 0.0,
+            sampled_at: f64::NAN,
+            u_max_abs: 0.0,
+            errors: EstimationErrorStats::default(),
+        },
         window: (f64::NEG_INFINITY, f64::INFINITY),
     })
 }
@@ -916,9 +878,9 @@ impl ClosedLoop {
     fn apply(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
         for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
             let u = l.actuator.applied(state.time + model.dt() - 1e-12);
-            l.applied_sum += u;
-            l.applied_n += 1;
-            l.applied = u;
+            l.vars.applied_sum += u;
+            l.vars.applied_n += 1;
+            l.vars.applied = u;
             *f = u;
         }
     }

@@ -195,18 +195,9 @@ impl Estimator for IntermittentKalman {
         Ok(())
     }
     fn memory(&self) -> EstimatorMemory {
-        EstimatorMemory {
-            estimate: self.x.clone(),
-            covariance: self.p.clone(),
-            steps: self.steps,
-            moments: None,
-        }
+        EstimatorMemory::of(&self.x, &self.p, self.steps)
     }
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        memory.check(field, self.model.n_states(), false)?;
-        self.x.copy_from_slice(&memory.estimate);
-        self.p.copy_from(&memory.covariance);
-        self.steps = memory.steps;
-        Ok(())
+        memory.restore_into(field, false, &mut self.x, &mut self.p, &mut self.steps)
     }
 }

@@ -163,6 +163,35 @@ pub struct EstimatorMemory {
 }
 
 impl EstimatorMemory {
+    /// The memory of an estimator with estimate `x`, covariance `p` and `steps` taken (no
+    /// moments).
+    pub(crate) fn of(x: &[f64], p: &DMatrix<f64>, steps: u64) -> Self {
+        Self {
+            estimate: x.to_vec(),
+            covariance: p.clone(),
+            steps,
+            moments: None,
+        }
+    }
+
+    /// [`check`](Self::check)s the memory against `x`'s size (moments present exactly when
+    /// `with_moments`), then copies the estimate, covariance and step count in (the moments are
+    /// the caller's to copy); nothing changes on a refusal.
+    pub(crate) fn restore_into(
+        &self,
+        field: &str,
+        with_moments: bool,
+        x: &mut [f64],
+        p: &mut DMatrix<f64>,
+        steps: &mut u64,
+    ) -> Result<(), ConfigError> {
+        self.check(field, x.len(), with_moments)?;
+        x.copy_from_slice(&self.estimate);
+        p.copy_from(&self.covariance);
+        *steps = self.steps;
+        Ok(())
+    }
+
     /// Checks the sizes and finiteness against an estimator of `n` states, and that moments are
     /// present exactly when `with_moments`.
     pub(crate) fn check(

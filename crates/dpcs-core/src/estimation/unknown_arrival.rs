@@ -183,21 +183,16 @@ impl Estimator for UnknownArrivalFilter {
     }
     fn memory(&self) -> EstimatorMemory {
         EstimatorMemory {
-            estimate: self.x.clone(),
-            covariance: self.p.clone(),
-            steps: self.steps,
             moments: Some((self.mean.clone(), self.second.clone())),
+            ..EstimatorMemory::of(&self.x, &self.p, self.steps)
         }
     }
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        memory.check(field, self.model.n_states(), true)?;
-        self.x.copy_from_slice(&memory.estimate);
-        self.p.copy_from(&memory.covariance);
+        memory.restore_into(field, true, &mut self.x, &mut self.p, &mut self.steps)?;
         if let Some((mean, second)) = &memory.moments {
             self.mean.copy_from_slice(mean);
             self.second.copy_from(second);
         }
-        self.steps = memory.steps;
         Ok(())
     }
 }

@@ -7,6 +7,8 @@
 pub use dpcs_core as core;
 pub use dpcs_lmi as lmi;
 
+pub mod assess;
+pub mod assess_plot;
 pub mod cases;
 pub mod closed_loop;
 pub mod control_setup;

@@ -542,6 +542,13 @@ pub struct RunReport {
     /// The in-memory signals (not serialised).
     #[serde(skip)]
     pub result: SimResult,
+    /// The analysed section `[x_a, x_b]` [m] (not serialised).
+    #[serde(skip)]
+    pub section_m: (f64, f64),
+    /// Per pantograph, the time window `[t_a, t_b]` [s] it spends over the section (not
+    /// serialised).
+    #[serde(skip)]
+    pub windows_s: Vec<(f64, f64)>,
 }
 
 /// Maps a [`dpcs_core::SimConfig`] field named by `Model::build` to the scenario key it comes from.
@@ -855,6 +862,8 @@ impl ScenarioRun {
             mcap,
             droppers,
             result,
+            section_m: self.built.plan.section,
+            windows_s: self.built.plan.windows.clone(),
         })
     }
 }

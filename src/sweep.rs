@@ -334,6 +334,22 @@ pub fn run_sweep(
     baseline: bool,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Vec<Row> {
+    run_sweep_keeping(base, points, threads, baseline, progress, &|_| ())
+        .into_iter()
+        .map(|(row, _)| row)
+        .collect()
+}
+
+/// [`run_sweep`], also returning `keep` of each point's own report (none when the point
+/// failed): what a caller needs beyond the row's columns, e.g. a signal.
+pub fn run_sweep_keeping<T>(
+    base: &Scenario,
+    points: &[Point],
+    threads: usize,
+    baseline: bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    keep: &dyn Fn(&RunReport) -> T,
+) -> Vec<(Row, Option<T>)> {
     // Compile the points; distinct scenarios (own and passive) run once each.
     let mut jobs: Vec<Scenario> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
@@ -393,7 +409,7 @@ pub fn run_sweep(
                 Ok(p) => p,
                 Err((field, message)) => {
                     error_cells(&mut row, "bad input", Some(field), message);
-                    return row;
+                    return (row, None);
                 }
             };
             let report = match outcome(own) {
@@ -403,13 +419,14 @@ pub fn run_sweep(
                     message,
                 } => {
                     error_cells(&mut row, error_type, field, message);
-                    return row;
+                    return (row, None);
                 }
                 Outcome::Ran { wall_s, report } => {
                     report_cells(&mut row, wall_s, &report);
                     report
                 }
             };
+            let kept = keep(&report);
             if let Some(b) = passive {
                 match outcome(b) {
                     Outcome::Ran { report: base, .. } => {
@@ -427,7 +444,7 @@ pub fn run_sweep(
                     }
                 }
             }
-            row
+            (row, Some(kept))
         })
         .collect()
 }

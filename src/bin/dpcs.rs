@@ -94,6 +94,27 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run an assessment file: the base scenario at each listed speed (and second-pantograph
+    /// spacing), every pantograph checked against the file's criteria (mean-force band,
+    /// σ ≤ k·F_m, F_m − 3σ > limit, maximum force, uplift at the supports, contact loss), each
+    /// with value, limit, margin and pass/fail. The file's keys are documented in
+    /// `src/assess.rs` and `docs/assess.md`. Exit code 1 if a check failed or a run stopped, 2
+    /// for a bad file.
+    Assess {
+        /// Assessment file (.toml).
+        file: PathBuf,
+        /// Write the checks as CSV here (finished or absent).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Write `force_vs_speed.svg` and `uplift_envelope.svg` into this directory (created if
+        /// absent).
+        #[arg(long)]
+        plots: Option<PathBuf>,
+        /// Print the assessment as JSON (criteria, runs with statistics and uplift envelopes,
+        /// checks, pass) instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the catenary and pantograph presets with their provenance.
     Presets,
 }
@@ -148,6 +169,12 @@ fn main() -> ExitCode {
         Command::Design { file, json } => design(file, json),
         Command::Report { file, json } => report(file, json),
         Command::Sweep { file, csv, json } => sweep(file, csv, json),
+        Command::Assess {
+            file,
+            csv,
+            plots,
+            json,
+        } => assess(file, csv, plots, json),
         Command::Presets => presets(),
     };
     match outcome {
@@ -467,6 +494,88 @@ fn sweep(file: PathBuf, csv: Option<PathBuf>, json: bool) -> Result<(), Failure>
             format!(
                 "{failed} of {} points failed (their rows say why)",
                 rows.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn assess(
+    file: PathBuf,
+    csv: Option<PathBuf>,
+    plots: Option<PathBuf>,
+    json: bool,
+) -> Result<(), Failure> {
+    use dpcs::assess::{assess, AssessFile};
+    use dpcs::assess_plot::{force_vs_speed_svg, uplift_envelope_svg};
+    let named = |e: &dyn std::fmt::Display| bad_input(format!("{}: {e}", file.display()));
+    let spec = AssessFile::from_file(&file).map_err(bad_input)?;
+    let dir = file.parent().unwrap_or(std::path::Path::new("."));
+    let base = spec.base_scenario(dir).map_err(|e| named(&e))?;
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    let a = assess(&spec, &base, &|done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    });
+    bar.finish_and_clear();
+    let write = |path: &std::path::Path, bytes: &[u8]| {
+        write_finished(path, bytes).map_err(|e| (RUN_FAILED, format!("{}: {e}", path.display())))
+    };
+    if let Some(path) = &csv {
+        write(path, a.to_csv().as_bytes())?;
+    }
+    if let Some(d) = &plots {
+        std::fs::create_dir_all(d).map_err(|e| (RUN_FAILED, format!("{}: {e}", d.display())))?;
+        let plot_failed = |e: dpcs::assess_plot::PlotError| (RUN_FAILED, e.to_string());
+        if let Some(svg) = force_vs_speed_svg(&a).map_err(plot_failed)? {
+            write(&d.join("force_vs_speed.svg"), svg.as_bytes())?;
+        }
+        if let Some(svg) = uplift_envelope_svg(&a).map_err(plot_failed)? {
+            write(&d.join("uplift_envelope.svg"), svg.as_bytes())?;
+        }
+    }
+    if json {
+        let doc = serde_json::to_value(&a).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!("{doc:#}");
+    } else {
+        for p in a.points.iter().filter(|p| !p.ok) {
+            println!(
+                "{} km/h{}: run failed: {}",
+                p.speed_kmh,
+                p.spacing_m
+                    .map_or(String::new(), |s| format!(", spacing {s} m")),
+                p.error.as_deref().unwrap_or("?")
+            );
+        }
+        println!(
+            "{:>9} {:>9} {:>4} {:<17} {:>10} {:>10} {:>10} {:>4}  verdict",
+            "speed", "spacing", "pan", "criterion", "value", "limit", "margin", "unit"
+        );
+        for c in &a.checks {
+            println!(
+                "{:>9} {:>9} {:>4} {:<17} {:>10.4} {:>10.4} {:>10.4} {:>4}  {}",
+                c.speed_kmh,
+                c.spacing_m.map_or("-".to_string(), |s| s.to_string()),
+                c.pantograph,
+                c.criterion.name(),
+                c.value,
+                c.limit,
+                c.margin,
+                c.criterion.unit(),
+                if c.pass { "pass" } else { "FAIL" }
+            );
+        }
+        println!("assessment: {}", if a.pass { "pass" } else { "FAIL" });
+    }
+    if !a.pass {
+        let failed_runs = a.points.iter().filter(|p| !p.ok).count();
+        let failed_checks = a.checks.iter().filter(|c| !c.pass).count();
+        return Err((
+            RUN_FAILED,
+            format!(
+                "{failed_checks} of {} checks failed, {failed_runs} of {} runs stopped",
+                a.checks.len(),
+                a.points.len()
             ),
         ));
     }

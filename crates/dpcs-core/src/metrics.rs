@@ -30,7 +30,8 @@
 //! Beyond EN 50318 (issue 17's post-processing): contact-loss events ([`ContactLoss`]), the
 //! Welch PSD and σ per frequency band ([`welch_psd`], [`band_std`]), statistics per span
 //! ([`span_stats`]), a filter of any cut-off and order ([`contact_stats_filtered`]) and each
-//! dropper's force extremes and slack counts ([`dropper_force_stats`]).
+//! dropper's force extremes and slack counts ([`dropper_force_stats`]) and the uplift envelope at the supports
+//! ([`UpliftEnvelope`]).
 
 mod acceptance;
 mod contact_loss;
@@ -41,6 +42,7 @@ mod quantile;
 mod span_stats;
 mod spectrum;
 mod stats;
+mod uplift_envelope;
 
 pub use acceptance::{AcceptancePass, AcceptanceRanges};
 pub use contact_loss::{ContactLoss, ContactLossEvent};
@@ -57,3 +59,4 @@ pub use stats::{
     contact_stats_filtered, en50318_contact_stats, sd_reduction_pct, sd_reduction_pct_of_series,
     ContactForceStats, En50318Metrics, MaxUplift,
 };
+pub use uplift_envelope::UpliftEnvelope;

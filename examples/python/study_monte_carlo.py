@@ -37,8 +37,9 @@ are installed) and the empirical distribution (ECDF per pantograph, median and 5
 marked) as a PNG. ``--quick`` is the smoke test: 4 draws on a 12-span catenary (4 analysed),
 Controller III only (a design takes 15–65 s on the shared machine, the runs seconds).
 
-Measured on the shared 2-core machine, 2026-12-18, commit 43cef2a plus this script (other
-engineers' cargo builds running: load average 5.43 before, 5.26 after), in /tmp/mc with ``time
+Measured on the shared 2-core machine, 2026-12-18, with the dpcs 0.1.0 wheel installed at 00:23
+UTC (built after commit 43cef2a; the exact tree is not recorded) and other engineers' cargo
+builds running (load average 5.43 before, 5.26 after), in /tmp/mc with ``time
 python examples/python/study_monte_carlo.py --out /tmp/mc/study.csv --plot
 /tmp/mc/monte_carlo_sd_reduction.png`` (100 draws, 20 spans, III and II: 300 runs on 2 local
 processes): wall 17 min 16 s (designs 64 s, runs 967 s; user 13 min 3 s), no failed run; SD

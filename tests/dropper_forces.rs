@@ -1,4 +1,5 @@
-//! `[output] droppers = true`: each dropper's force extremes and slack counts in the run report,
+//! `[output] droppers = true`: each dropper's force extremes, slack counts and rainflow cycles in
+//! the run report,
 //! checked against the recorded force series and against the statics (a passing pantograph
 //! lifts the contact wire and unloads the droppers it passes below their pre-tension).
 
@@ -39,6 +40,11 @@ fn dropper_figures_match_the_recorded_forces_and_the_pretension() {
         assert_eq!(st.slack_samples, f.iter().filter(|&&v| v <= 0.0).count());
         assert!(st.slack_events <= st.slack_samples);
         assert!(st.min_n >= 0.0, "a dropper carries no compression: {st:?}");
+        // Rainflow always pairs the record's global maximum with its global minimum, so the
+        // largest range is max − min; the histogram holds every cycle.
+        assert_eq!(st.max_range_n, st.max_n - st.min_n, "{st:?}");
+        let binned: f64 = st.range_histogram.counts.iter().sum();
+        assert!((binned - st.rainflow_cycles).abs() < 1e-9, "{st:?}");
         // Droppers of the analysed section are passed by both pantographs.
         if dm.x > x0 && dm.x < x1 {
             assert!(

@@ -318,6 +318,18 @@ fn print_droppers(d: &[DropperForceStats]) {
             slack.iter().map(|s| s.slack_events).sum::<usize>()
         );
     }
+    if let Some(r) = d
+        .iter()
+        .max_by(|a, b| a.max_range_n.total_cmp(&b.max_range_n))
+    {
+        println!(
+            "  droppers: {:.1} rainflow cycles in all; largest range {:.1} N (x = {:.2} m, {:.1} cycles there)",
+            d.iter().map(|s| s.rainflow_cycles).sum::<f64>(),
+            r.max_range_n,
+            r.x_m,
+            r.rainflow_cycles
+        );
+    }
 }
 
 /// The `[postprocess]` figures of one pantograph, summarised (the arrays are in `--json`).

@@ -39,6 +39,7 @@ mod dropper_stats;
 mod error;
 mod lowpass;
 mod quantile;
+mod rainflow;
 mod span_stats;
 mod spectrum;
 mod stats;
@@ -46,13 +47,14 @@ mod uplift_envelope;
 
 pub use acceptance::{AcceptancePass, AcceptanceRanges};
 pub use contact_loss::{ContactLoss, ContactLossEvent};
-pub use dropper_stats::{dropper_force_stats, DropperForceStats};
+pub use dropper_stats::{dropper_force_stats, DropperForceStats, RANGE_BIN_N};
 pub use error::MetricsError;
 pub use lowpass::{low_pass_zero_phase, LowPass, EN50318_CUTOFF_HZ, EN50318_ORDER};
 pub use quantile::{
     boxplot_stats, boxplot_stats_with_whisker, quantile_sorted_type5, quantile_type5,
     quantiles_type5, BoxplotStats,
 };
+pub use rainflow::{damage_equivalent_range, rainflow, Cycle, RangeHistogram};
 pub use span_stats::{span_stats, SpanStats};
 pub use spectrum::{band_std, welch_psd, BandStd, FrequencyBand, Psd, SpatialPsd};
 pub use stats::{

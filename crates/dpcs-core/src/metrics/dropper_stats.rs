@@ -1,5 +1,6 @@
-//! Dropper-force figures of a run: the smallest and largest force of each dropper and how often
-//! it went slack (the fatigue- and design-relevant extremes; rainflow counting is not done here).
+//! Dropper-force figures of a run: the smallest and largest force of each dropper, how often it
+//! went slack, and its rainflow cycles (count, largest range, a histogram of ranges in
+//! [`RANGE_BIN_N`] bins) for fatigue.
 //!
 //! A dropper carries no compression: its force is exactly 0 while slack, so a sample is slack
 //! when the force is ≤ 0, and a slack event is a run of consecutive slack samples.
@@ -7,10 +8,14 @@
 use serde::{Deserialize, Serialize};
 
 use super::error::{require_samples, MetricsError};
+use super::rainflow::{rainflow, RangeHistogram};
 use crate::error::ConfigError;
 
-/// One dropper's extremes and slack counts over the samples given.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// Width of the range bins of [`DropperForceStats::range_histogram`] [N].
+pub const RANGE_BIN_N: f64 = 10.0;
+
+/// One dropper's extremes, slack counts and rainflow cycles over the samples given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DropperForceStats {
     /// Index of the dropper (into the mesh's droppers, sorted by `x`).
     pub dropper: usize,
@@ -24,6 +29,12 @@ pub struct DropperForceStats {
     pub slack_samples: usize,
     /// Runs of consecutive slack samples.
     pub slack_events: usize,
+    /// Rainflow cycles of the force (ASTM E1049; full cycles 1, half cycles ½).
+    pub rainflow_cycles: f64,
+    /// Largest rainflow range [N] (0 without a cycle).
+    pub max_range_n: f64,
+    /// Rainflow counts per force range, [`RANGE_BIN_N`]-wide bins from 0 N.
+    pub range_histogram: RangeHistogram,
 }
 
 /// The figures of every dropper: `force[d]` is dropper `d`'s force series [N], `x_m[d]` its
@@ -51,6 +62,7 @@ pub fn dropper_force_stats(
         .enumerate()
         .map(|(d, (f, &x))| {
             require_samples(&format!("force[{d}]"), f, 1)?;
+            let cycles = rainflow(f)?;
             let mut stats = DropperForceStats {
                 dropper: d,
                 x_m: x,
@@ -58,6 +70,9 @@ pub fn dropper_force_stats(
                 max_n: f64::NEG_INFINITY,
                 slack_samples: 0,
                 slack_events: 0,
+                rainflow_cycles: cycles.iter().map(|c| c.count).sum(),
+                max_range_n: cycles.iter().map(|c| c.range).fold(0.0, f64::max),
+                range_histogram: RangeHistogram::of(&cycles, RANGE_BIN_N)?,
             };
             let mut was_slack = false;
             for &v in f {
@@ -104,6 +119,13 @@ mod tests {
             ]
         );
         assert_eq!((s[2].dropper, s[2].x_m), (2, 3.0));
+        // Rainflow of 10, 5, 0, 0, 3, 0, 8 (reversals 10, 0, 3, 0, 8): the inner 0→3→0 closes a
+        // full cycle of 3 N, the residue 10 → 0 → 8 gives halves of 10 and 8 N.
+        assert_eq!(s[0].rainflow_cycles, 2.0);
+        assert_eq!(s[0].max_range_n, 10.0);
+        assert_eq!(s[0].range_histogram.counts, vec![1.5, 0.5]);
+        assert_eq!((s[3].rainflow_cycles, s[3].max_range_n), (0.0, 0.0));
+        assert!(s[3].range_histogram.counts.is_empty());
     }
 
     #[test]

@@ -23,6 +23,7 @@ pub mod scenario;
 pub mod scenario_catenary;
 pub mod scenario_control;
 pub mod scenario_postprocess;
+pub mod series_export;
 pub mod sweep;
 mod text_position;
 pub mod validation;

@@ -114,6 +114,20 @@ class SimulationResult:
         """Sample rate of the pantograph signals [Hz]."""
         return float(1.0 / (self.time[1] - self.time[0])) if self.time.size > 1 else float("nan")
 
+    def frames(self) -> Dict[str, Any]:
+        """The series as pandas DataFrames (:func:`dpcs.series.frames`): ``pantographs``,
+        ``supports``, ``droppers`` (when recorded), ``positions``."""
+        from .series import frames
+
+        return frames(self)
+
+    def write_series(self, directory: Union[str, Path], format: str = "csv") -> List[Path]:
+        """Writes :meth:`frames` into ``directory`` as CSV (the columns and numbers of
+        ``dpcs run --series``) or Parquet (:func:`dpcs.series.write_series`)."""
+        from .series import write_series
+
+        return write_series(self, directory, format)
+
     def window(self, pantograph: int) -> slice:
         """Samples of ``pantograph``'s passage over the analysed section."""
         ta, tb = self.windows[pantograph]

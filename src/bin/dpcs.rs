@@ -21,6 +21,7 @@ use dpcs::run::{RunError, RunReport, ScenarioRun};
 use dpcs::scenario::{
     catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
 };
+use dpcs::series_export::write_finished;
 use dpcs::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -51,6 +52,11 @@ enum Command {
         /// Print the report as JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Write the recorded series as CSV into this directory (created if absent):
+        /// `pantographs.csv`, `supports.csv`, `droppers.csv` (with `[output] droppers = true`)
+        /// and `positions.csv`; columns in `src/series_export.rs`.
+        #[arg(long)]
+        series: Option<PathBuf>,
     },
     /// Run a validation case and print pass/fail per statistic.
     Validate {
@@ -164,7 +170,12 @@ impl Drop for Progress {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
-        Command::Run { file, mcap, json } => run(file, mcap, json),
+        Command::Run {
+            file,
+            mcap,
+            json,
+            series,
+        } => run(file, mcap, json, series),
         Command::Validate { case, json } => validate(case, json),
         Command::Design { file, json } => design(file, json),
         Command::Report { file, json } => report(file, json),
@@ -206,7 +217,12 @@ fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
     Ok(flag)
 }
 
-fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> {
+fn run(
+    file: PathBuf,
+    mcap: Option<PathBuf>,
+    json: bool,
+    series: Option<PathBuf>,
+) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(bad_input)?;
     let stop = stop_flag()?;
     let failed = |e: RunError| match &e {
@@ -224,6 +240,14 @@ fn run(file: PathBuf, mcap: Option<PathBuf>, json: bool) -> Result<(), Failure> 
         .and_then(|()| run.finish());
     drop(progress);
     let report = outcome.map_err(&failed)?;
+    if let Some(dir) = &series {
+        let dropper_x: Vec<f64> = report
+            .droppers
+            .as_ref()
+            .map_or_else(Vec::new, |d| d.iter().map(|s| s.x_m).collect());
+        dpcs::series_export::write_series(dir, &report.result, &dropper_x)
+            .map_err(|e| (RUN_FAILED, format!("{}: {e}", dir.display())))?;
+    }
     if json {
         let text =
             serde_json::to_string_pretty(&report).map_err(|e| (RUN_FAILED, e.to_string()))?;
@@ -592,19 +616,6 @@ fn assess(
         ));
     }
     Ok(())
-}
-
-/// Writes `bytes` beside `path` and renames it there: the file is finished or absent.
-fn write_finished(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    let name = path
-        .file_name()
-        .map_or("table".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let out = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if out.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    out
 }
 
 fn report(file: PathBuf, json: bool) -> Result<(), Failure> {

@@ -186,8 +186,12 @@ pub struct SynthesisSettings {
     pub eps: EpsSearch,
     /// γ minimisation method; default [`GammaMethod::Bisection`].
     pub method: GammaMethod,
-    /// Threads for the direct solves of the ε grid; 0 (default) = the available cores.
-    /// Results do not depend on it.
+    /// Threads for the ε trials: the direct solves of the ε grid ([`GammaMethod::Direct`]) and
+    /// the ε trials of the bisection path, where the next trials of the sequential schedule run
+    /// at once and those after the first improvement are discarded and tried again
+    /// ([`SearchStats::discarded`]); 0 (default) = the available cores. Results (γ, ε, gain,
+    /// ε trace, evaluations) do not depend on it; with 1 the bisection path's trials run one
+    /// after another.
     pub threads: usize,
     /// Integral inequality of the delay LMIs (II, III); default Jensen.
     pub delay_bound: DelayBound,
@@ -243,7 +247,7 @@ impl Default for SynthesisSettings {
 }
 
 impl SynthesisSettings {
-    /// The number of threads the direct ε grid uses.
+    /// The number of threads the ε trials use (`threads`, 0 = the available cores).
     pub(crate) fn thread_count(&self) -> usize {
         match self.threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -337,9 +341,14 @@ pub struct SearchStats {
     pub infeasible: usize,
     /// Solves that failed or whose point failed the eigenvalue check.
     pub unknown: usize,
+    /// Of `solves`, those of bisection-path ε trials run concurrently (`threads` > 1) after a
+    /// trial that improved on the best γ: the sequential search would not have made them, their
+    /// outcome is not used and they are not in [`Synthesis::evaluations`]; 0 with one thread.
+    pub discarded: usize,
     /// Interior-point iterations, summed.
     pub iterations: u64,
-    /// Clarabel time, summed [s].
+    /// Clarabel time, summed over every solve [s]; with ε trials on several threads it can
+    /// exceed `wall_time_s`.
     pub solver_time_s: f64,
     /// Wall time of the whole synthesis (modelling + solves + checks) [s].
     pub wall_time_s: f64,
@@ -370,7 +379,8 @@ pub struct Synthesis {
     /// direct-minimisation γ (uncertified; None = the solve failed); on the bisection path the
     /// certified γ (None = not below the best).
     pub eps_trace: Vec<(f64, Option<f64>)>,
-    /// Every fixed-γ solve, in order (for diagnostics).
+    /// Every fixed-γ solve, in the order of the sequential search (for diagnostics); the
+    /// discarded concurrent ones ([`SearchStats::discarded`]) are counted in `stats` only.
     pub evaluations: Vec<Evaluation>,
     /// Counters.
     pub stats: SearchStats,

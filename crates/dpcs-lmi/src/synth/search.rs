@@ -8,7 +8,9 @@
 //! * **Bisection path** ([`GammaMethod::Bisection`], default): fixed-γ solves halve the bracket in
 //!   log γ²; each solve's dual gives the slope of the concave margin t*(γ²), whose tangent root is
 //!   a lower bound (Newton from below); once those steps are small the next trial sits just above
-//!   the bound (see [`Search::bisect`]).
+//!   the bound (see [`Search::bisect`]). The ε trials (grid, then refinement around the best ε)
+//!   run on `SynthesisSettings::threads` threads without changing the result (see
+//!   [`eps_parallel`]).
 //! * **Direct path** ([`GammaMethod::Direct`]): γ² is a decision variable and minimised in one SDP
 //!   per ε; the ε search ranks ε by that γ (grid in parallel on the available cores, then golden
 //!   section in log ε); the best one is certified by one fixed-γ margin-maximisation solve at
@@ -28,8 +30,11 @@ use crate::error::{require_positive, LmiError};
 use crate::problem::Problem;
 use crate::session::SolverSession;
 use crate::solve::{LmiCheck, Point, Solution, SolveSettings, SolveStatus};
+use eps_parallel::{EpsTrials, Schedule};
 use nalgebra::DMatrix;
 use std::time::Instant;
+
+mod eps_parallel;
 
 /// Relative Newton step of the lower bound (in γ²) below which the next trial sits just above
 /// it (see `Search::bisect`).
@@ -205,6 +210,46 @@ struct Search<'a> {
     last_tangent: Option<f64>,
     /// `SynthesisSettings::gamma_hint` in scaled units, until the first bracket has used it.
     hint: Option<f64>,
+}
+
+impl SearchStats {
+    /// Adds the counters of `other` (a fork's solves); wall time is the caller's own.
+    fn absorb(&mut self, other: &SearchStats) {
+        self.solves += other.solves;
+        self.direct += other.direct;
+        self.setups += other.setups;
+        self.updates += other.updates;
+        self.feasible += other.feasible;
+        self.infeasible += other.infeasible;
+        self.unknown += other.unknown;
+        self.discarded += other.discarded;
+        self.iterations += other.iterations;
+        self.solver_time_s += other.solver_time_s;
+    }
+}
+
+impl<'a> Search<'a> {
+    /// A search over the same plant, LMIs and settings with nothing solved yet: no compiled
+    /// problem, no tangent, no hint (used by `eps_parallel` for the concurrent ε trials, which
+    /// never start from a state of the search they are forked from).
+    fn fork(&self) -> Search<'a> {
+        Search {
+            plant_s: self.plant_s.clone(),
+            structure: self.structure,
+            bound: self.bound.clone(),
+            settings: self.settings,
+            fixed_gain: self.fixed_gain.clone(),
+            gamma_lo: self.gamma_lo,
+            gamma_hi: self.gamma_hi,
+            stats: SearchStats::default(),
+            evaluations: Vec::new(),
+            tol: self.tol,
+            fixed: None,
+            direct_trace: Vec::new(),
+            last_tangent: None,
+            hint: None,
+        }
+    }
 }
 
 impl Search<'_> {
@@ -871,68 +916,30 @@ pub(super) fn search(
 type BisectionOutcome = (Option<Certificate>, Vec<(f64, Option<f64>)>, bool);
 
 /// The bisection search of every ε of the settings (the [`GammaMethod::Bisection`] path and
-/// the fallback of the direct one): `(best certificate, ε trace, all proven infeasible)`.
+/// the fallback of the direct one): `(best certificate, ε trace, all proven infeasible)`. The ε
+/// trials run on `settings.threads` threads (see [`eps_parallel`]); the result does not depend
+/// on it.
 fn bisection_search(
     search: &mut Search,
     structure: Structure,
     settings: &SynthesisSettings,
     sw: f64,
 ) -> Result<BisectionOutcome, LmiError> {
-    let mut trace = Vec::new();
-    let mut best: Option<Certificate> = None;
-    let mut all_proven_infeasible = true;
-    let mut try_eps =
-        |search: &mut Search, eps: f64, best: &mut Option<Certificate>| -> Result<bool, LmiError> {
-            let (c, proven) = search.gamma_for_eps(eps, best.as_ref().map(|b| b.gamma_s))?;
-            trace.push((eps, c.as_ref().map(|c| c.gamma_s / sw)));
-            if best.is_none() && !proven {
-                all_proven_infeasible = false;
-            }
-            let improved = c.is_some();
-            if let Some(c) = c {
-                *best = Some(c);
-            }
-            Ok(improved)
-        };
+    let mut trials = EpsTrials::new(sw);
     match (&structure, &settings.eps) {
-        (Structure::NoDelay, _) => {
-            try_eps(search, 1.0, &mut best)?;
-        }
-        (_, EpsSearch::Fixed(e)) => {
-            try_eps(search, *e, &mut best)?;
-        }
+        (Structure::NoDelay, _) => trials.run(search, Schedule::single(1.0))?,
+        (_, EpsSearch::Fixed(e)) => trials.run(search, Schedule::single(*e))?,
         (_, EpsSearch::Grid { values, refine }) => {
             search.tol = settings.search_tol.max(settings.rel_tol);
-            for &e in values {
-                try_eps(search, e, &mut best)?;
-            }
-            if let Some(b) = &best {
-                let mut centre = b.eps;
-                let mut sorted = values.clone();
-                sorted.sort_by(f64::total_cmp);
-                let ratio = sorted
-                    .windows(2)
-                    .map(|w| (w[1] / w[0]).ln())
-                    .fold(f64::INFINITY, f64::min);
-                let mut step = if ratio.is_finite() { ratio / 2.0 } else { 0.5 };
-                for _ in 0..*refine {
-                    for e in [centre * step.exp(), centre / step.exp()] {
-                        if try_eps(search, e, &mut best)? {
-                            centre = e;
-                            break;
-                        }
-                    }
-                    step /= 2.0;
-                }
-            }
+            trials.run(search, Schedule::grid(values, *refine))?;
             search.tol = settings.rel_tol;
-            if let Some(b) = best.take() {
+            if let Some(b) = trials.best.take() {
                 // Refine the best ε to the final accuracy, starting from its coarse bracket.
                 let lo = (b.gamma_s / (1.0 + 2.0 * settings.search_tol)).max(search.gamma_lo);
                 let eps = b.eps;
-                best = Some(search.bisect(eps, lo, None, b)?);
+                trials.best = Some(search.bisect(eps, lo, None, b)?);
             }
         }
     }
-    Ok((best, trace, all_proven_infeasible))
+    Ok((trials.best, trials.trace, trials.all_proven_infeasible))
 }

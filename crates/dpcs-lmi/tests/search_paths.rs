@@ -288,3 +288,124 @@ fn a_gamma_hint_does_not_make_an_unstabilisable_plant_feasible() {
     assert_ne!(s.status, SynthesisStatus::Feasible, "{:?}", s.evaluations);
     assert!(s.gain.is_none() && s.gamma.is_none() && s.path.is_none());
 }
+
+/// Fridman's interval-delay example on the bisection path with an ε grid and its refinement, on
+/// `threads` threads.
+fn fridman_grid(threads: usize) -> dpcs_lmi::synth::Synthesis {
+    synthesise(
+        &common::fridman_plant(),
+        Controller::IntervalDelay { h1: 0.0, h2: 0.3 },
+        None,
+        &SynthesisSettings {
+            threads,
+            eps: EpsSearch::Grid {
+                values: vec![0.3, 0.7, 1.5, 3.0],
+                refine: 4,
+            },
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_bisection_grid_gives_the_same_result_on_one_and_two_threads() {
+    let (one, two) = (fridman_grid(1), fridman_grid(2));
+    assert_eq!(one.status, SynthesisStatus::Feasible);
+    assert_eq!(one.path, Some(GammaPath::Bisection));
+    // Bit for bit: the concurrent trials reproduce the sequential search.
+    assert_eq!(one.gamma, two.gamma);
+    assert_eq!(one.eps, two.eps);
+    assert_eq!(one.gain, two.gain);
+    assert_eq!(one.eps_trace, two.eps_trace);
+    assert_eq!(one.evaluations, two.evaluations);
+    // Some trials did run beside an improving one (else this test would not test the threads).
+    assert!(two.stats.discarded > 0, "{:?}", two.stats);
+    // Fridman's γ at ε = 0.7 is 1.06887; the searched ε can only do as well or better.
+    assert!(
+        one.gamma.unwrap() <= 1.06887 * (1.0 + 1e-3),
+        "{:?}",
+        one.gamma
+    );
+    // The certified gain passes the independent frequency-domain check at the delay bound.
+    let v = verify(
+        &common::fridman_plant(),
+        two.gain.as_ref().unwrap(),
+        two.gamma.unwrap(),
+        [0.0, 0.3],
+        None,
+        None,
+        &VerifySettings::default(),
+    );
+    assert!(v.peak_below_gamma, "{v:?}");
+}
+
+#[test]
+fn concurrent_trials_count_every_solve_once() {
+    let (one, two) = (fridman_grid(1), fridman_grid(2));
+    let (s1, s2) = (one.stats, two.stats);
+    assert_eq!(s1.discarded, 0, "one thread discards nothing: {s1:?}");
+    // Every solve of the sequential search is in its evaluations, once.
+    assert_eq!(s1.solves, one.evaluations.len(), "{s1:?}");
+    // With two threads: the sequential search's solves plus the discarded ones, no more, no
+    // less; the evaluations are the sequential ones.
+    assert_eq!(s2.solves, s1.solves + s2.discarded, "{s1:?} / {s2:?}");
+    assert_eq!(s2.solves - s2.discarded, two.evaluations.len(), "{s2:?}");
+    for s in [s1, s2] {
+        assert_eq!(s.feasible + s.infeasible + s.unknown, s.solves, "{s:?}");
+        assert_eq!(s.setups + s.updates, s.solves, "{s:?}");
+        assert_eq!(s.direct, 0, "{s:?}");
+    }
+    assert!(s2.iterations > s1.iterations, "{s1:?} / {s2:?}");
+    // The verdicts of the used solves are the sequential ones.
+    let count = |e: &[dpcs_lmi::synth::Evaluation], v| e.iter().filter(|e| e.verdict == v).count();
+    for v in [
+        SynthesisStatus::Feasible,
+        SynthesisStatus::Infeasible,
+        SynthesisStatus::Unknown,
+    ] {
+        assert_eq!(
+            count(&one.evaluations, v),
+            count(&two.evaluations, v),
+            "{v:?}"
+        );
+    }
+    assert_eq!(
+        count(&one.evaluations, SynthesisStatus::Feasible),
+        s1.feasible
+    );
+}
+
+#[test]
+fn an_unstabilisable_plant_stays_infeasible_on_two_threads() {
+    let plant = common::unstabilisable_plant();
+    let run = |threads| {
+        synthesise(
+            &plant,
+            Controller::ConstantDelay { h: 0.1 },
+            None,
+            &SynthesisSettings {
+                threads,
+                eps: EpsSearch::Grid {
+                    values: vec![0.3, 1.0, 3.0],
+                    refine: 2,
+                },
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let (one, two) = (run(1), run(2));
+    for s in [&one, &two] {
+        assert_eq!(s.status, SynthesisStatus::Infeasible, "{:?}", s.evaluations);
+        assert!(s.gain.is_none() && s.gamma.is_none() && s.eps.is_none() && s.path.is_none());
+        // Every grid value was tried (no refinement without a certificate), none certified.
+        assert_eq!(s.eps_trace, vec![(0.3, None), (1.0, None), (3.0, None)]);
+        assert!(s
+            .evaluations
+            .iter()
+            .all(|e| e.verdict == SynthesisStatus::Infeasible));
+    }
+    assert_eq!(one.evaluations, two.evaluations);
+    assert_eq!(two.stats.solves, one.stats.solves);
+}

@@ -3,8 +3,13 @@
 //! side can be profiled with dpcs-lmi alone.
 //!
 //! ```text
-//! cargo run --release -p dpcs-lmi --example profile_synthesis -- plant.json [I|II|III] [--direct] [--no-chordal] [--eps E] [--hint GAMMA]
+//! cargo run --release -p dpcs-lmi --example profile_synthesis -- plant.json [I|II|III] [--direct] [--no-chordal] [--eps E] [--grid E1,E2,…] [--refine R] [--hint GAMMA] [--threads N]
 //! ```
+//!
+//! The ε search defaults to design_controllers' grid (1, 3, 10, 30; 3 refinements); `--eps E`
+//! fixes ε, `--grid`/`--refine` replace the grid or its refinement count. Controller III as
+//! design_controllers designs it: `III --grid <ε of II> --refine 2 --hint <γ of II>`.
+//! `--threads N` sets `SynthesisSettings::threads` (default 0 = the available cores).
 
 use dpcs_lmi::synth::{
     synthesise, Controller, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant, Scaling,
@@ -62,11 +67,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .and_then(|i| args.get(i + 1))
             .cloned()
     };
-    let eps = match value_of("--eps") {
-        Some(e) => EpsSearch::Fixed(e.parse()?),
-        None => EpsSearch::Grid {
+    let refine: usize = value_of("--refine").map_or(Ok(3), |r| r.parse())?;
+    let eps = match (value_of("--eps"), value_of("--grid")) {
+        (Some(e), _) => EpsSearch::Fixed(e.parse()?),
+        (None, Some(g)) => EpsSearch::Grid {
+            values: g
+                .split(',')
+                .map(str::parse)
+                .collect::<Result<Vec<f64>, _>>()?,
+            refine,
+        },
+        (None, None) => EpsSearch::Grid {
             values: vec![1.0, 3.0, 10.0, 30.0],
-            refine: 3,
+            refine,
         },
     };
     let mut settings = SynthesisSettings {
@@ -78,6 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             GammaMethod::Bisection
         },
         gamma_hint: value_of("--hint").map(|h| h.parse()).transpose()?,
+        threads: value_of("--threads").map_or(Ok(0), |t| t.parse())?,
         ..Default::default()
     };
     settings.solver.chordal_decomposition = !args.iter().any(|a| a == "--no-chordal");

@@ -3,8 +3,9 @@
 //! ```text
 //! cargo run --release --example design_controllers            # human-readable summary
 //! cargo run --release --example design_controllers -- --json  # machine-readable (schema below)
-//! # options: --method bisection|direct (γ search, default bisection), --threads N (direct path's
-//! # ε grid), --no-chordal (Clarabel without chordal decomposition: b updated in place)
+//! # options: --method bisection|direct (γ search, default bisection), --threads N (threads of
+//! # the ε trials on either path, default 0 = all cores; the result does not depend on it),
+//! # --no-chordal (Clarabel without chordal decomposition: b updated in place)
 //! ```
 //!
 //! Plant: §A.4 of `control-estimation.md` (dpcs-core `control_model`), collector of

@@ -118,7 +118,10 @@ pub enum EpsSearch {
     /// One fixed value (> 0).
     Fixed(f64),
     /// Try every grid value (> 0, in the LMI's time unit), then refine around the best one by
-    /// `refine` steps of a local search in log ε with halving step.
+    /// `refine` steps of a local search in log ε with halving step. On the bisection path the
+    /// values are tried in the given order: the first with a full bracket, each later one first
+    /// just below the best γ so far (one solve when it is not better, a bisection when it is),
+    /// so the likely-best value first costs the fewest solves.
     Grid {
         /// Grid values.
         values: Vec<f64>,
@@ -191,7 +194,8 @@ pub struct SynthesisSettings {
     /// at once and those after the first improvement are discarded and tried again
     /// ([`SearchStats::discarded`]); 0 (default) = the available cores. Results (γ, ε, gain,
     /// ε trace, evaluations) do not depend on it; with 1 the bisection path's trials run one
-    /// after another.
+    /// after another. The concurrent trials share the cores with anything else running: on a
+    /// busy machine 1 can be faster.
     pub threads: usize,
     /// Integral inequality of the delay LMIs (II, III); default Jensen.
     pub delay_bound: DelayBound,

@@ -118,7 +118,10 @@ pub enum EpsSearch {
     /// One fixed value (> 0).
     Fixed(f64),
     /// Try every grid value (> 0, in the LMI's time unit), then refine around the best one by
-    /// `refine` steps of a local search in log ε with halving step.
+    /// `refine` steps of a local search in log ε with halving step. On the bisection path the
+    /// values are tried in the given order: the first with a full bracket, each later one first
+    /// just below the best γ so far (one solve when it is not better, a bisection when it is),
+    /// so the likely-best value first costs the fewest solves.
     Grid {
         /// Grid values.
         values: Vec<f64>,
@@ -186,8 +189,13 @@ pub struct SynthesisSettings {
     pub eps: EpsSearch,
     /// γ minimisation method; default [`GammaMethod::Bisection`].
     pub method: GammaMethod,
-    /// Threads for the direct solves of the ε grid; 0 (default) = the available cores.
-    /// Results do not depend on it.
+    /// Threads for the ε trials: the direct solves of the ε grid ([`GammaMethod::Direct`]) and
+    /// the ε trials of the bisection path, where the next trials of the sequential schedule run
+    /// at once and those after the first improvement are discarded and tried again
+    /// ([`SearchStats::discarded`]); 0 (default) = the available cores. Results (γ, ε, gain,
+    /// ε trace, evaluations) do not depend on it; with 1 the bisection path's trials run one
+    /// after another. The concurrent trials share the cores with anything else running: on a
+    /// busy machine 1 can be faster.
     pub threads: usize,
     /// Integral inequality of the delay LMIs (II, III); default Jensen.
     pub delay_bound: DelayBound,
@@ -243,7 +251,7 @@ impl Default for SynthesisSettings {
 }
 
 impl SynthesisSettings {
-    /// The number of threads the direct ε grid uses.
+    /// The number of threads the ε trials use (`threads`, 0 = the available cores).
     pub(crate) fn thread_count(&self) -> usize {
         match self.threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -337,9 +345,14 @@ pub struct SearchStats {
     pub infeasible: usize,
     /// Solves that failed or whose point failed the eigenvalue check.
     pub unknown: usize,
+    /// Of `solves`, those of bisection-path ε trials run concurrently (`threads` > 1) after a
+    /// trial that improved on the best γ: the sequential search would not have made them, their
+    /// outcome is not used and they are not in [`Synthesis::evaluations`]; 0 with one thread.
+    pub discarded: usize,
     /// Interior-point iterations, summed.
     pub iterations: u64,
-    /// Clarabel time, summed [s].
+    /// Clarabel time, summed over every solve [s]; with ε trials on several threads it can
+    /// exceed `wall_time_s`.
     pub solver_time_s: f64,
     /// Wall time of the whole synthesis (modelling + solves + checks) [s].
     pub wall_time_s: f64,
@@ -370,7 +383,8 @@ pub struct Synthesis {
     /// direct-minimisation γ (uncertified; None = the solve failed); on the bisection path the
     /// certified γ (None = not below the best).
     pub eps_trace: Vec<(f64, Option<f64>)>,
-    /// Every fixed-γ solve, in order (for diagnostics).
+    /// Every fixed-γ solve, in the order of the sequential search (for diagnostics); the
+    /// discarded concurrent ones ([`SearchStats::discarded`]) are counted in `stats` only.
     pub evaluations: Vec<Evaluation>,
     /// Counters.
     pub stats: SearchStats,

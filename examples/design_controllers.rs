@@ -4,7 +4,7 @@
 //! cargo run --release --example design_controllers            # human-readable summary
 //! cargo run --release --example design_controllers -- --json  # machine-readable (schema below)
 //! # options: --method bisection|direct (γ search, default bisection), --threads N (threads of
-//! # the ε trials on either path, default 0 = all cores; the result does not depend on it),
+//! # the ε trials on either path, default 1, 0 = all cores; the result does not depend on it),
 //! # --no-chordal (Clarabel without chordal decomposition: b updated in place)
 //! ```
 //!
@@ -35,6 +35,8 @@ use serde_json::{json, Value};
 const K_RANGE: [f64; 2] = [3000.0, 5000.0];
 /// Actuator force bound [N].
 const U_MAX: f64 = 100.0;
+/// The ε grid (units of T0), in the order tried.
+const EPS_GRID: [f64; 4] = [10.0, 30.0, 3.0, 1.0];
 /// ρ of the energy-to-peak constraint (scaled units).
 const RHO: f64 = 1000.0;
 
@@ -102,7 +104,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(other) => return Err(format!("--method {other}: expected direct or bisection").into()),
     };
     let threads: usize = match value_of("--threads") {
-        None => 0,
+        None => 1,
         Some(t) => t
             .parse()
             .map_err(|_| format!("--threads {t}: expected a count"))?,
@@ -112,9 +114,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plant = polytopic_plant(&vertices)?;
     let settings = SynthesisSettings {
         scaling: design_scaling(100.0),
-        // ε in units of T0 = 10 ms; the optimum for h = 30 ms lies near 15.
+        // ε in units of T0 = 10 ms; the optimum for h = 30 ms lies near 15. The likely-best ε
+        // first: each later one then costs one solve when it is not better (16 solves for II
+        // instead of 23 in the order 1, 3, 10, 30).
         eps: EpsSearch::Grid {
-            values: vec![1.0, 3.0, 10.0, 30.0],
+            values: EPS_GRID.to_vec(),
             refine: 3,
         },
         method,
@@ -188,7 +192,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "nonstrict_tol": settings.nonstrict_tol,
                 "gamma_min": settings.gamma_min,
                 "gamma_max": settings.gamma_max,
-                "eps_grid": [1.0, 3.0, 10.0, 30.0],
+                "eps_grid": EPS_GRID,
                 "eps_refine": 3,
                 "note": "III uses eps_grid = [eps of II], eps_refine = 2, gamma_hint = gamma of II",
             },

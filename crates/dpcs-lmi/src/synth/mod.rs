@@ -192,10 +192,11 @@ pub struct SynthesisSettings {
     /// Threads for the ε trials: the direct solves of the ε grid ([`GammaMethod::Direct`]) and
     /// the ε trials of the bisection path, where the next trials of the sequential schedule run
     /// at once and those after the first improvement are discarded and tried again
-    /// ([`SearchStats::discarded`]); 0 (default) = the available cores. Results (γ, ε, gain,
+    /// ([`SearchStats::discarded`]); 0 = the available cores; default 1. Results (γ, ε, gain,
     /// ε trace, evaluations) do not depend on it; with 1 the bisection path's trials run one
-    /// after another. The concurrent trials share the cores with anything else running: on a
-    /// busy machine 1 can be faster.
+    /// after another. The default is 1 because the concurrent trials share the cores with
+    /// anything else running: measured on 2 cores, 2 threads saved 6–10 % of a II or III
+    /// design on a quiet machine and cost up to 1.6× with a build beside it.
     pub threads: usize,
     /// Integral inequality of the delay LMIs (II, III); default Jensen.
     pub delay_bound: DelayBound,
@@ -234,7 +235,7 @@ impl Default for SynthesisSettings {
                 refine: 4,
             },
             method: GammaMethod::Bisection,
-            threads: 0,
+            threads: 1,
             delay_bound: DelayBound::Jensen,
             gamma_max: 1e4,
             gamma_min: 1e-4,

@@ -12,7 +12,7 @@
 
 use std::path::{Path, PathBuf};
 
-use dpcs_core::catenary::CatenaryParams;
+use dpcs_core::catenary::{CatenaryParams, HeightErrors};
 use dpcs_core::ConfigError;
 use serde::{Deserialize, Serialize};
 
@@ -23,7 +23,7 @@ pub const DEFAULT_CATENARY_PRESET: &str = "wuhan_guangzhou";
 
 /// Catenary: a preset and overrides, or a full parameter set (`params` or `file`).
 ///
-/// `params` and `file` exclude each other and the preset keys (`preset` and the seven
+/// `params` and `file` exclude each other and the preset keys (`preset` and the eight
 /// overrides): a catenary of one's own is given whole. A section with neither is the preset
 /// `preset` (default [`DEFAULT_CATENARY_PRESET`], filled in when the section is read).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +56,10 @@ pub struct CatenarySection {
     pub rayleigh_alpha: Option<f64>,
     /// Rayleigh stiffness coefficient β [s]; default: the preset's (1e-4); ≥ 0.
     pub rayleigh_beta: Option<f64>,
+    /// Random contact-wire height errors at the droppers, `{ std_m, seed }` (std in [0, 0.05] m);
+    /// default none (the design heights).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height_errors: Option<HeightErrors>,
 }
 
 impl Default for CatenarySection {
@@ -79,6 +83,7 @@ struct RawCatenarySection {
     presag_m: Option<f64>,
     rayleigh_alpha: Option<f64>,
     rayleigh_beta: Option<f64>,
+    height_errors: Option<HeightErrors>,
 }
 
 impl From<RawCatenarySection> for CatenarySection {
@@ -97,6 +102,7 @@ impl From<RawCatenarySection> for CatenarySection {
             presag_m: r.presag_m,
             rayleigh_alpha: r.rayleigh_alpha,
             rayleigh_beta: r.rayleigh_beta,
+            height_errors: r.height_errors,
         }
     }
 }
@@ -132,6 +138,7 @@ impl CatenarySection {
             presag_m: None,
             rayleigh_alpha: None,
             rayleigh_beta: None,
+            height_errors: None,
         }
     }
 
@@ -152,6 +159,7 @@ impl CatenarySection {
             ("catenary.presag_m", self.presag_m.is_some()),
             ("catenary.rayleigh_alpha", self.rayleigh_alpha.is_some()),
             ("catenary.rayleigh_beta", self.rayleigh_beta.is_some()),
+            ("catenary.height_errors", self.height_errors.is_some()),
         ]
         .into_iter()
         .filter_map(|(k, given)| given.then_some(k))
@@ -212,6 +220,9 @@ impl CatenarySection {
         }
         if let Some(b) = self.rayleigh_beta {
             p.rayleigh.beta = b;
+        }
+        if let Some(h) = self.height_errors {
+            p.height_errors = Some(h);
         }
         Ok(p)
     }

@@ -200,8 +200,9 @@ class Catenary(_Section):
     Presets (:func:`catenary_presets`): ``wuhan_guangzhou`` (default: 20 spans of 50 m),
     ``en50318_2002`` (the standard's reference model), ``benchmark_55m``. Overrides, ``None``
     keeping the preset's value: ``n_spans``, ``element_length_m``, ``contact_tension_n``,
-    ``messenger_tension_n``, ``presag_m``, ``rayleigh_alpha`` [1/s], ``rayleigh_beta`` [s].
-    Instead of a preset: ``params`` (a full ``CatenaryParams`` dict, as :meth:`params` returns)
+    ``messenger_tension_n``, ``presag_m``, ``rayleigh_alpha`` [1/s], ``rayleigh_beta`` [s],
+    ``height_errors`` (``{"std_m": …, "seed": …}``: random contact-wire height errors at the
+    droppers, std in [0, 0.05] m; the same seed gives the same line). Instead of a preset: ``params`` (a full ``CatenaryParams`` dict, as :meth:`params` returns)
     or ``file`` (a ``.json`` or ``.toml`` file holding one); either excludes the preset and the
     overrides. :meth:`params` gives the full parameter set.
     """
@@ -222,6 +223,7 @@ class Catenary(_Section):
         presag_m: Optional[float] = None,
         rayleigh_alpha: Optional[float] = None,
         rayleigh_beta: Optional[float] = None,
+        height_errors: Optional[Dict[str, Any]] = None,
     ) -> None:
         super().__init__(
             preset=preset,
@@ -234,6 +236,7 @@ class Catenary(_Section):
             presag_m=presag_m,
             rayleigh_alpha=rayleigh_alpha,
             rayleigh_beta=rayleigh_beta,
+            height_errors=height_errors,
         )
 
     @classmethod

@@ -258,6 +258,7 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
     }
 
     let mut droppers = Vec::new();
+    let mut errors = p.dropper_height_errors().into_iter();
     for k in 0..p.n_spans {
         let lk = p.span_length_of(k);
         for (j, d) in p.dropper_positions_in(k).into_iter().enumerate() {
@@ -273,7 +274,7 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
                 index_in_span: j,
                 upper,
                 lower: contact[i],
-                target_z: p.design_height_in_span(lk, d),
+                target_z: p.design_height_in_span(lk, d) + errors.next().unwrap_or(0.0),
             });
         }
     }

@@ -28,6 +28,6 @@ mod verify;
 pub use assembly::{build, Catenary, DropperStatics, StaticReport, MAX_HEIGHT_ERROR};
 pub use mesh::{CatenaryMesh, Dropper, Node, Support, WireElement, WireKind};
 pub use params::{
-    CatenaryParams, DropperParams, DropperStiffness, MeshParams, RayleighParams, SteadyArmParams,
-    StitchParams, WireParams, GRAVITY, MAX_WIRE_ELEMENTS,
+    CatenaryParams, DropperParams, DropperStiffness, HeightErrors, MeshParams, RayleighParams,
+    SteadyArmParams, StitchParams, WireParams, GRAVITY, MAX_HEIGHT_ERROR_STD, MAX_WIRE_ELEMENTS,
 };

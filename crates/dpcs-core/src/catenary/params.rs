@@ -113,6 +113,24 @@ impl Default for MeshParams {
     }
 }
 
+/// Largest standard deviation of the dropper height errors [m] (a line this irregular is far
+/// outside any installation tolerance; beyond it shape-finding is not meaningful).
+pub const MAX_HEIGHT_ERROR_STD: f64 = 0.05;
+
+/// Random errors of the contact-wire height at the droppers (installation tolerances): each
+/// dropper's design height gets an independent Gaussian error of standard deviation `std_m`,
+/// drawn from `seed` in dropper order (span by span, along the track). Shape-finding then cuts
+/// the dropper lengths that put the contact wire at the erroneous heights, so the error is a
+/// dropper-length error seen as a height error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeightErrors {
+    /// Standard deviation [m]; in [0, 0.05]; 0 gives the design heights exactly.
+    pub std_m: f64,
+    /// Seed of the draws (the same seed, the same line).
+    pub seed: u64,
+}
+
 /// A stitched (or simple) catenary of equal spans (or of the lengths `span_lengths` gives),
 /// anchored at both ends with constant tension.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -161,6 +179,10 @@ pub struct CatenaryParams {
     pub rayleigh: RayleighParams,
     /// Mesh settings.
     pub mesh: MeshParams,
+    /// Random dropper height errors; `None` (the default, absent from the JSON): the design
+    /// heights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_errors: Option<HeightErrors>,
 }
 
 fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
@@ -306,6 +328,16 @@ impl CatenaryParams {
         }
         if let Some(k) = self.messenger_support_stiffness {
             require_positive("catenary.messenger_support_stiffness", k)?;
+        }
+        if let Some(h) = &self.height_errors {
+            require_non_negative("catenary.height_errors.std_m", h.std_m)?;
+            if h.std_m > MAX_HEIGHT_ERROR_STD {
+                return Err(ConfigError::out_of_range(
+                    "catenary.height_errors.std_m",
+                    h.std_m,
+                    format!("<= {MAX_HEIGHT_ERROR_STD} m"),
+                ));
+            }
         }
         require_non_negative("catenary.rayleigh.alpha", self.rayleigh.alpha)?;
         require_non_negative("catenary.rayleigh.beta", self.rayleigh.beta)?;
@@ -461,6 +493,24 @@ impl CatenaryParams {
     /// [m].
     pub fn design_height_in_span(&self, l: f64, xi: f64) -> f64 {
         self.contact_height - 4.0 * self.presag * xi * (l - xi) / (l * l)
+    }
+
+    /// The height error of every dropper [m], span by span in layout order (all 0 without
+    /// `height_errors` or with `std_m = 0`).
+    pub fn dropper_height_errors(&self) -> Vec<f64> {
+        let n: usize = (0..self.n_spans)
+            .map(|k| self.dropper_positions_in(k).len())
+            .sum();
+        match self.height_errors {
+            Some(h) if h.std_m > 0.0 => {
+                use rand::{Rng, SeedableRng};
+                let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(h.seed);
+                (0..n)
+                    .map(|_| h.std_m * rng.sample::<f64, _>(rand_distr::StandardNormal))
+                    .collect()
+            }
+            _ => vec![0.0; n],
+        }
     }
 
     /// Total model length [m].

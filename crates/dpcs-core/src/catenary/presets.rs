@@ -92,6 +92,7 @@ impl CatenaryParams {
             messenger_support_stiffness: None,
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
+            height_errors: None,
         }
     }
 
@@ -126,6 +127,7 @@ impl CatenaryParams {
             messenger_support_stiffness: None,
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
+            height_errors: None,
         }
     }
 
@@ -162,6 +164,7 @@ impl CatenaryParams {
             messenger_support_stiffness: Some(5.0e5),
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
+            height_errors: None,
         }
     }
 }

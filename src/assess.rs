@@ -35,8 +35,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::run::RunReport;
-use crate::scenario::{Scenario, ScenarioError};
-use crate::sweep::{run_sweep_keeping, Point};
+use crate::scenario::Scenario;
+use crate::sweep::{csv_cell, run_sweep_keeping, Point, SweepError};
 
 /// Highest speed an assessment accepts [km/h] (the scenario refuses faster runs anyway).
 const MAX_SPEED_KMH: f64 = 1000.0;
@@ -179,29 +179,9 @@ pub struct Assessment {
     pub pass: bool,
 }
 
-/// Why an assessment file cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum AssessError {
-    /// The file cannot be read or parsed (with the TOML parser's position).
-    #[error("{path}: {message}")]
-    File {
-        /// The assessment file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// The base scenario cannot be read.
-    #[error("{0}")]
-    Base(#[from] ScenarioError),
-    /// A value out of its bound (`field`: reason).
-    #[error("{field}: {reason}")]
-    Invalid {
-        /// The file's key.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-}
+/// Why an assessment file cannot be used: the errors of a sweep file (unreadable file, base
+/// scenario, a value out of its bound naming its key).
+pub type AssessError = SweepError;
 
 fn invalid(field: impl Into<String>, reason: impl Into<String>) -> AssessError {
     AssessError::Invalid {
@@ -507,13 +487,7 @@ impl Assessment {
     /// error): `speed_kmh, spacing_m, pantograph, criterion, value, limit, margin, unit, pass,
     /// error` (RFC 4180 quoting).
     pub fn to_csv(&self) -> String {
-        let quote = |s: &str| {
-            if s.contains([',', '"', '\n', '\r']) {
-                format!("\"{}\"", s.replace('"', "\"\""))
-            } else {
-                s.to_string()
-            }
-        };
+        let quote = csv_cell;
         let opt = |x: Option<f64>| x.map_or(String::new(), |x| x.to_string());
         let mut out = String::from(
             "speed_kmh,spacing_m,pantograph,criterion,value,limit,margin,unit,pass,error\n",

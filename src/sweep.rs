@@ -71,13 +71,13 @@ fn default_baseline() -> bool {
     true
 }
 
-/// Why a sweep file cannot be used.
+/// Why a sweep file (or an assessment file, [`crate::assess::AssessError`]) cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    /// The sweep file cannot be read or parsed (with the TOML parser's position).
+    /// The file cannot be read or parsed (with the TOML parser's position).
     #[error("{path}: {message}")]
     File {
-        /// The sweep file.
+        /// The file.
         path: PathBuf,
         /// What is wrong.
         message: String,
@@ -462,16 +462,19 @@ pub fn columns(rows: &[Row]) -> Vec<String> {
     cols
 }
 
+/// `s` as one CSV cell (RFC 4180: quoted when it holds a comma, a quote or a line break).
+pub(crate) fn csv_cell(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
 /// The table as CSV (RFC 4180 quoting; empty cells where a row lacks a column).
 pub fn to_csv(rows: &[Row]) -> String {
     let cols = columns(rows);
-    let quote = |s: &str| {
-        if s.contains([',', '"', '\n', '\r']) {
-            format!("\"{}\"", s.replace('"', "\"\""))
-        } else {
-            s.to_string()
-        }
-    };
+    let quote = csv_cell;
     let cell = |v: Option<&Value>| match v {
         None | Some(Value::Null) => String::new(),
         Some(Value::String(s)) => quote(s),

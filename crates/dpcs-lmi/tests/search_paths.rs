@@ -409,3 +409,29 @@ fn an_unstabilisable_plant_stays_infeasible_on_two_threads() {
     assert_eq!(one.evaluations, two.evaluations);
     assert_eq!(two.stats.solves, one.stats.solves);
 }
+
+/// The grid search's final refinement at its best ε reaches the γ a search at that ε alone
+/// reaches, to the search's accuracy. (On this plant it held also while the final bisection
+/// still took the last trial's tangent from another ε as a lower bound; the pantograph plant of
+/// `design_controllers` is where that stopped III early, see the README.)
+#[test]
+fn the_grid_search_ends_at_the_optimum_of_its_best_eps() {
+    let grid = fridman_grid(1);
+    let eps = grid.eps.expect("an ε");
+    let alone = synthesise(
+        &common::fridman_plant(),
+        Controller::IntervalDelay { h1: 0.0, h2: 0.3 },
+        None,
+        &SynthesisSettings {
+            eps: EpsSearch::Fixed(eps),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (g, a) = (grid.gamma.unwrap(), alone.gamma.unwrap());
+    let tol = SynthesisSettings::default().rel_tol;
+    assert!(
+        (g - a).abs() <= 2.0 * tol * a,
+        "grid γ {g} vs γ at ε = {eps} alone {a}"
+    );
+}

@@ -205,9 +205,10 @@ struct Search<'a> {
     fixed: Option<FixedGammaProblem>,
     /// `(ε, direct γ in scaled units)` of every direct minimisation.
     direct_trace: Vec<(f64, Option<f64>)>,
-    /// Root of the tangent of t*(g) at the last fixed-γ solve (g = γ², scaled), when the margin
-    /// was solved, below its cap and increasing: a lower bound of the optimal g (see `bisect`).
-    last_tangent: Option<f64>,
+    /// `(ε, root)`: the ε of the last fixed-γ solve and the root of the tangent of t*(g) there
+    /// (g = γ², scaled), when the margin was solved, below its cap and increasing: a lower bound
+    /// of the optimal g at that ε only (see `bisect` and [`Search::tangent_at`]).
+    last_tangent: Option<(f64, f64)>,
     /// `SynthesisSettings::gamma_hint` in scaled units, until the first bracket has used it.
     hint: Option<f64>,
 }
@@ -253,6 +254,12 @@ impl<'a> Search<'a> {
 }
 
 impl Search<'_> {
+    /// The last solve's tangent root when that solve was at `eps` (a lower bound of the optimal
+    /// g at `eps`; a root found at another ε is none).
+    fn tangent_at(&self, eps: f64) -> Option<f64> {
+        self.last_tangent.filter(|(e, _)| *e == eps).map(|(_, r)| r)
+    }
+
     fn gain(&self, built: &Built, point: &Point) -> Option<DMatrix<f64>> {
         let Some(yv) = &built.y else {
             return self.fixed_gain.clone();
@@ -372,7 +379,8 @@ impl Search<'_> {
                 Some(g - t / s).filter(|r| r.is_finite() && *r > 0.0)
             }
             _ => None,
-        };
+        }
+        .map(|r| (eps, r));
         self.record(&sol, set_up);
         let verdict = match (&sol.point, sol.margin) {
             (Some(point), Some(t)) if sol.status == SolveStatus::Solved => {
@@ -593,7 +601,8 @@ impl Search<'_> {
                 .then(|| g1 - t1 * (g2 - g1) / (t2 - t1))
                 .filter(|r| r.is_finite())
         };
-        let mut tangent = self.last_tangent;
+        // A tangent from another ε (the last trial of an ε search) bounds nothing here.
+        let mut tangent = self.tangent_at(eps);
         // An unknown verdict comes from the numerical edge of the feasible set: the optimum is
         // just above it.
         let mut after_unknown = false;
@@ -646,7 +655,7 @@ impl Search<'_> {
                 }
             };
             let verdict = self.evaluate(trial.sqrt(), eps)?;
-            tangent = self.last_tangent;
+            tangent = self.tangent_at(eps);
             match verdict {
                 Verdict::Feasible(c) => {
                     hi_g = trial;
@@ -731,7 +740,7 @@ impl Search<'_> {
         let mut rung = (10.0 * self.gamma_lo).max(1.0).min(self.gamma_hi);
         if lo > self.gamma_lo {
             // The hint was too low: go up from it (Newton from its tangent when there is one).
-            rung = match self.last_tangent {
+            rung = match self.tangent_at(eps) {
                 Some(r) => (r.sqrt() * (1.0 + self.tol)).clamp(lo * (1.0 + self.tol), lo * 10.0),
                 None => lo * 10.0,
             }
@@ -746,7 +755,7 @@ impl Search<'_> {
                 Verdict::Infeasible(t) => {
                     lo = lo.max(rung);
                     last_infeasible = t.map(|t| (rung, t));
-                    if let Some(r) = self.last_tangent {
+                    if let Some(r) = self.tangent_at(eps) {
                         // Newton from the infeasible side: the tangent's root is a lower bound.
                         let r = r.sqrt();
                         lo = lo.max(r);

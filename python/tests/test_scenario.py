@@ -175,3 +175,22 @@ def test_a_catenary_of_ones_own_inline_or_from_a_file() -> None:
     with pytest.raises(dpcs.OutOfRangeError) as e:
         dpcs.Scenario(catenary=dpcs.Catenary(params=bad)).validate()
     assert e.value.field == "catenary.params.contact_wire.tension"
+
+
+def test_height_errors_from_python() -> None:
+    """``Catenary(height_errors=…)``: the key reaches the Rust catenary parameters (which
+    otherwise equal the design line's) and an out-of-range spread is refused, naming the key."""
+    irregular = dpcs.Catenary(n_spans=6, height_errors={"std_m": 0.001, "seed": 4})
+    params = irregular.params()
+    assert params["height_errors"] == {"std_m": 0.001, "seed": 4}
+    design = dpcs.Catenary(n_spans=6).params()
+    assert "height_errors" not in design
+    assert {k: v for k, v in params.items() if k != "height_errors"} == design
+    with pytest.raises(dpcs.OutOfRangeError) as e:
+        dpcs.Simulation(
+            dpcs.Scenario(
+                catenary=dpcs.Catenary(n_spans=6, height_errors={"std_m": 0.2, "seed": 1}),
+                passage=dpcs.Passage(analysed_spans=2),
+            )
+        )
+    assert e.value.field == "catenary.height_errors.std_m"

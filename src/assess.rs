@@ -191,7 +191,7 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> AssessError {
 }
 
 /// `c0 + c1·v + c2·v² + …`.
-fn polynomial(coefficients: &[f64], v: f64) -> f64 {
+pub(crate) fn polynomial(coefficients: &[f64], v: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, c| acc * v + c)
 }
 

@@ -3,7 +3,7 @@
 
 use plotters::prelude::*;
 
-use crate::assess::{AssessPoint, Assessment};
+use crate::assess::{polynomial, AssessPoint, Assessment};
 
 /// Plot size [px].
 const SIZE: (u32, u32) = (900, 560);
@@ -90,7 +90,7 @@ pub fn force_vs_speed_svg(a: &Assessment) -> Result<Option<String>, PlotError> {
         (0..=40)
             .map(|k| {
                 let v = v_lo + (v_hi - v_lo) * f64::from(k) / 40.0;
-                (v, c.iter().rev().fold(0.0, |acc, x| acc * v + x))
+                (v, polynomial(c, v))
             })
             .collect()
     };

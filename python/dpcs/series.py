@@ -15,14 +15,13 @@ does not carry dropper positions; ``dpcs run --series`` adds them).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Dict, List, Union
 
 import numpy as np
 
 from .errors import InvalidError
+from .study import _finished_file
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -69,19 +68,6 @@ def frames(result: "SimulationResult") -> Dict[str, "pd.DataFrame"]:
     return out
 
 
-def _finished(path: Path, write) -> None:  # type: ignore[no-untyped-def]
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-
-
 def write_series(
     result: "SimulationResult", directory: Union[str, Path], format: str = "csv"
 ) -> List[Path]:
@@ -99,8 +85,8 @@ def write_series(
         path = directory / f"{name}.{format}"
         if format == "csv":
             # repr(float) is the shortest round-trip form, as Rust's Display writes it.
-            _finished(path, lambda p, df=df: df.to_csv(p, index=False, float_format=None))
+            _finished_file(path, lambda f, df=df: df.to_csv(f, index=False), text=True)
         else:
-            _finished(path, lambda p, df=df: df.to_parquet(p, index=False))
+            _finished_file(path, lambda f, df=df: df.to_parquet(f, index=False), text=False)
         written.append(path)
     return written

@@ -225,6 +225,10 @@ def _finished_file(path: Path, write: Callable[[Any], None], *, text: bool) -> P
     try:
         with os.fdopen(fd, "w" if text else "wb", **({"newline": ""} if text else {})) as f:
             write(f)
+        # mkstemp makes the file private (0600); a table is an ordinary output file.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

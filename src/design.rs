@@ -123,11 +123,11 @@ impl ControlOrientedModel {
         margin: f64,
     ) -> Result<Self, DesignError> {
         let l = catenary.params.span_length;
-        if !catenary.params.has_equal_spans() {
+        if !catenary.params.is_span_periodic() {
             // The fit below is a Fourier series in the span period.
             return Err(ConfigError::invalid(
                 "catenary.span_lengths",
-                "the control-oriented model fits a stiffness periodic in the span: active control needs equal spans",
+                "the control-oriented model fits a stiffness periodic in the span: active control needs equal spans with one dropper layout",
             )
             .into());
         }

@@ -477,6 +477,12 @@ impl Scenario {
                     "the per-span statistics and the span-passing line assume equal spans; catenary.span_lengths gives unequal ones (run without [postprocess])",
                 ));
             }
+            if !cat.is_span_periodic() {
+                return Err(ConfigError::invalid(
+                    "postprocess",
+                    "the dropper-passing line assumes one dropper layout in every span; the catenary gives each span its own (a line file: run without [postprocess])",
+                ));
+            }
             let fs = 1.0 / (self.integrator.dt_s * self.output.decimation as f64);
             let shortest = plan
                 .windows

@@ -112,6 +112,12 @@ impl WaveFigures {
                 params.span_length
             ));
         }
+        if params.span_droppers.is_some() {
+            warnings.push(format!(
+                "each span has its own dropper list: the dropper-passing frequency is that of the reference layout ({} droppers)",
+                params.droppers.positions.len()
+            ));
+        }
         if v / c > SPEED_RATIO_WARNING {
             warnings.push(format!(
                 "v/c = {:.3} > {SPEED_RATIO_WARNING}: {:.1} km/h is above 70 % of the contact-wire wave speed {:.1} km/h",

@@ -274,7 +274,7 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
                 index_in_span: j,
                 upper,
                 lower: contact[i],
-                target_z: p.design_height_in_span(lk, d) + errors.next().unwrap_or(0.0),
+                target_z: design_target(p, k, j, lk, d, errors.next().unwrap_or(0.0)),
             });
         }
     }
@@ -296,6 +296,16 @@ pub(crate) fn layout(p: &CatenaryParams) -> Layout {
         elements,
         droppers,
         supports,
+    }
+}
+
+/// Shape-finding target of dropper `j` of span `k` (at `d` in a span of length `lk`): the
+/// pre-sag design height, plus the design offset when the line gives offsets, plus the drawn
+/// error. Without offsets the sum is the one before they existed, bit for bit.
+fn design_target(p: &CatenaryParams, k: usize, j: usize, lk: f64, d: f64, error: f64) -> f64 {
+    match &p.height_offsets {
+        Some(o) => p.design_height_in_span(lk, d) + o[k][j] + error,
+        None => p.design_height_in_span(lk, d) + error,
     }
 }
 

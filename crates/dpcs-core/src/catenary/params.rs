@@ -57,7 +57,8 @@ impl DropperStiffness {
 }
 
 /// The droppers of one span (every span has the same layout, scaled to its length when the
-/// spans differ: see [`CatenaryParams::span_lengths`]).
+/// spans differ: see [`CatenaryParams::span_lengths`]; or each span its own list:
+/// [`CatenaryParams::span_droppers`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DropperParams {
@@ -183,6 +184,19 @@ pub struct CatenaryParams {
     /// heights.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub height_errors: Option<HeightErrors>,
+    /// Each span's own dropper positions, first span first [m]: `n_spans` lists, each from its
+    /// span's left support, strictly increasing and inside (0, that span's length) (a catenary
+    /// engineer's line table, e.g. a surveyed line). `None` (the default, absent from the JSON):
+    /// every span has the layout `droppers.positions`, scaled to its length. The droppers'
+    /// properties (`density`, `stiffness`, clamp masses) stay those of `droppers`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub span_droppers: Option<Vec<Vec<f64>>>,
+    /// Design contact-wire height deviation at each dropper [m], span by span, one list per span
+    /// with one entry per dropper of that span (up positive, added to the pre-sag design height
+    /// and to any `height_errors` draw; shape-finding cuts the dropper lengths that hold it).
+    /// Each |offset| < `encumbrance`. `None` (the default, absent from the JSON): no offset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_offsets: Option<Vec<Vec<f64>>>,
 }
 
 fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
@@ -256,14 +270,41 @@ impl CatenaryParams {
         }
     }
 
-    /// Dropper positions from the left support of span `k` [m]: `droppers.positions` scaled by
-    /// `span_lengths[k] / span_length` (unchanged for a span of the reference length).
+    /// Dropper positions from the left support of span `k` [m]: `span_droppers[k]` when given,
+    /// else `droppers.positions` scaled by `span_lengths[k] / span_length` (unchanged for a
+    /// span of the reference length).
     pub fn dropper_positions_in(&self, k: usize) -> Vec<f64> {
+        if let Some(lists) = &self.span_droppers {
+            return lists[k].clone();
+        }
         let scale = self.span_length_of(k) / self.span_length;
         if scale == 1.0 {
             return self.droppers.positions.clone();
         }
         self.droppers.positions.iter().map(|d| d * scale).collect()
+    }
+
+    /// Number of droppers in span `k`.
+    pub fn droppers_in(&self, k: usize) -> usize {
+        match &self.span_droppers {
+            Some(lists) => lists[k].len(),
+            None => self.droppers.positions.len(),
+        }
+    }
+
+    /// Number of droppers on the whole line.
+    pub fn dropper_count(&self) -> usize {
+        match &self.span_droppers {
+            Some(lists) => lists.iter().map(Vec::len).sum(),
+            None => self.n_spans * self.droppers.positions.len(),
+        }
+    }
+
+    /// Whether every span has the same dropper layout as `droppers.positions` (no
+    /// `span_droppers`) and the reference length: a line periodic in the span (height offsets
+    /// and errors aside).
+    pub fn is_span_periodic(&self) -> bool {
+        self.has_equal_spans() && self.span_droppers.is_none()
     }
 
     /// The shortest span [m].
@@ -322,6 +363,8 @@ impl CatenaryParams {
             }
         }
         self.validate_droppers()?;
+        self.validate_span_droppers()?;
+        self.validate_height_offsets()?;
         require_non_negative("catenary.steady_arm.mass", self.steady_arm.mass)?;
         if let Some(k) = self.steady_arm.stiffness {
             require_positive("catenary.steady_arm.stiffness", k)?;
@@ -364,7 +407,7 @@ impl CatenaryParams {
     /// length; at most one more element per interval than the length alone needs.
     pub fn wire_elements(&self) -> f64 {
         let stitch = if self.stitch_wire.is_some() { 2 } else { 0 };
-        let intervals = self.n_spans as f64 * (self.droppers.positions.len() + 1 + stitch) as f64;
+        let intervals = (self.dropper_count() + self.n_spans * (1 + stitch)) as f64;
         self.total_length() / self.mesh.element_length + intervals
     }
 
@@ -372,7 +415,13 @@ impl CatenaryParams {
     /// with the element count), not an accuracy statement.
     fn validate_mesh_size(&self) -> Result<(), ConfigError> {
         let stitch = if self.stitch_wire.is_some() { 2 } else { 0 };
-        let per_span = (self.droppers.positions.len() + 1 + stitch) as f64;
+        // The most layout intervals any span has (n_spans may be huge here: with span_droppers
+        // its list count has been checked against n_spans already).
+        let most_droppers = match &self.span_droppers {
+            Some(lists) => lists.iter().map(Vec::len).max().unwrap_or(0),
+            None => self.droppers.positions.len(),
+        };
+        let per_span = (most_droppers + 1 + stitch) as f64;
         let max_spans = (MAX_WIRE_ELEMENTS / (per_span + 1.0)).floor();
         if self.n_spans as f64 > max_spans {
             return Err(ConfigError::out_of_range(
@@ -384,7 +433,8 @@ impl CatenaryParams {
             ));
         }
         if self.wire_elements() > MAX_WIRE_ELEMENTS {
-            let h_min = self.total_length() / (MAX_WIRE_ELEMENTS - self.n_spans as f64 * per_span);
+            let intervals = self.wire_elements() - self.total_length() / self.mesh.element_length;
+            let h_min = self.total_length() / (MAX_WIRE_ELEMENTS - intervals);
             return Err(ConfigError::out_of_range(
                 "catenary.mesh.element_length",
                 self.mesh.element_length,
@@ -450,7 +500,12 @@ impl CatenaryParams {
             let half = 0.5 * s.length;
             // Equal spans share one layout: check it once (n_spans may be huge here, before
             // the mesh-size check); with span_lengths, one per entry given.
-            let distinct = self.span_lengths.as_ref().map_or(1, Vec::len);
+            let distinct = if self.span_droppers.is_some() {
+                // Checked per span in validate_span_droppers.
+                0
+            } else {
+                self.span_lengths.as_ref().map_or(1, Vec::len)
+            };
             for k in 0..distinct {
                 let lk = self.span_length_of(k);
                 for (i, &p) in self.dropper_positions_in(k).iter().enumerate() {
@@ -483,6 +538,106 @@ impl CatenaryParams {
         require_non_negative("catenary.droppers.clamp_mass_lower", d.clamp_mass_lower)
     }
 
+    fn validate_span_droppers(&self) -> Result<(), ConfigError> {
+        let Some(lists) = &self.span_droppers else {
+            return Ok(());
+        };
+        if lists.len() != self.n_spans {
+            return Err(ConfigError::invalid(
+                "catenary.span_droppers",
+                format!(
+                    "{} dropper lists given for n_spans = {}: one per span",
+                    lists.len(),
+                    self.n_spans
+                ),
+            ));
+        }
+        let half_stitch = self.stitch_wire.map(|s| 0.5 * s.length);
+        for (k, list) in lists.iter().enumerate() {
+            let lk = self.span_length_of(k);
+            if list.is_empty() {
+                return Err(ConfigError::invalid(
+                    format!("catenary.span_droppers[{k}]"),
+                    "a span needs at least one dropper",
+                ));
+            }
+            for (i, &p) in list.iter().enumerate() {
+                let field = format!("catenary.span_droppers[{k}][{i}]");
+                require_finite(&field, p)?;
+                if !(p > 0.0 && p < lk) {
+                    return Err(ConfigError::out_of_range(
+                        field,
+                        p,
+                        format!("in (0, {lk} m): inside span {k}"),
+                    ));
+                }
+                if i > 0 && p <= list[i - 1] {
+                    return Err(ConfigError::invalid(
+                        field,
+                        format!(
+                            "positions must be strictly increasing ({p} m follows {} m)",
+                            list[i - 1]
+                        ),
+                    ));
+                }
+                if let Some(half) = half_stitch {
+                    if (p - half).abs() < 1e-6 || (lk - p - half).abs() < 1e-6 {
+                        return Err(ConfigError::invalid(
+                            field,
+                            format!(
+                                "a dropper at {p} m in span {k} coincides with a stitch-wire clamp ({half} m from a support); move it onto the stitch or the messenger"
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_height_offsets(&self) -> Result<(), ConfigError> {
+        let Some(lists) = &self.height_offsets else {
+            return Ok(());
+        };
+        if lists.len() != self.n_spans {
+            return Err(ConfigError::invalid(
+                "catenary.height_offsets",
+                format!(
+                    "{} offset lists given for n_spans = {}: one per span",
+                    lists.len(),
+                    self.n_spans
+                ),
+            ));
+        }
+        for (k, list) in lists.iter().enumerate() {
+            let n = self.droppers_in(k);
+            if list.len() != n {
+                return Err(ConfigError::invalid(
+                    format!("catenary.height_offsets[{k}]"),
+                    format!(
+                        "{} offsets given for the {n} droppers of span {k}: one per dropper",
+                        list.len()
+                    ),
+                ));
+            }
+            for (i, &o) in list.iter().enumerate() {
+                let field = format!("catenary.height_offsets[{k}][{i}]");
+                require_finite(&field, o)?;
+                if o.abs() >= self.encumbrance {
+                    return Err(ConfigError::out_of_range(
+                        field,
+                        o,
+                        format!(
+                            "|offset| < encumbrance ({} m): the contact wire stays below the messenger",
+                            self.encumbrance
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Design height of the contact wire at `xi` from the left support of a span of the
     /// reference length `span_length` [m] (parabolic pre-sag).
     pub fn design_height(&self, xi: f64) -> f64 {
@@ -498,9 +653,7 @@ impl CatenaryParams {
     /// The height error of every dropper [m], span by span in layout order (all 0 without
     /// `height_errors` or with `std_m = 0`).
     pub fn dropper_height_errors(&self) -> Vec<f64> {
-        let n: usize = (0..self.n_spans)
-            .map(|k| self.dropper_positions_in(k).len())
-            .sum();
+        let n = self.dropper_count();
         match self.height_errors {
             Some(h) if h.std_m > 0.0 => {
                 use rand::{Rng, SeedableRng};
@@ -511,6 +664,11 @@ impl CatenaryParams {
             }
             _ => vec![0.0; n],
         }
+    }
+
+    /// The design height offset of dropper `i` of span `k` [m] (0 without `height_offsets`).
+    pub fn height_offset(&self, k: usize, i: usize) -> f64 {
+        self.height_offsets.as_ref().map_or(0.0, |o| o[k][i])
     }
 
     /// Total model length [m].

@@ -93,6 +93,8 @@ impl CatenaryParams {
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
             height_errors: None,
+            span_droppers: None,
+            height_offsets: None,
         }
     }
 
@@ -128,6 +130,8 @@ impl CatenaryParams {
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
             height_errors: None,
+            span_droppers: None,
+            height_offsets: None,
         }
     }
 
@@ -165,6 +169,8 @@ impl CatenaryParams {
             rayleigh: RAYLEIGH,
             mesh: MeshParams::default(),
             height_errors: None,
+            span_droppers: None,
+            height_offsets: None,
         }
     }
 }

@@ -60,6 +60,18 @@ pub struct CatenarySection {
     /// default none (the design heights).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub height_errors: Option<HeightErrors>,
+    /// A CSV line table, one row per dropper (`span`, `span_length_m`, `dropper_x_m`, optional
+    /// `height_offset_m`; [`crate::line_file`]), laid over the preset's or the given catenary's
+    /// wire data: it replaces the layout (spans and droppers). A relative path is taken from
+    /// the scenario file's directory. Excludes `n_spans`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<PathBuf>,
+    /// A CSV contact-wire height profile (`x_m`, `z_m`; [`crate::height_profile`]),
+    /// interpolated linearly to the droppers and added to their design height offsets (with a
+    /// line file's and with `height_errors`). A relative path is taken from the scenario
+    /// file's directory.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height_profile: Option<PathBuf>,
 }
 
 impl Default for CatenarySection {
@@ -84,6 +96,8 @@ struct RawCatenarySection {
     rayleigh_alpha: Option<f64>,
     rayleigh_beta: Option<f64>,
     height_errors: Option<HeightErrors>,
+    line: Option<PathBuf>,
+    height_profile: Option<PathBuf>,
 }
 
 impl From<RawCatenarySection> for CatenarySection {
@@ -103,6 +117,8 @@ impl From<RawCatenarySection> for CatenarySection {
             rayleigh_alpha: r.rayleigh_alpha,
             rayleigh_beta: r.rayleigh_beta,
             height_errors: r.height_errors,
+            line: r.line,
+            height_profile: r.height_profile,
         }
     }
 }
@@ -139,6 +155,8 @@ impl CatenarySection {
             rayleigh_alpha: None,
             rayleigh_beta: None,
             height_errors: None,
+            line: None,
+            height_profile: None,
         }
     }
 
@@ -193,6 +211,25 @@ impl CatenarySection {
                 ));
             }
         }
+        if self.line.is_some() && self.n_spans.is_some() {
+            return Err(ConfigError::invalid(
+                "catenary.line",
+                "cannot be combined with catenary.n_spans: the line file gives the spans",
+            ));
+        }
+        let mut p = self.wire_data()?;
+        if let Some(f) = &self.line {
+            crate::line_file::apply_line_file(&mut p, f)?;
+        }
+        if let Some(f) = &self.height_profile {
+            crate::height_profile::apply_height_profile(&mut p, f)?;
+        }
+        Ok(p)
+    }
+
+    /// The parameters before a line file and a height profile: the file's, the inline ones,
+    /// or the preset with the overrides applied.
+    fn wire_data(&self) -> Result<CatenaryParams, ConfigError> {
         if let Some(p) = &self.params {
             return Ok(p.clone());
         }
@@ -257,9 +294,13 @@ impl CatenarySection {
         })
     }
 
-    /// Takes a relative `file` from `dir` (the scenario file's directory).
+    /// Takes a relative `file`, `line` and `height_profile` from `dir` (the scenario file's
+    /// directory).
     pub(crate) fn resolve_file_against(&mut self, dir: &Path) {
-        if let Some(f) = &mut self.file {
+        for f in [&mut self.file, &mut self.line, &mut self.height_profile]
+            .into_iter()
+            .flatten()
+        {
             if f.is_relative() {
                 *f = dir.join(&*f);
             }

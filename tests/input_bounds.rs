@@ -280,6 +280,8 @@ fn check_and_build_agree_on_the_default_and_example_scenarios() {
         "controlled.toml",
         "explicit_pantograph.json",
         "postprocess.toml",
+        "line_file.toml",
+        "irregular.toml",
     ] {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("examples/scenarios")

@@ -202,7 +202,11 @@ class Catenary(_Section):
     keeping the preset's value: ``n_spans``, ``element_length_m``, ``contact_tension_n``,
     ``messenger_tension_n``, ``presag_m``, ``rayleigh_alpha`` [1/s], ``rayleigh_beta`` [s],
     ``height_errors`` (``{"std_m": …, "seed": …}``: random contact-wire height errors at the
-    droppers, std in [0, 0.05] m; the same seed gives the same line). Instead of a preset: ``params`` (a full ``CatenaryParams`` dict, as :meth:`params` returns)
+    droppers, std in [0, 0.05] m; the same seed gives the same line), ``line`` (a CSV line
+    table, one row per dropper: ``span``, ``span_length_m``, ``dropper_x_m``, optional
+    ``height_offset_m``; it replaces the spans and droppers and excludes ``n_spans``),
+    ``height_profile`` (a CSV ``x_m``, ``z_m`` contact-wire height deviation, interpolated to the
+    droppers and added to their design heights). Instead of a preset: ``params`` (a full ``CatenaryParams`` dict, as :meth:`params` returns)
     or ``file`` (a ``.json`` or ``.toml`` file holding one); either excludes the preset and the
     overrides. :meth:`params` gives the full parameter set.
     """
@@ -224,6 +228,8 @@ class Catenary(_Section):
         rayleigh_alpha: Optional[float] = None,
         rayleigh_beta: Optional[float] = None,
         height_errors: Optional[Dict[str, Any]] = None,
+        line: Union[str, "os.PathLike[str]", None] = None,
+        height_profile: Union[str, "os.PathLike[str]", None] = None,
     ) -> None:
         super().__init__(
             preset=preset,
@@ -237,6 +243,8 @@ class Catenary(_Section):
             rayleigh_alpha=rayleigh_alpha,
             rayleigh_beta=rayleigh_beta,
             height_errors=height_errors,
+            line=line,
+            height_profile=height_profile,
         )
 
     @classmethod

@@ -18,6 +18,7 @@ pub mod feedforward;
 pub mod height_profile;
 pub mod identify;
 pub mod line_file;
+pub mod measured_trace;
 pub mod presets;
 pub mod run;
 pub mod run_error;

@@ -60,6 +60,7 @@ from .metrics import (
     sd_reduction_pct_of_series,
 )
 from .simulation import Simulation, SimulationResult, run_many
+from .measured import MeasuredComparison, compare_measured
 from .study import StudyTable, grid, random_points, run_study, with_fields
 
 __all__ = [
@@ -78,6 +79,8 @@ __all__ = [
     "RecordError",
     "Simulation",
     "SimulationResult",
+    "MeasuredComparison",
+    "compare_measured",
     "run_many",
     "StudyTable",
     "grid",

@@ -24,6 +24,16 @@ def en50318_stats(
     force: npt.NDArray[np.float64], sample_rate_hz: float, start: int, stop: int
 ) -> str: ...
 def max_uplift(supports: npt.NDArray[np.float64]) -> str: ...
+def compare_measured_trace(
+    x: npt.NDArray[np.float64],
+    force: npt.NDArray[np.float64],
+    start: int,
+    stop: int,
+    sample_rate_hz: float,
+    cutoff_hz: float,
+    order: int,
+    path: str,
+) -> str: ...
 def quantiles_type5(
     data: npt.NDArray[np.float64], ps: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.float64]: ...

@@ -14,13 +14,14 @@ from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
+from .measured import MeasuredComparison
 from .metrics import boxplot_stats
 from .simulation import SimulationResult
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
 
-__all__ = ["contact_force", "boxplot"]
+__all__ = ["contact_force", "boxplot", "measured_comparison"]
 
 
 def _axes(ax: Optional["Axes"]) -> "Axes":
@@ -62,6 +63,29 @@ def contact_force(
         ax.plot(abscissa, result.contact_force[p, w], label=label, **line_kw)
     ax.set_xlabel("position [m]" if against == "x" else "time [s]")
     ax.set_ylabel("contact force [N]")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def measured_comparison(
+    comparison: MeasuredComparison,
+    *,
+    labels: Sequence[str] = ("simulated", "measured"),
+    ax: Optional["Axes"] = None,
+    **line_kw: Any,
+) -> "Axes":
+    """The filtered simulated and measured contact forces of :func:`dpcs.compare_measured`
+    overlaid against position over the section passage, the σ of each in the legend."""
+    ax = _axes(ax)
+    t = comparison.table
+    for series, label, stat in (
+        (comparison.simulated_n, labels[0], t["std"]["simulated"]),
+        (comparison.measured_n, labels[1], t["std"]["measured"]),
+    ):
+        ax.plot(comparison.position_m, series, label=f"{label} (σ {stat:.1f} N)", **line_kw)
+    ax.set_xlabel("position [m]")
+    ax.set_ylabel("contact force, low-passed [N]")
     ax.grid(True, alpha=0.3)
     ax.legend()
     return ax

@@ -17,6 +17,7 @@ use dpcs::core::metrics::DropperForceStats;
 use dpcs::core::postprocess::PantographPostprocess;
 use dpcs::core::{Model, Observer, State};
 use dpcs::design::DesignError;
+use dpcs::measured_trace::MeasuredTrace;
 use dpcs::run::{RunError, RunReport, ScenarioRun};
 use dpcs::scenario::{
     catenary_preset, pantograph_preset, Scenario, CATENARY_PRESETS, PANTOGRAPH_PRESETS,
@@ -121,6 +122,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a scenario and compare one pantograph's contact force with a measured trace (CSV,
+    /// columns `position_m`, `force_n`): the trace resampled onto the pantograph's positions,
+    /// low-passed as the statistics are, statistic by statistic over the same section passage
+    /// (`src/measured_trace.rs`, `docs/measured-trace.md`). Exit code 2 for a bad scenario or
+    /// trace file (naming the row and column).
+    Compare {
+        /// Scenario file.
+        file: PathBuf,
+        /// Measured trace (.csv).
+        trace: PathBuf,
+        /// Which pantograph (0 leads).
+        #[arg(long, default_value_t = 0)]
+        pantograph: usize,
+        /// Print the comparison as JSON (statistics and both filtered forces over the section).
+        #[arg(long)]
+        json: bool,
+    },
     /// List the catenary and pantograph presets with their provenance.
     Presets,
 }
@@ -186,6 +204,12 @@ fn main() -> ExitCode {
             plots,
             json,
         } => assess(file, csv, plots, json),
+        Command::Compare {
+            file,
+            trace,
+            pantograph,
+            json,
+        } => compare(file, trace, pantograph, json),
         Command::Presets => presets(),
     };
     match outcome {
@@ -254,6 +278,44 @@ fn run(
         println!("{text}");
     } else {
         print_report(&report);
+    }
+    Ok(())
+}
+
+fn compare(file: PathBuf, trace: PathBuf, pantograph: usize, json: bool) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(bad_input)?;
+    let measured = MeasuredTrace::read(&trace).map_err(bad_input)?;
+    let report = dpcs::run::run_quiet(&scenario, None).map_err(|e| {
+        if e.is_bad_input() {
+            bad_input(format!("{}: {e}", file.display()))
+        } else {
+            (RUN_FAILED, e.to_string())
+        }
+    })?;
+    let c = dpcs::measured_trace::compare_run(&scenario, &report, pantograph, &measured)
+        .map_err(bad_input)?;
+    if json {
+        let text = serde_json::to_string_pretty(&c).map_err(|e| (RUN_FAILED, e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!(
+        "{} at {} km/h, pantograph {pantograph}, against {} over [{:.1}, {:.1}] m",
+        report.catenary,
+        report.speed_kmh,
+        trace.display(),
+        report.section_m.0,
+        report.section_m.1
+    );
+    println!(
+        "  {:<10} {:>12} {:>12} {:>12}",
+        "statistic", "simulated", "measured", "difference"
+    );
+    for s in &c.statistics {
+        println!(
+            "  {:<10} {:>12.3} {:>12.3} {:>12.3}",
+            s.statistic, s.simulated, s.measured, s.difference
+        );
     }
     Ok(())
 }

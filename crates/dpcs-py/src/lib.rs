@@ -49,6 +49,7 @@ fn _dpcs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(contact_force_stats, m)?)?;
     m.add_function(wrap_pyfunction!(en50318_stats, m)?)?;
     m.add_function(wrap_pyfunction!(max_uplift, m)?)?;
+    m.add_function(wrap_pyfunction!(compare_measured_trace, m)?)?;
     m.add_function(wrap_pyfunction!(quantiles_type5, m)?)?;
     m.add_function(wrap_pyfunction!(boxplot_stats, m)?)?;
     m.add_function(wrap_pyfunction!(sd_reduction_pct, m)?)?;

@@ -169,3 +169,33 @@ pub(crate) fn en50318_check(
     let r = metrics::AcceptanceRanges::en50318_2002(speed_kmh).map_err(|e| metrics_err(py, e))?;
     to_json(py, &r.check(&m))
 }
+
+/// A measured trace (CSV `position_m`, `force_n` at `path`) against a simulated pantograph:
+/// `x` its positions, `force` its unfiltered contact force, `start..stop` its section passage
+/// (sample indices), the low-pass `cutoff_hz` / `order` at `sample_rate_hz`. Returns the
+/// comparison as JSON (`dpcs::measured_trace::TraceComparison`).
+#[pyfunction]
+#[pyo3(signature = (x, force, start, stop, sample_rate_hz, cutoff_hz, order, path))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn compare_measured_trace(
+    py: Python<'_>,
+    x: PyReadonlyArray1<'_, f64>,
+    force: PyReadonlyArray1<'_, f64>,
+    start: usize,
+    stop: usize,
+    sample_rate_hz: f64,
+    cutoff_hz: f64,
+    order: usize,
+    path: std::path::PathBuf,
+) -> PyResult<String> {
+    use dpcs::measured_trace::{compare, MeasuredTrace};
+    let xs = slice(py, &x, "x")?;
+    let fs = slice(py, &force, "force")?;
+    let filter = metrics::LowPass::butterworth(order, cutoff_hz, sample_rate_hz)
+        .map_err(|e| metrics_err(py, e))?;
+    let out = py.detach(|| {
+        let trace = MeasuredTrace::read(&path)?;
+        compare(xs, fs, start..stop, &filter, &trace)
+    });
+    to_json(py, &out.map_err(|e| config_err(py, e))?)
+}

@@ -267,8 +267,35 @@ impl CatenarySection {
     /// Renames a catenary-parameter field (`catenary.<path>`, as [`CatenaryParams::validate`]
     /// and the shape-finding name them) to the scenario key the user wrote: the override for a
     /// preset (`catenary.contact_tension_n`), `catenary.params.<path>` or `catenary.file.<path>`
-    /// for a catenary of one's own.
+    /// for a catenary of one's own. With a line file, the layout's fields (spans, dropper
+    /// positions, offsets — a dropper shape-finding cannot hold names its station and span in
+    /// the message) become `catenary.line`; with a height profile alone, the offsets become
+    /// `catenary.height_profile`.
     pub fn scenario_field(&self, e: ConfigError) -> ConfigError {
+        let from_line = |f: &str| {
+            [
+                "droppers.positions",
+                "span_droppers",
+                "height_offsets",
+                "span_lengths",
+            ]
+            .iter()
+            .any(|k| f.starts_with(k))
+                || f == "span_length"
+                || f == "n_spans"
+        };
+        let moved = e.field().strip_prefix("catenary.").and_then(|f| {
+            if self.line.is_some() && from_line(f) {
+                Some("catenary.line")
+            } else if self.height_profile.is_some() && f.starts_with("height_offsets") {
+                Some("catenary.height_profile")
+            } else {
+                None
+            }
+        });
+        if let Some(key) = moved {
+            return e.map_field(|_| key.to_string());
+        }
         let own = if self.params.is_some() {
             Some("params")
         } else if self.file.is_some() {

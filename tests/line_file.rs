@@ -293,3 +293,24 @@ fn a_line_file_excludes_n_spans_and_is_taken_from_the_scenario_directory() {
     let p = s.catenary_params().unwrap();
     assert!(!p.is_span_periodic());
 }
+
+#[test]
+fn a_dropper_shape_finding_cannot_hold_is_named_as_the_line_file() {
+    // A 100 mm design offset at one dropper among level neighbours: holding the wire up there
+    // would need its neighbours to push.
+    let dir = temp_dir("line-push");
+    let xs = [4.5, 11.0, 18.0, 25.0, 32.0, 39.0, 45.5];
+    let spans: Vec<(f64, Vec<(f64, f64)>)> = (0..6)
+        .map(|k| {
+            let d = xs
+                .iter()
+                .map(|&x| (x, if k == 2 && x == 25.0 { 0.1 } else { 0.0 }))
+                .collect();
+            (50.0, d)
+        })
+        .collect();
+    let path = write_line(&dir, "push.csv", &spans, true);
+    let err = on_line(&path).build().unwrap_err();
+    assert_eq!(err.field(), "catenary.line", "{err}");
+    assert!(err.to_string().contains("push"), "{err}");
+}

@@ -1,6 +1,10 @@
 //! The `[catenary]` section of a scenario: a preset with overrides of its most-varied values, or
 //! a catenary of the user's own given whole — inline (`params = {…}`, a full
 //! [`CatenaryParams`]) or in a file (`file = "line.json"` or `.toml`, the same document).
+//! Over either, two CSV tables can give a real line's geometry (`docs/line-files.md`):
+//! `line = "line.csv"` (one row per dropper: the spans and per-span dropper lists, optional
+//! design height offsets; [`crate::line_file`]) and `height_profile = "profile.csv"` (a
+//! measured height deviation added at the droppers; [`crate::height_profile`]).
 //!
 //! ```
 //! use dpcs::scenario::Scenario;

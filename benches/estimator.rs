@@ -6,7 +6,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use dpcs::core::estimation::{
+use dpcs::core::control::estimation::{
     pantograph_model, Arrival, Estimator, IntermittentKalman, PantographModelConfig,
     RobustEstimator, SensorConfig, Signal, UnknownArrivalFilter,
 };
@@ -17,7 +17,10 @@ fn case(
     include_integral: bool,
     channels: Vec<Signal>,
     noise: Vec<f64>,
-) -> (String, dpcs::core::estimation::PantographEstimationModel) {
+) -> (
+    String,
+    dpcs::core::control::estimation::PantographEstimationModel,
+) {
     let sensor = SensorConfig {
         channels,
         noise_std: noise,

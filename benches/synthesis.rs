@@ -12,7 +12,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use dpcs::design::{design_scaling, polytopic_plant};
-use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
+use dpcs_core::control::plant::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
     synthesise, Controller, EpsSearch, ForceLimit, PolytopicPlant, SynthesisSettings,

@@ -12,7 +12,7 @@
 //! `--eps 0.3,1,3,10,30` and `--refine 2` (II's ε grid in T0 units and its refinements),
 //! `--json`.
 //!
-//! Plant: §A.4 (dpcs-core `control_model`), `PantographParams::sss400plus()` (m1 = 6 kg,
+//! Plant: §A.4 (dpcs-core `control::plant`), `PantographParams::sss400plus()` (m1 = 6 kg,
 //! c1 = 10 N·s/m, k1 = 1e4 N/m), weights qF = 1, qξ = 30, qu = 0.1, stiffness polytope
 //! k ∈ [2728, 3800] N/m (the FEM catenary's static stiffness ± 5 %, as measured for issue 5),
 //! |u| ≤ 100 N with ρ = 1000. Boxes (`box_vertices`, 16 vertices with k):
@@ -27,7 +27,7 @@
 //! design range at every vertex; `peak/γ` ≤ 1 is necessary for the certificate.
 
 use dpcs::design::{design_scaling, polytopic_plant};
-use dpcs_core::control_model::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
+use dpcs_core::control::plant::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
     synthesise, verify, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant,

@@ -8,7 +8,7 @@
 //! # --no-chordal (Clarabel without chordal decomposition: b updated in place)
 //! ```
 //!
-//! Plant: §A.4 of `control-estimation.md` (dpcs-core `control_model`), collector of
+//! Plant: §A.4 of `control-estimation.md` (dpcs-core `control::plant`), collector of
 //! `PantographParams::sss400plus()` (m1 = 6 kg, c1 = 10 N·s/m, k1 = 1e4 N/m), weights
 //! qF = 1, qξ = 30, qu = 0.1, polytope over the catenary stiffness k ∈ [3000, 5000] N/m.
 //! **That k range is a placeholder** (errata 6: ≈ the static stiffness range of a 50 m stitched
@@ -21,7 +21,7 @@
 //! SI units; `A`, `B1`, `C1` list one matrix per vertex (k_min first).
 
 use dpcs::design::{design_scaling, polytopic_plant};
-use dpcs_core::control_model::{stiffness_vertices, OutputWeights};
+use dpcs_core::control::plant::{stiffness_vertices, OutputWeights};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
     synthesise, verify, Controller, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant, Synthesis,

@@ -48,12 +48,12 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use dpcs::core::control_model::{augmented_plant, equilibrium, OutputWeights};
-use dpcs::core::estimation::{
+use dpcs::core::control::estimation::{
     discretize, pantograph_model, whiten, Arrival, ContinuousModel, DiscreteModel, Estimator,
     IntermittentKalman, ModelSensitivity, PantographModelConfig, RobustEstimator, Sensor,
     SensorConfig, Signal,
 };
+use dpcs::core::control::plant::{augmented_plant, equilibrium, OutputWeights};
 use dpcs::core::pantograph::PantographParams;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;

@@ -22,12 +22,13 @@
 //! default.
 
 use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
-use dpcs::closed_loop::{FeedforwardLoop, LoopSettings};
-use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::CatenaryParams;
+use dpcs::core::control::actuator::DelayModel;
+use dpcs::core::control::closed_loop::{FeedforwardLoop, LoopSettings};
+use dpcs::core::control::feedforward::{FeedforwardSettings, PathModel};
+use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
-use dpcs::feedforward::{FeedforwardSettings, PathModel};
+use dpcs::design::{gain_design, DesignSettings, Designer};
 use dpcs::identify::{identify_contact, ProbeSettings};
 use dpcs::lmi::synth::Controller;
 use serde_json::json;
@@ -119,7 +120,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             };
             let control = PassageControl {
                 gain: design.gain,
-                controller: design.controller,
+                design: gain_design(design.controller),
                 settings,
             };
             jobs.push((margin, *name, passage(Some(control))));

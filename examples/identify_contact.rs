@@ -11,8 +11,8 @@
 //! pantograph's analysed window (8 middle spans). Maths: `docs/learning-feedforward.md` §3.
 
 use dpcs::core::catenary::CatenaryParams;
+use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::design::ControlOrientedModel;
 use dpcs::identify::{identify_contact, ProbeSettings};
 
 fn main() {

@@ -22,10 +22,10 @@
 //! * Cases 3 and 5 use the seed's random delay: a time-varying transport delay `u(t − τ(t))`, τ
 //!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, JSON kind `random`).
 //!   Each is repeated with the networked newest-arrived delay of the same bounds
-//!   (`DelayModel::Interval`, JSON kind `random_newest`, milder: see `dpcs_core::actuator`).
+//!   (`DelayModel::Interval`, JSON kind `random_newest`, milder: see `dpcs_core::control::actuator`).
 //! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
-//!   uniformly at every plant step in the ±5 % box around SSS400+ (`reference/parameters.md` §1:
-//!   the box holding both fixed examples; the seed's own formula is not in its text), seeded,
+//!   uniformly at every plant step in the ±5 % box around SSS400+ (the box
+//!   holding both fixed examples; the seed's own formula is not in its text), seeded,
 //!   passive and controlled runs with the same draws; examples II and III are the seed's fixed
 //!   perturbed collectors, built into the plant exactly.
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
@@ -35,7 +35,7 @@
 //!   every case speed (`dpcs::identify`: probe passage minus passive, Welch, spring+dashpot fit);
 //!   II and III are designed again on the spring+dashpot model (k range as before, c_w the mean
 //!   identified damping): rows `II/sd`, `III/sd`; and with the position-indexed learning
-//!   feedforward on top (`dpcs::feedforward`, loop-path model on the identified mean k and c_w,
+//!   feedforward on top (`dpcs::core::control::feedforward`, loop-path model on the identified mean k and c_w,
 //!   phase check against each pantograph's identified impedance, defaults of
 //!   `FeedforwardSettings`, overridable with `--ff-max-hz`, `--ff-mu` (the largest rate), `--ff-margin` (the learning
 //!   loop's modulus margin), `--ff-cap`): rows `II+FF`
@@ -52,13 +52,14 @@ use dpcs::cases::{
     run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
     SEED_OFFSETS_M,
 };
-use dpcs::closed_loop::{EstimatorKind, FeedforwardLoop, LoopSettings};
-use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
-use dpcs::core::control_model::UncertaintyBox;
+use dpcs::core::control::actuator::DelayModel;
+use dpcs::core::control::closed_loop::{EstimatorKind, FeedforwardLoop, LoopSettings};
+use dpcs::core::control::feedforward::{FeedforwardSettings, HarmonicStatus, PathModel};
+use dpcs::core::control::oriented_model::ControlOrientedModel;
+use dpcs::core::control::plant::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
-use dpcs::feedforward::{FeedforwardSettings, HarmonicStatus, PathModel};
+use dpcs::design::{gain_design, Design, DesignSettings, Designer};
 use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings};
 use dpcs::lmi::synth::Controller;
 use serde_json::{json, Value};
@@ -494,7 +495,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let ctl = |d: &Design, delay: DelayModel, est: EstimatorKind| PassageControl {
         gain: d.gain,
-        controller: d.controller,
+        design: gain_design(d.controller),
         settings: LoopSettings {
             delay,
             estimator: est,

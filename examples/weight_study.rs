@@ -34,12 +34,13 @@
 //! and the force scale `Σ |K_i| · RMSE_i` the estimation error alone feeds into u.
 
 use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
-use dpcs::closed_loop::LoopSettings;
-use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
-use dpcs::core::control_model::{augmented_plant, OutputWeights};
+use dpcs::core::control::actuator::DelayModel;
+use dpcs::core::control::closed_loop::LoopSettings;
+use dpcs::core::control::oriented_model::ControlOrientedModel;
+use dpcs::core::control::plant::{augmented_plant, OutputWeights};
 use dpcs::core::pantograph::PantographParams;
-use dpcs::design::{ControlOrientedModel, Design, DesignSettings, Designer};
+use dpcs::design::{gain_design, Design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
 use nalgebra::DMatrix;
 use serde_json::{json, Value};
@@ -175,7 +176,7 @@ fn evaluate(
 ) -> Result<Run, String> {
     let ctl = PassageControl {
         gain: d.gain,
-        controller: d.controller,
+        design: gain_design(d.controller),
         settings: LoopSettings {
             delay,
             model_stiffness: k_mean,

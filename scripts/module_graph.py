@@ -59,8 +59,11 @@ def graph(src: Path) -> dict:
         )
         deps = set(PATH.findall(code))
         for group in GROUP.findall(code):
-            deps.update(re.findall(r"^\s*([a-z_][a-z0-9_]*)", part)[0]
-                        for part in group.split(",") if part.strip())
+            # Lower-case heads are modules; an item re-exported at the crate root (`Model`) is
+            # skipped here (write its module path to have the edge counted).
+            for part in group.split(","):
+                head = re.findall(r"^\s*([a-z_][a-z0-9_]*)", part)
+                deps.update(head[:1])
         deps.discard(m)
         edges.setdefault(m, set()).update(deps)
     return edges

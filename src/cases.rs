@@ -15,11 +15,13 @@ use dpcs_core::metrics::{
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::{train_on_catenary, window_indices};
 use dpcs_core::{Model, NoObserver};
-use dpcs_lmi::synth::Controller;
+
 use serde::Serialize;
 
-use crate::closed_loop::{ClosedLoop, EstimationErrorStats, LoopSettings, PantographLoopSpec};
 use crate::run::{Run, RunError};
+use dpcs_core::control::closed_loop::{
+    ClosedLoop, EstimationErrorStats, GainDesign, LoopSettings, PantographLoopSpec,
+};
 
 /// Why a passage failed.
 #[derive(Debug, thiserror::Error)]
@@ -27,6 +29,9 @@ pub enum CaseError {
     /// Bad input.
     #[error(transparent)]
     Config(#[from] dpcs_core::error::ConfigError),
+    /// The model could not be built.
+    #[error(transparent)]
+    Build(#[from] dpcs_core::BuildError),
     /// The run failed (the plant diverged, the closed loop failed): when and where.
     #[error(transparent)]
     Run(#[from] RunError),
@@ -62,8 +67,8 @@ pub struct ForceStats {
 pub struct PassageControl {
     /// Gain (SI, 7 entries).
     pub gain: [f64; 7],
-    /// The design it came from.
-    pub controller: Controller,
+    /// What the gain was designed for (label, certified delay range).
+    pub design: GainDesign,
     /// Loop settings (delay, estimator, sensors, seed).
     pub settings: LoopSettings,
 }
@@ -103,8 +108,8 @@ pub struct CollectorRedraw {
 }
 
 impl CollectorRedraw {
-    /// The seed's example I: ± `fraction` around `p`'s collector (the ±5 % box of
-    /// `reference/parameters.md` for `fraction = 0.05`).
+    /// The seed's example I: ± `fraction` around `p`'s collector (for `fraction = 0.05` the
+    /// ±5 % box that holds both of the seed's fixed perturbed collectors).
     pub fn relative(
         p: &PantographParams,
         fraction: f64,
@@ -149,7 +154,7 @@ pub struct PassageOutcome {
     /// Loop warnings (delays outside the design range).
     pub warnings: Vec<String>,
     /// The learning feedforward per pantograph at the end of the run (empty: passive or none).
-    pub feedforward: Vec<Option<crate::feedforward::FeedforwardReport>>,
+    pub feedforward: Vec<Option<dpcs_core::control::feedforward::FeedforwardReport>>,
 }
 
 /// Runs `passage` on `catenary`.
@@ -173,7 +178,7 @@ pub fn run_passage(catenary: &Catenary, passage: &Passage) -> Result<PassageOutc
             let spec = PantographLoopSpec {
                 nominal: passage.nominal.clone(),
                 gain: c.gain,
-                controller: c.controller,
+                design: c.design,
                 reference_force: fr,
             };
             let specs = vec![spec; passage.offsets_m.len()];

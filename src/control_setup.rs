@@ -8,8 +8,10 @@ use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{ConfigError, Model};
 use serde::Serialize;
 
-use crate::closed_loop::{ClosedLoop, LoopError, LoopSettings, PantographLoopSpec};
-use crate::design::{ControlOrientedModel, Design, DesignError, Designer};
+use dpcs_core::control::closed_loop::{ClosedLoop, LoopError, LoopSettings, PantographLoopSpec};
+use dpcs_core::control::oriented_model::{ControlOrientedModel, ModelError};
+
+use crate::design::{Design, DesignError, Designer};
 use crate::run_error::RunError;
 use crate::run_log::pantograph_prefix;
 use crate::scenario::{BuiltScenario, Scenario};
@@ -62,11 +64,11 @@ pub fn scenario_com_on(
     let control = control_section(scenario)?;
     ControlOrientedModel::from_catenary(catenary, control.com_spans, control.com_margin).map_err(
         |e| match e {
-            DesignError::Config(c) => DesignError::Config(c.map_field(|f| {
+            ModelError::Config(c) => DesignError::Config(c.map_field(|f| {
                 f.replace("com.spans", "control.com_spans")
                     .replace("com.margin", "control.com_margin")
             })),
-            other => other,
+            other => other.into(),
         },
     )
 }
@@ -202,7 +204,7 @@ fn closed_loop_on(
         specs.push(PantographLoopSpec {
             nominal,
             gain: d.design.gain,
-            controller: d.design.controller,
+            design: crate::design::gain_design(d.design.controller),
             reference_force: fr,
         });
     }

@@ -1,17 +1,15 @@
 //! From the FEM catenary to controller gains: the control-oriented model (COM) and the LMI designs.
 //!
-//! 1. [`ControlOrientedModel::from_catenary`]: static contact-wire stiffness by unit-load stepping
-//!    over `spans` central spans, a cosine fit over the span harmonics 1–3 and the dropper
-//!    harmonic (`round(L / dropper spacing)`), and the polytope `[k_min, k_max]` widened by a
-//!    relative `margin` on each side (default 5 %: the fit is to the static, linearised stiffness,
-//!    and the dynamic stiffness seen by a moving head differs; errata 6 asks for "the FEM range plus
-//!    a small margin").
+//! 1. [`ControlOrientedModel::from_catenary`] (in dpcs-core's `control::oriented_model`): the
+//!    contact-wire stiffness of the FEM catenary over central spans, its cosine fit and the
+//!    stiffness polytope `[k_min, k_max]` with its margin.
 //! 2. [`Designer`]: builds the §A.4 plant at the polytope vertices (2 for the nominal collector, 16
 //!    for the (1/m1, c1, k1, k) box), synthesises Controllers I/II/III with `dpcs-lmi` and caches
 //!    every gain by (controller, box), so a design for a delay is reused across speeds.
 //!
 //! ```no_run
-//! use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
+//! use dpcs::core::control::oriented_model::ControlOrientedModel;
+//! use dpcs::design::{DesignSettings, Designer};
 //! use dpcs::lmi::synth::Controller;
 //! # fn demo() -> Result<(), Box<dyn std::error::Error>> {
 //! let cat = dpcs::core::catenary::CatenaryParams::wuhan_guangzhou().build()?;
@@ -23,14 +21,15 @@
 //! # Ok(()) }
 //! ```
 
-use dpcs_core::catenary::Catenary;
-use dpcs_core::control_model::{
+use dpcs_core::control::closed_loop::GainDesign;
+use dpcs_core::control::oriented_model::{ControlOrientedModel, ModelError};
+use dpcs_core::control::plant::{
     box_vertices_with_damping, stiffness_vertices_with_damping, OutputWeights, PlantVertex,
     UncertaintyBox,
 };
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::static_stiffness::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
+use dpcs_core::static_stiffness::StiffnessError;
 use dpcs_lmi::synth::{
     synthesise, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Scaling,
     SynthesisSettings, SynthesisStatus,
@@ -69,6 +68,24 @@ pub fn design_scaling(u_max: f64) -> Scaling {
     }
 }
 
+impl From<ModelError> for DesignError {
+    fn from(e: ModelError) -> Self {
+        match e {
+            ModelError::Config(e) => Self::Config(e),
+            ModelError::Stiffness(e) => Self::Stiffness(e),
+        }
+    }
+}
+
+/// What the closed loop needs of a controller: its label and the delay range it is certified
+/// for.
+pub fn gain_design(controller: Controller) -> GainDesign {
+    GainDesign {
+        label: controller.label(),
+        delay_range: controller.delay_range(),
+    }
+}
+
 /// Why a design could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum DesignError {
@@ -91,90 +108,6 @@ pub enum DesignError {
         /// Synthesis outcome.
         status: SynthesisStatus,
     },
-}
-
-/// The catenary side of the control-oriented model.
-#[derive(Debug, Clone, Serialize)]
-pub struct ControlOrientedModel {
-    /// Sampled static stiffness.
-    pub profile: StiffnessProfile,
-    /// Cosine fit of the profile.
-    pub fit: CosineFit,
-    /// Sampled minimum and maximum stiffness [N/m].
-    pub k_sampled: [f64; 2],
-    /// Polytope bounds after the margin [N/m].
-    pub k_range: [f64; 2],
-    /// Mean stiffness [N/m] (the estimator's model stiffness).
-    pub k_mean: f64,
-    /// Relative margin applied on each side of the sampled range.
-    pub margin: f64,
-    /// Wire damping `c_w` at the contact point [N·s/m] (`F = k ỹ1 + c_w ỹ1'`); 0 = spring only
-    /// (the seed's model). Set it with [`ControlOrientedModel::with_contact_damping`] from an
-    /// identification ([`crate::identify`]); see `docs/learning-feedforward.md` §1.
-    pub contact_damping: f64,
-}
-
-impl ControlOrientedModel {
-    /// Stiffness over `spans` (≥ 1) central spans of `catenary` at 0.25 m, fitted, with the
-    /// polytope widened by `margin` (in [0, 0.5)) on each side.
-    pub fn from_catenary(
-        catenary: &Catenary,
-        spans: usize,
-        margin: f64,
-    ) -> Result<Self, DesignError> {
-        let l = catenary.params.span_length;
-        if !catenary.params.has_equal_spans() {
-            // The fit below is a Fourier series in the span period.
-            return Err(ConfigError::invalid(
-                "catenary.span_lengths",
-                "the control-oriented model fits a stiffness periodic in the span: active control needs equal spans",
-            )
-            .into());
-        }
-        let (x0, _) = catenary.params.central_spans("com.spans", spans)?;
-        if !(margin.is_finite() && (0.0..0.5).contains(&margin)) {
-            return Err(ConfigError::out_of_range("com.margin", margin, "in [0, 0.5)").into());
-        }
-        let samples = (spans as f64 * l / 0.25).round() as usize;
-        let xs: Vec<f64> = (0..=samples)
-            .map(|i| x0 + i as f64 * spans as f64 * l / samples as f64)
-            .collect();
-        let profile = contact_stiffness(&catenary.mesh, &xs)?;
-        let mut harmonics = vec![1, 2, 3];
-        let dh = dropper_harmonic(&catenary.params.droppers.positions, l);
-        for h in [dh.saturating_sub(1), dh, dh + 1] {
-            if h > 3 && !harmonics.contains(&h) {
-                harmonics.push(h);
-            }
-        }
-        let fit = CosineFit::fit(&profile.x, &profile.k, l, &harmonics)?;
-        let (kmin, kmax) = (profile.k_min(), profile.k_max());
-        Ok(Self {
-            k_mean: profile.k_mean(),
-            k_sampled: [kmin, kmax],
-            k_range: [kmin * (1.0 - margin), kmax * (1.0 + margin)],
-            margin,
-            fit,
-            profile,
-            contact_damping: 0.0,
-        })
-    }
-
-    /// The same model with the wire's damping `c_w` [N·s/m] (finite, ≥ 0; field `com.contact_damping`).
-    pub fn with_contact_damping(mut self, c_w: f64) -> Result<Self, DesignError> {
-        dpcs_core::error::require_non_negative("com.contact_damping", c_w)?;
-        self.contact_damping = c_w;
-        Ok(self)
-    }
-}
-
-/// The harmonic of the span length that matches the mean dropper spacing.
-fn dropper_harmonic(positions: &[f64], span: f64) -> usize {
-    if positions.len() < 2 {
-        return 0;
-    }
-    let spacing = (positions[positions.len() - 1] - positions[0]) / (positions.len() - 1) as f64;
-    (span / spacing).round() as usize
 }
 
 /// Design weights and limits.

@@ -34,7 +34,7 @@ use dpcs_core::{simulate_with, Actuation, Model, Passive, State, StepError};
 use nalgebra::{Complex, DMatrix};
 use serde::Serialize;
 
-use crate::feedforward::ImpedancePoint;
+use dpcs_core::control::feedforward::ImpedancePoint;
 
 /// Why an identification failed.
 #[derive(Debug, thiserror::Error)]
@@ -42,6 +42,9 @@ pub enum IdentifyError {
     /// Bad input.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The model could not be built.
+    #[error(transparent)]
+    Build(#[from] dpcs_core::BuildError),
     /// The plant diverged.
     #[error(transparent)]
     Step(#[from] StepError),
@@ -287,10 +290,10 @@ pub fn pantograph_receptances(
     p: &PantographParams,
     omega: f64,
 ) -> Result<(Complex<f64>, Complex<f64>), ConfigError> {
-    let plant = dpcs_core::control_model::augmented_plant(
+    let plant = dpcs_core::control::plant::augmented_plant(
         p,
         1.0,
-        &dpcs_core::control_model::OutputWeights::default(),
+        &dpcs_core::control::plant::OutputWeights::default(),
     )?;
     let m1 = p.stages[0].mass;
     let n = 6;
@@ -588,7 +591,7 @@ pub fn identify_contact(
     let k_spring = if settings.k_spring > 0.0 {
         settings.k_spring
     } else {
-        crate::design::ControlOrientedModel::from_catenary(catenary, 2, 0.0)
+        dpcs_core::control::oriented_model::ControlOrientedModel::from_catenary(catenary, 2, 0.0)
             .map_err(|e| ConfigError::invalid("probe.k_spring", e.to_string()))?
             .k_mean
     };

@@ -29,17 +29,17 @@ use dpcs_core::passage::passage_metrics_filtered;
 use dpcs_core::postprocess::{passage_postprocess, PantographPostprocess, SpanLayout};
 use dpcs_core::record::{PantographMetrics, RecordError, RunMetrics};
 use dpcs_core::{
-    advance, AdvanceError, ConfigError, Driver, Model, NoObserver, Observer, SimResult, State,
-    Workspace,
+    advance, AdvanceError, BuildError, ConfigError, Driver, Model, NoObserver, Observer, SimResult,
+    State, Workspace,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{ClosedLoop, LoopError, LoopMemory, LoopSettings};
 use crate::control_setup::{closed_loop_for_built, PantographDesign, ScenarioLoop};
 use crate::design::Design;
 pub use crate::run_error::RunError;
 use crate::run_log::{pantograph_prefix, RunLog};
 use crate::scenario::{BuiltScenario, Scenario};
+use dpcs_core::control::closed_loop::{ClosedLoop, LoopError, LoopMemory, LoopSettings};
 
 /// Where a run stands.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -469,7 +469,7 @@ pub struct PantographControlReport {
     pub estimation_rmse: [f64; 6],
     /// The learning feedforward at the end of the run (per harmonic: loop-path model, phase
     /// margin, coefficient, status); `None` without `[control.feedforward]`.
-    pub feedforward: Option<crate::feedforward::FeedforwardReport>,
+    pub feedforward: Option<dpcs_core::control::feedforward::FeedforwardReport>,
 }
 
 /// The closed loop of a controlled run.
@@ -567,13 +567,12 @@ fn scenario_field(config_field: &str) -> String {
     }
 }
 
-fn rename_field(e: ConfigError) -> ConfigError {
-    e.map_field(scenario_field)
-}
-
-/// Builds the simulator model of a compiled scenario; errors name scenario keys.
-pub fn build_model(built: &BuiltScenario) -> Result<Model, ConfigError> {
-    Model::build(&built.config).map_err(rename_field)
+/// Builds the simulator model of a compiled scenario; input errors name scenario keys.
+pub fn build_model(built: &BuiltScenario) -> Result<Model, BuildError> {
+    Model::build(&built.config).map_err(|e| match e {
+        BuildError::Config(c) => BuildError::Config(c.map_field(scenario_field)),
+        other => other,
+    })
 }
 
 /// A [`Scenario`] compiled onto a [`Run`]: the catenary built once, the model, the closed loop

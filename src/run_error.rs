@@ -5,10 +5,10 @@ use std::path::PathBuf;
 
 use dpcs_core::metrics::MetricsError;
 use dpcs_core::record::RecordError;
-use dpcs_core::{ConfigError, StepError};
+use dpcs_core::{BuildError, ConfigError, StepError};
 
-use crate::closed_loop::LoopError;
 use crate::design::DesignError;
+use dpcs_core::control::closed_loop::LoopError;
 
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +16,10 @@ pub enum RunError {
     /// The scenario is out of range (bad input).
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The model could not be built (a matrix not positive definite, the static start not
+    /// settled): names the pivot's place or the iterations.
+    #[error(transparent)]
+    Build(#[from] BuildError),
     /// The simulation stopped (divergence, non-finite state). `log` is the partial run log, if
     /// one was being written.
     #[error("{source}{}", partial(log))]
@@ -76,6 +80,7 @@ impl RunError {
         matches!(
             self,
             RunError::Config(_)
+                | RunError::Build(_)
                 | RunError::Record(RecordError::NotAFile { .. })
                 | RunError::Design(DesignError::Config(_))
                 | RunError::Loop {

@@ -25,7 +25,7 @@ use dpcs_core::record::{
 };
 use dpcs_core::{Model, Observer, State};
 
-use crate::closed_loop::ClosedLoop;
+use dpcs_core::control::closed_loop::ClosedLoop;
 
 struct LoopTopics {
     estimate: ChannelId,

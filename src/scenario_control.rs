@@ -26,19 +26,19 @@
 //! delay from the actuator delay, the estimator's catenary stiffness from the control-oriented
 //! model of the scenario's catenary) — each field's doc says which.
 
-use dpcs_core::actuator::DelayModel;
-use dpcs_core::control_model::{OutputWeights, UncertaintyBox};
+use dpcs_core::control::actuator::DelayModel;
+use dpcs_core::control::plant::{OutputWeights, UncertaintyBox};
 use dpcs_core::error::{require_non_negative, require_positive};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::ConfigError;
 use dpcs_lmi::synth::{Controller, DelayBound};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::FeedforwardLoop;
-use crate::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
 use crate::design::DesignSettings;
-use crate::feedforward::{FeedforwardSettings, PathModel};
 use crate::presets::pantograph_preset;
+use dpcs_core::control::closed_loop::FeedforwardLoop;
+use dpcs_core::control::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
+use dpcs_core::control::feedforward::{FeedforwardSettings, PathModel};
 
 /// Controller kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

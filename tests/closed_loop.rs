@@ -1,12 +1,13 @@
 //! Closed-loop checks on a short FEM double-pantograph passage (10 spans, 2 analysed).
 
 use dpcs::cases::{run_passage, CollectorRedraw, Passage, PassageControl, SEED_OFFSETS_M};
-use dpcs::closed_loop::LoopSettings;
-use dpcs::core::actuator::DelayModel;
 use dpcs::core::catenary::{Catenary, CatenaryParams};
 use dpcs::core::collector::{CollectorBox, CollectorParams};
+use dpcs::core::control::actuator::DelayModel;
+use dpcs::core::control::closed_loop::LoopSettings;
+use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::design::{ControlOrientedModel, DesignSettings, Designer};
+use dpcs::design::{gain_design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
 
 fn short_catenary() -> Catenary {
@@ -63,7 +64,7 @@ fn force_stays_bounded_and_the_mean_stays_under_control() {
     ] {
         let ctl = PassageControl {
             gain: i.gain,
-            controller: i.controller,
+            design: gain_design(i.controller),
             settings: LoopSettings {
                 delay,
                 u_max,
@@ -101,7 +102,7 @@ fn zero_gain_loop_reproduces_the_passive_run() {
     let passive = run_passage(&cat, &passage(300.0, None)).unwrap();
     let ctl = PassageControl {
         gain: [0.0; 7],
-        controller: Controller::NoDelay,
+        design: gain_design(Controller::NoDelay),
         settings: LoopSettings {
             delay: DelayModel::None,
             ..Default::default()
@@ -143,7 +144,7 @@ fn sigma_i_vs(
     let run = |des: &dpcs::design::Design| {
         let ctl = PassageControl {
             gain: des.gain,
-            controller: des.controller,
+            design: gain_design(des.controller),
             settings: LoopSettings {
                 delay,
                 model_stiffness: k_mean,
@@ -251,7 +252,7 @@ fn redrawn_collectors_reach_the_plant_and_keep_the_loop_bounded() {
     let i = d.design(Controller::NoDelay, None).unwrap();
     let ctl = PassageControl {
         gain: i.gain,
-        controller: i.controller,
+        design: gain_design(i.controller),
         settings: LoopSettings {
             delay: DelayModel::Interval {
                 min: 0.0,

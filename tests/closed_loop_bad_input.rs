@@ -2,11 +2,14 @@
 
 mod common;
 
-use dpcs::closed_loop::{ClosedLoop, DelayPolicy, LoopError, LoopSettings, PantographLoopSpec};
-use dpcs::core::actuator::DelayModel;
+use dpcs::core::control::actuator::DelayModel;
+use dpcs::core::control::closed_loop::{
+    ClosedLoop, DelayPolicy, LoopError, LoopSettings, PantographLoopSpec,
+};
 use dpcs::core::error::ConfigError;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::core::Model;
+use dpcs::design::gain_design;
 use dpcs::lmi::synth::Controller;
 
 fn model() -> Model {
@@ -17,7 +20,7 @@ fn spec(controller: Controller) -> PantographLoopSpec {
     PantographLoopSpec {
         nominal: PantographParams::sss400plus(),
         gain: [0.0; 7],
-        controller,
+        design: gain_design(controller),
         reference_force: 100.0,
     }
 }

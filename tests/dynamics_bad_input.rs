@@ -5,7 +5,8 @@ use dpcs_core::catenary::single_wire::SingleWire;
 use dpcs_core::catenary::{CatenaryMesh, Dropper};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{
-    step, ConfigError, Integrator, Model, PantographSetup, SimConfig, State, StepError, Workspace,
+    step, BuildError, BuiltMatrix, ConfigError, Integrator, Model, PantographSetup, Place,
+    SimConfig, State, StepError, Workspace,
 };
 
 fn mesh() -> CatenaryMesh {
@@ -30,7 +31,7 @@ fn valid() -> SimConfig {
 
 fn out_of_range(cfg: &SimConfig) -> String {
     match Model::build(cfg) {
-        Err(ConfigError::OutOfRange { field, .. }) => field,
+        Err(BuildError::Config(ConfigError::OutOfRange { field, .. })) => field,
         Err(e) => panic!("expected OutOfRange, got {e:?}"),
         Ok(_) => panic!("expected an error"),
     }
@@ -38,7 +39,7 @@ fn out_of_range(cfg: &SimConfig) -> String {
 
 fn invalid(cfg: &SimConfig) -> String {
     match Model::build(cfg) {
-        Err(ConfigError::Invalid { field, .. }) => field,
+        Err(BuildError::Config(ConfigError::Invalid { field, .. })) => field,
         Err(e) => panic!("expected Invalid, got {e:?}"),
         Ok(_) => panic!("expected an error"),
     }
@@ -235,4 +236,24 @@ fn initial_displacement_of_wrong_length() {
     let model = Model::build(&valid()).unwrap();
     let e = State::with_displacement(&model, &[0.0; 3], &[0.0; 3]).unwrap_err();
     assert!(matches!(e, ConfigError::Invalid { ref field, .. } if field == "q"));
+}
+
+#[test]
+fn a_floating_stage_is_named_with_its_pivot_by_the_static_start() {
+    // Springs k2 = k3 = 0 leave the third stage held by nothing: its row of the static stiffness
+    // is zero whatever the contact state, so the static start's factorisation fails there.
+    let mut c = valid();
+    c.pantographs[0].params.stages[1].stiffness = 0.0;
+    c.pantographs[0].params.stages[2].stiffness = 0.0;
+    let e = Model::build(&c).unwrap_err();
+    match &e {
+        BuildError::NotPositiveDefinite {
+            matrix: BuiltMatrix::StaticStiffness,
+            pivot,
+            place: Place::Pantograph { index: 0, stage: 2 },
+        } => assert_eq!(*pivot, c.mesh.n_dof + 2),
+        other => panic!("expected the static stiffness's pivot, got {other:?}"),
+    }
+    assert_eq!(e.field(), "initial");
+    assert!(e.to_string().contains("pantograph 0, stage 2"), "{e}");
 }

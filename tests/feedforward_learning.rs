@@ -1,4 +1,4 @@
-//! The learning law of `dpcs::feedforward` on a linear plant with a known periodic disturbance and
+//! The learning law of `dpcs::core::control::feedforward` on a linear plant with a known periodic disturbance and
 //! an input delay (an independent RK4 simulation of the pantograph on a spring+dashpot wire):
 //! it converges when the loop-path model is right, diverges — and is detected, reported and
 //! stopped — where the model's phase error passes 90°, and the anti-windup holds the command at
@@ -6,9 +6,11 @@
 
 use std::f64::consts::PI;
 
-use dpcs::core::control_model::{augmented_plant, OutputWeights};
+use dpcs::core::control::feedforward::{
+    FeedforwardSettings, HarmonicLearner, HarmonicStatus, PathModel,
+};
+use dpcs::core::control::plant::{augmented_plant, OutputWeights};
 use dpcs::core::pantograph::PantographParams;
-use dpcs::feedforward::{FeedforwardSettings, HarmonicLearner, HarmonicStatus, PathModel};
 
 const K: f64 = 4000.0;
 const CW: f64 = 300.0;

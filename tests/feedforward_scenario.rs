@@ -1,7 +1,7 @@
 //! `[control.feedforward]`: defaults, the loop it builds, and typed errors naming key and bound.
 
+use dpcs::core::control::feedforward::{FeedforwardSettings, PathModel};
 use dpcs::core::ConfigError;
-use dpcs::feedforward::{FeedforwardSettings, PathModel};
 use dpcs::scenario::Scenario;
 
 fn field_of(e: ConfigError) -> String {

@@ -9,7 +9,7 @@ use std::process::Command;
 use dpcs::scenario::Scenario;
 use dpcs::scenario_control::{ControlSection, DelayKind};
 use dpcs_core::metrics::LowPass;
-use dpcs_core::{ConfigError, Model};
+use dpcs_core::{BuildError, ConfigError, Model};
 
 /// One pantograph on 4 spans of 50 m with 1 m elements at 360 km/h, spans 2–3 analysed.
 const SMALL: &str = "speed_kmh = 360\n[catenary]\nn_spans = 4\nelement_length_m = 1.0\n[[pantographs]]\n[passage]\nanalysed_spans = 2\n";
@@ -68,13 +68,13 @@ fn a_step_that_skips_an_element_is_refused_with_the_bound() {
     let mut built = s.build().unwrap();
     built.config.dt = bound * 1.001;
     let e = Model::build(&built.config).unwrap_err();
-    assert_eq!(field(&e), "dt", "{e}");
+    assert_eq!(e.field(), "dt", "{e}");
     // Standing still there is no bound from the mesh (only the output rate's).
     let mut parked = built.config.clone();
     parked.speed_kmh = 0.0;
     parked.dt = 0.02;
     assert!(
-        !matches!(Model::build(&parked), Err(ConfigError::OutOfRange { ref field, .. }) if field == "dt")
+        !matches!(Model::build(&parked), Err(BuildError::Config(ConfigError::OutOfRange { ref field, .. })) if field == "dt")
     );
 }
 

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{read_log, small_controlled_scenario, small_scenario, temp_dir};
-use dpcs::closed_loop::LoopError;
+use dpcs::core::control::closed_loop::LoopError;
 use dpcs::core::{NoObserver, SimResult};
 use dpcs::run::{build_model, run_quiet, Checkpoint, Run, RunError, ScenarioRun};
 

@@ -4,6 +4,7 @@
 use dpcs::run::build_model;
 use dpcs::scenario::{Scenario, ScenarioError};
 use dpcs_core::pantograph::PantographParams;
+use dpcs_core::BuildError;
 
 fn example(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -165,11 +166,14 @@ fn out_of_range_values_name_the_scenario_field() {
     // Refused by the scenario's own check or, failing that, by the model build: either way the
     // scenario key is named.
     let model_err = |s: Scenario| {
-        field_of(
-            s.build()
-                .and_then(|b| build_model(&b).map(|_| ()))
-                .unwrap_err(),
-        )
+        let e = match s.build() {
+            Err(e) => e,
+            Ok(b) => match build_model(&b) {
+                Err(BuildError::Config(e)) => e,
+                other => panic!("expected an input error, got {other:?}"),
+            },
+        };
+        field_of(e)
     };
     assert_eq!(
         model_err(with(&|s| s.integrator.dt_s = 0.0)),
@@ -183,9 +187,9 @@ fn out_of_range_values_name_the_scenario_field() {
 
 #[test]
 fn controlled_example_parses_its_control_section() {
-    use dpcs::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
+    use dpcs::core::control::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
     use dpcs::scenario_control::{ControlSection, ControllerKind};
-    use dpcs_core::actuator::DelayModel;
+    use dpcs_core::control::actuator::DelayModel;
     use dpcs_lmi::synth::Controller;
     let s = Scenario::from_file(example("controlled.toml")).unwrap();
     let c = s.control.as_ref().unwrap();
@@ -367,7 +371,7 @@ fn bad_control_values_name_the_key() {
 #[test]
 fn time_varying_delay_kind_builds_the_seeds_delay_model() {
     use dpcs::scenario_control::{ControlSection, DelayKind};
-    use dpcs_core::actuator::DelayModel;
+    use dpcs_core::control::actuator::DelayModel;
     use dpcs_lmi::synth::Controller;
     let s = Scenario::from_toml_str(
         "[control]\ncontroller = \"III\"\n[control.delay]\nkind = \"time_varying\"\nmin_ms = 5.0\nmax_ms = 30.0\n",

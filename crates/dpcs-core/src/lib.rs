@@ -15,21 +15,20 @@
 #![allow(clippy::needless_range_loop)]
 
 mod active_set;
-pub mod actuator;
 pub mod band;
 mod banded_step;
 mod banded_system;
+pub mod build_error;
 pub mod catenary;
 pub mod collector;
 pub mod config;
 pub mod contact;
-pub mod control_model;
+pub mod control;
 pub mod dense;
 pub mod design_report;
 pub mod diag_band;
 mod dropper;
 pub mod error;
-pub mod estimation;
 mod influence;
 pub mod integrator;
 pub mod metrics;
@@ -47,6 +46,7 @@ pub mod static_stiffness;
 mod statics;
 pub mod step_error;
 
+pub use build_error::{BuildError, BuiltMatrix};
 pub use config::{
     ActiveSetSolver, InitialCondition, Integrator, LinearSolver, OutputPlan, PantographSetup,
     Rayleigh, SimConfig,

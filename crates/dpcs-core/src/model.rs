@@ -25,6 +25,7 @@
 
 use crate::band::BandError;
 use crate::banded_system::BandedData;
+use crate::build_error::{BuildError, BuiltMatrix};
 use crate::catenary::CatenaryMesh;
 use crate::collector::CollectorParams;
 use crate::config::{ActiveSetSolver, InitialCondition, Integrator, LinearSolver, SimConfig};
@@ -34,7 +35,7 @@ use crate::error::{require_non_negative, require_positive, ConfigError};
 use crate::newmark::fold_coefficients;
 pub use crate::newmark::StepCoefficients;
 use crate::pantograph::dynamics;
-use crate::sparse::{Cholesky, FactorError, SymPattern};
+use crate::sparse::{Cholesky, SymPattern};
 use crate::statics::{static_equilibrium, StaticProblem};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -351,7 +352,7 @@ pub(crate) fn spring_entries((h, next): (usize, Option<usize>)) -> ([(usize, f64
 impl Model {
     /// Validates `config`, assembles the matrices, factorises the effective matrix (symbolic
     /// analysis once), precomputes the low-rank dropper data and finds the static initial state.
-    pub fn build(config: &SimConfig) -> Result<Model, ConfigError> {
+    pub fn build(config: &SimConfig) -> Result<Model, BuildError> {
         validate(config)?;
         let cfg = config.clone();
         let mesh = &cfg.mesh;
@@ -489,36 +490,23 @@ impl Model {
                             "linear_solver",
                             half_bandwidth as f64,
                             format!("a half-bandwidth <= {max} for Banded (use Auto or Sparse)"),
-                        ))
+                        )
+                        .into())
                     }
-                    Err(BandError::NotPositiveDefinite { pivot, value }) => {
-                        return Err(ConfigError::invalid(
-                            "mesh",
-                            format!(
-                                "effective matrix not positive definite: pivot {pivot} = {value} \
-                                 at {} (is every wire held, every mass positive?)",
-                                dof_place[pivot]
-                            ),
-                        ))
+                    Err(BandError::NotPositiveDefinite { pivot, .. }) => {
+                        return Err(BuildError::NotPositiveDefinite {
+                            matrix: BuiltMatrix::Effective,
+                            pivot,
+                            place: dof_place[pivot],
+                        })
                     }
                 }
             }
             _ => None,
         };
 
-        let factor = Cholesky::new(&pattern, &effective).map_err(|e| match e {
-            FactorError::Symbolic => {
-                ConfigError::invalid("mesh", "symbolic factorisation failed (size)")
-            }
-            FactorError::NotPositiveDefinite { index } => ConfigError::invalid(
-                "mesh",
-                format!(
-                    "effective matrix not positive definite: pivot {index} at {} (is every \
-                     wire held, every mass positive?)",
-                    dof_place[index]
-                ),
-            ),
-        })?;
+        let factor = Cholesky::new(&pattern, &effective)
+            .map_err(|e| e.in_build(BuiltMatrix::Effective, &dof_place))?;
 
         // Low-rank data: A⁻¹ v_d for every dropper and the dropper Gram matrix.
         let nd = droppers.len();

@@ -158,6 +158,25 @@ pub enum FactorError {
     Symbolic,
 }
 
+impl FactorError {
+    /// The build error this factorisation failure of `matrix` is, with the pivot's place.
+    pub(crate) fn in_build(
+        self,
+        matrix: crate::build_error::BuiltMatrix,
+        dof_place: &[crate::step_error::Place],
+    ) -> crate::build_error::BuildError {
+        use crate::build_error::BuildError;
+        match self {
+            FactorError::Symbolic => BuildError::Symbolic { matrix },
+            FactorError::NotPositiveDefinite { index } => BuildError::NotPositiveDefinite {
+                matrix,
+                pivot: index,
+                place: dof_place[index],
+            },
+        }
+    }
+}
+
 /// A sparse Cholesky factor `A = L Lᵀ` whose symbolic analysis is done once.
 #[derive(Debug)]
 pub struct Cholesky {

@@ -6,9 +6,9 @@
 //! negative) until it no longer changes, refactoring the full-pattern stiffness each time
 //! (symbolic analysis once). A handful of iterations: this runs once per model.
 
+use crate::build_error::{BuildError, BuiltMatrix};
 use crate::contact::ContactVector;
 use crate::dropper::DropperVec;
-use crate::error::ConfigError;
 use crate::sparse::{Cholesky, FactorError, SymPattern};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -38,7 +38,7 @@ pub(crate) struct StaticProblem<'a> {
 }
 
 /// Static displacement of the pantographs pressing on the catenary at their start positions.
-pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>, ConfigError> {
+pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>, BuildError> {
     let StaticProblem {
         pattern: pat,
         k_full,
@@ -56,17 +56,7 @@ pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>
     let mut factor: Option<Cholesky> = None;
     let mut rhs = Mat::<f64>::zeros(n, 1);
     let mut ent = [(0usize, 0.0f64); 5];
-    let fail = |e: FactorError| match e {
-        FactorError::NotPositiveDefinite { index } => ConfigError::invalid(
-            "initial",
-            format!(
-                "static stiffness is not positive definite with this contact/dropper state: \
-                 pivot {index} at {}",
-                dof_place[index]
-            ),
-        ),
-        FactorError::Symbolic => ConfigError::invalid("initial", "symbolic factorisation failed"),
-    };
+    let fail = |e: FactorError| e.in_build(BuiltMatrix::StaticStiffness, dof_place);
     for _ in 0..MAX_ITERATIONS {
         values.copy_from_slice(k_full);
         let b = rhs.col_as_slice_mut(0);
@@ -113,8 +103,7 @@ pub(crate) fn static_equilibrium(problem: &StaticProblem<'_>) -> Result<Vec<f64>
             return Ok(q.to_vec());
         }
     }
-    Err(ConfigError::invalid(
-        "initial",
-        format!("static contact/dropper active set did not settle in {MAX_ITERATIONS} iterations"),
-    ))
+    Err(BuildError::StaticsNotSettled {
+        iterations: MAX_ITERATIONS,
+    })
 }

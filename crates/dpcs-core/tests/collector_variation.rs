@@ -9,8 +9,8 @@ use dpcs_core::collector::{CollectorBox, CollectorParams, CollectorSchedule};
 use dpcs_core::pantograph::{AeroUplift, PantographParams, Stage};
 use dpcs_core::passage::train_on_catenary;
 use dpcs_core::{
-    step, ActiveSetSolver, ConfigError, InitialCondition, Integrator, Model, PantographSetup,
-    SimConfig, State, StepError, Workspace,
+    step, ActiveSetSolver, BuildError, ConfigError, InitialCondition, Integrator, Model,
+    PantographSetup, SimConfig, State, StepError, Workspace,
 };
 use nalgebra::{Matrix3, Vector3};
 
@@ -391,9 +391,12 @@ fn base_config(n: usize) -> SimConfig {
     SimConfig::new(wire(), pantos, 100.0, 0.2)
 }
 
-fn field_of(e: ConfigError) -> String {
+fn field_of(e: BuildError) -> String {
     match e {
-        ConfigError::OutOfRange { field, .. } | ConfigError::Invalid { field, .. } => field,
+        BuildError::Config(
+            ConfigError::OutOfRange { field, .. } | ConfigError::Invalid { field, .. },
+        ) => field,
+        other => panic!("expected an input error, got {other}"),
     }
 }
 
@@ -433,7 +436,10 @@ fn bad_collector_variations_are_typed_errors_naming_the_field() {
             Some(CollectorSchedule::Uniform { bounds: b, seed: 2 }),
         ];
         let e = Model::build(&cfg).unwrap_err();
-        assert!(matches!(e, ConfigError::OutOfRange { .. }), "{e}");
+        assert!(
+            matches!(e, BuildError::Config(ConfigError::OutOfRange { .. })),
+            "{e}"
+        );
         assert_eq!(field_of(e), field);
     }
     // A sequence shorter than the run, and one with an infinite entry.

@@ -2,7 +2,7 @@
 //! least-squares minimiser of the robust cost, a reduced-model Kalman update (per-channel
 //! arrival), and Monte-Carlo error statistics.
 
-use dpcs_core::estimation::{
+use dpcs_core::control::estimation::{
     closed_form_prediction, direct_form_prediction, pantograph_model, Arrival, DiscreteModel,
     Estimator, IntermittentKalman, ModelSensitivity, PantographModelConfig, RobustEstimator,
     SensorConfig, Signal, UnknownArrivalFilter,
@@ -433,17 +433,17 @@ fn bad_inputs_are_typed_errors() {
     let mut kf = IntermittentKalman::new(pr.model.clone(), &x0, &p0).unwrap();
     let e = kf.step(&[0.0], &[1.0, 2.0, 3.0], Arrival::All).unwrap_err();
     assert!(
-        matches!(e, dpcs_core::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "y")
+        matches!(e, dpcs_core::control::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "y")
     );
     let e = kf.step(&[0.0, 1.0], &[1.0, 2.0], Arrival::All).unwrap_err();
     assert!(
-        matches!(e, dpcs_core::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "u")
+        matches!(e, dpcs_core::control::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "u")
     );
     let e = kf
         .step(&[0.0], &[1.0, 2.0], Arrival::Channels(&[true]))
         .unwrap_err();
     assert!(
-        matches!(e, dpcs_core::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "arrival")
+        matches!(e, dpcs_core::control::estimation::EstimationError::Config(ConfigError::Invalid { ref field, .. }) if field == "arrival")
     );
     // γ̄ outside (0, 1].
     for g in [0.0, -0.5, 1.0001, f64::INFINITY] {

@@ -3,7 +3,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use dpcs_core::estimation::{
+use dpcs_core::control::estimation::{
     pantograph_model, Arrival, Estimator, IntermittentKalman, PantographModelConfig,
     RobustEstimator, Sensor, SensorConfig, Signal, UnknownArrivalFilter,
 };

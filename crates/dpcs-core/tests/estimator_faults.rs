@@ -3,7 +3,7 @@
 //! step (and the channel or the matrix), and a refused measurement leaves the estimator exactly
 //! as it was.
 
-use dpcs_core::estimation::{
+use dpcs_core::control::estimation::{
     Arrival, DiscreteModel, EstimationError, Estimator, IntermittentKalman, ModelSensitivity,
     RobustEstimator, UnknownArrivalFilter,
 };

@@ -1,11 +1,11 @@
 //! Rust errors → the `dpcs.errors` exception classes (same message, the variant's fields as
 //! attributes). Input faults map to classes that also subclass `ValueError`.
-use dpcs::closed_loop::LoopError;
+use dpcs::core::control::closed_loop::LoopError;
+use dpcs::core::control::estimation::EstimationError;
 use dpcs::core::error::ConfigError;
-use dpcs::core::estimation::EstimationError;
 use dpcs::core::metrics::MetricsError;
 use dpcs::core::record::RecordError;
-use dpcs::core::StepError;
+use dpcs::core::{BuildError, StepError};
 use dpcs::design::DesignError;
 use dpcs::run::RunError;
 use dpcs::scenario::ScenarioError;
@@ -291,6 +291,8 @@ pub(crate) fn estimation_err(py: Python<'_>, e: EstimationError) -> PyErr {
 pub(crate) enum Failure {
     /// Bad settings.
     Config(ConfigError),
+    /// The model could not be built from valid-looking settings.
+    Build(BuildError),
     /// A run that stopped; `log` is the partial run log, if one was being written.
     Step {
         /// What stopped it, when and where.
@@ -338,6 +340,7 @@ impl From<RunError> for Failure {
     fn from(e: RunError) -> Self {
         match e {
             RunError::Config(c) => Failure::Config(c),
+            RunError::Build(b) => Failure::Build(b),
             RunError::Step { source, log } => Failure::Step { source, log },
             RunError::Record(r) => Failure::Record(r),
             RunError::Metrics(m) => Failure::Metrics(m),
@@ -365,6 +368,21 @@ impl Failure {
     pub(crate) fn into_py(self, py: Python<'_>) -> PyErr {
         match self {
             Failure::Config(e) => config_err(py, e),
+            Failure::Build(BuildError::Config(c)) => config_err(py, c),
+            // A matrix the input leads to is not positive definite, or the static start did not
+            // settle: the input's fault, named by the part of it that failed.
+            Failure::Build(e) => {
+                let attrs = [
+                    attr(py, "field", e.field().to_string()),
+                    attr(py, "reason", e.to_string()),
+                ];
+                raise(
+                    py,
+                    "InvalidError",
+                    e.to_string(),
+                    &attrs.into_iter().flatten().collect::<Vec<_>>(),
+                )
+            }
             Failure::Step { source, log } => with_partial_log(py, step_err(py, source), log),
             Failure::Record(e) => record_err(py, e),
             Failure::Design(DesignError::Config(c)) => config_err(py, c),

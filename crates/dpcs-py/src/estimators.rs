@@ -1,10 +1,10 @@
 //! State estimators on numpy arrays: the intermittent-observation Kalman filter and the
 //! sensitivity-penalised robust estimator, step by step or over a whole record.
-use dpcs::core::error::ConfigError;
-use dpcs::core::estimation::{
+use dpcs::core::control::estimation::{
     Arrival, DiscreteModel, Estimator as CoreEstimator, IntermittentKalman, ModelSensitivity,
     RobustEstimator,
 };
+use dpcs::core::error::ConfigError;
 use nalgebra::DMatrix;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;

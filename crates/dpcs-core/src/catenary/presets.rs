@@ -1,4 +1,4 @@
-//! Catenary presets with their provenance. Tags follow `shared/reference/parameters.md`:
+//! Catenary presets with their provenance, tagged per value:
 //! [C] confirmed in a published table, [R] reproduced by third parties, [M] typical value recalled
 //! from the literature (not confirmed), [D] derived, [X] reconstructed for this project.
 

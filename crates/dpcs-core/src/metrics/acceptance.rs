@@ -1,7 +1,7 @@
 //! EN 50318:2002 acceptance ranges for the reference case and the check of a result against them.
 //!
-//! Ranges as reproduced in the SWJTU paper's Table III (`shared/reference/parameters.md` §3,
-//! tagged confirmed). Bounds are inclusive. A match is plausibility for the model, not proof.
+//! Ranges as reproduced in the SWJTU paper's Table III (provenance tag [C], confirmed in a
+//! published table). Bounds are inclusive. A match is plausibility for the model, not proof.
 
 use serde::{Deserialize, Serialize};
 

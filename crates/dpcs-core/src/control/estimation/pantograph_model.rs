@@ -1,6 +1,6 @@
 //! The estimator model of one pantograph, built from its parameters and a sensor.
 //!
-//! The continuous plant is [`crate::control_model::augmented_plant`] at the model stiffness
+//! The continuous plant is [`crate::control::plant::augmented_plant`] at the model stiffness
 //! `k0`, with the wire disturbance `d` as process noise (nw = 1) and the applied actuator
 //! deviation `ũ` as input (nu = 1). By default the integral state ξ is left out (n = 6): the
 //! controller integrates the measured force itself (§F.5), and the mechanical rows do not depend
@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use super::discretize::{discretize, discretize_with_derivative, ContinuousModel};
 use super::{DiscreteModel, ModelSensitivity, SensorConfig};
-use crate::control_model::{
+use crate::control::plant::{
     augmented_plant, plant_derivatives, OutputWeights, UncertainParameter, UncertaintyBox, N_STATES,
 };
 use crate::error::{require_positive, ConfigError};
@@ -175,7 +175,7 @@ pub fn pantograph_model(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimation::Signal;
+    use crate::control::estimation::Signal;
 
     #[test]
     fn sensitivities_are_derivatives_per_unit_half_width() {

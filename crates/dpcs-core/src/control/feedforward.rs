@@ -27,8 +27,8 @@
 //! reported ([`HarmonicStatus::Diverged`]). Maths: `docs/learning-feedforward.md`.
 //!
 //! ```
-//! use dpcs::feedforward::{loop_path, FeedforwardSettings, HarmonicLearner, PathModel};
-//! use dpcs::core::pantograph::PantographParams;
+//! use dpcs_core::control::feedforward::{loop_path, FeedforwardSettings, HarmonicLearner, PathModel};
+//! use dpcs_core::pantograph::PantographParams;
 //! use nalgebra::Complex;
 //!
 //! let p = PantographParams::sss400plus();
@@ -43,8 +43,8 @@
 
 use std::f64::consts::PI;
 
-use dpcs_core::error::{require_non_negative, require_positive, ConfigError};
-use dpcs_core::pantograph::PantographParams;
+use crate::error::{require_non_negative, require_positive, ConfigError};
+use crate::pantograph::PantographParams;
 use nalgebra::{Complex, DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -242,10 +242,10 @@ pub fn loop_path(
     omega: f64,
 ) -> Result<Complex<f64>, ConfigError> {
     // The chain part of §A.4 (stiffness 1 N/m, replaced by Z below).
-    let plant = dpcs_core::control_model::augmented_plant(
+    let plant = crate::control::plant::augmented_plant(
         p,
         1.0,
-        &dpcs_core::control_model::OutputWeights::default(),
+        &crate::control::plant::OutputWeights::default(),
     )?;
     let m1 = p.stages[0].mass;
     let n = 7;
@@ -432,9 +432,9 @@ struct HarmonicMemory {
     coefficient: [f64; 2],
     acc: [f64; 2],
     // NaN until the first span closes.
-    #[serde(with = "dpcs_core::portable_f64")]
+    #[serde(with = "crate::portable_f64")]
     reference: f64,
-    #[serde(with = "dpcs_core::portable_f64")]
+    #[serde(with = "crate::portable_f64")]
     last_amplitude: f64,
     status: HarmonicStatus,
 }

@@ -11,8 +11,8 @@
 //!    force that really acted) and updates with what arrived;
 //! 3. `ξ += (F_meas − F_r) T_c` with the last force reading that arrived (§F.5: the controller
 //!    integrates the measured force itself);
-//! 4. `u = u0 + K [x̂; ξ] (+ v)` — `v` the position-indexed learning feedforward if
-//!    [`LoopSettings::feedforward`] is set ([`crate::feedforward`]; it adapts on arrived force
+//! 4. `u = K [x̂; ξ] (+ v)` (the static part `u0` is 0 here, see below) — `v` the position-indexed learning feedforward if
+//!    [`LoopSettings::feedforward`] is set ([`crate::control::feedforward`]; it adapts on arrived force
 //!    readings and freezes while the command saturates) — is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
 //!    delay, the per-step time-varying delay `u(t − τ(t))` ([`DelayModel::TimeVarying`], the
 //!    seed's) or the per-command random delay with newest-arrived semantics
@@ -26,10 +26,10 @@
 //! passive pantograph is 0.
 //!
 //! ```no_run
-//! # use dpcs::closed_loop::{ClosedLoop, LoopSettings, PantographLoopSpec};
-//! # fn demo(model: &dpcs::core::Model, spec: Vec<PantographLoopSpec>) -> Result<(), Box<dyn std::error::Error>> {
+//! # use dpcs_core::control::closed_loop::{ClosedLoop, LoopSettings, PantographLoopSpec};
+//! # fn demo(model: &dpcs_core::Model, spec: Vec<PantographLoopSpec>) -> Result<(), Box<dyn std::error::Error>> {
 //! let mut lp = ClosedLoop::new(model, spec, &LoopSettings::default())?;
-//! let res = dpcs::core::simulate_with(model, &mut lp)?;
+//! let res = dpcs_core::simulate_with(model, &mut lp)?;
 //! lp.check()?; // an estimator failure inside the loop surfaces here
 //! println!("|u|max LP {} N", lp.u_max_abs()[0]);
 //! # Ok(()) }
@@ -37,19 +37,20 @@
 
 use std::time::Instant;
 
-use dpcs_core::actuator::{Actuator, ActuatorMemory, DelayModel};
-use dpcs_core::error::{require_positive, ConfigError};
-use dpcs_core::estimation::{
+use crate::control::actuator::{Actuator, ActuatorMemory, DelayModel};
+use crate::control::estimation::{
     pantograph_model, Arrival, EstimationError, Estimator, EstimatorMemory, IntermittentKalman,
     PantographModelConfig, RobustEstimator, Sensor, SensorConfig, SensorMemory, Signal,
 };
-use dpcs_core::pantograph::PantographParams;
-use dpcs_core::{Actuation, Model, State};
-use dpcs_lmi::synth::Controller;
+use crate::error::{require_positive, ConfigError};
+use crate::model::Model;
+use crate::pantograph::PantographParams;
+use crate::simulation::Actuation;
+use crate::state::State;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::feedforward::{
+use crate::control::feedforward::{
     FeedforwardReport, FeedforwardSettings, HarmonicLearner, LearnerMemory, PathModel,
 };
 
@@ -159,7 +160,7 @@ pub struct LoopSettings {
     pub feedforward: Option<FeedforwardLoop>,
 }
 
-/// The learning feedforward of a closed loop ([`crate::feedforward`]): `u = K [x̂; ξ] + v`.
+/// The learning feedforward of a closed loop ([`crate::control::feedforward`]): `u = K [x̂; ξ] + v`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FeedforwardLoop {
     /// Learning settings.
@@ -209,17 +210,28 @@ impl LoopSettings {
         require_positive("loop.model_stiffness", self.model_stiffness)?;
         require_positive("loop.disturbance_std", self.disturbance_std)?;
         if let EstimatorKind::Robust { lambda } = self.estimator {
-            dpcs_core::error::require_non_negative("loop.estimator.lambda", lambda)?;
+            crate::error::require_non_negative("loop.estimator.lambda", lambda)?;
         }
         if let Some(ff) = &self.feedforward {
             ff.settings.validate()?;
             require_positive("control.feedforward.span_length", ff.span_length)?;
             if let Some(d) = ff.nominal_delay {
-                dpcs_core::error::require_non_negative("control.feedforward.nominal_delay", d)?;
+                crate::error::require_non_negative("control.feedforward.nominal_delay", d)?;
             }
         }
         Ok(())
     }
+}
+
+/// What a gain was designed for, as far as the loop needs to know: a label for messages and the
+/// actuator delay range `[h1, h2]` [s] the design certifies (`[0, 0]` for a delay-free design,
+/// `[h, h]` for a known constant delay).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GainDesign {
+    /// Controller label (`"I"`, `"II"`, `"III"`, or the user's own).
+    pub label: &'static str,
+    /// Delay range the design covers [s], `h1 ≤ h2`.
+    pub delay_range: [f64; 2],
 }
 
 /// One pantograph's controller: the nominal parameters the estimator uses, the gain and what it
@@ -230,8 +242,8 @@ pub struct PantographLoopSpec {
     pub nominal: PantographParams,
     /// Gain `ũ = K [ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', ξ]` (SI); all zeros = estimator only, no control.
     pub gain: [f64; 7],
-    /// The design the gain comes from (for the delay-range check).
-    pub controller: Controller,
+    /// What the gain was designed for (for the delay-range check).
+    pub design: GainDesign,
     /// Reference force `F_r` [N] (normally `F_l + F_aero(v)`).
     pub reference_force: f64,
 }
@@ -272,7 +284,7 @@ pub struct LoopSnapshot {
     pub estimate: [f64; 6],
     /// Integral state ξ [N·s].
     pub xi: f64,
-    /// Controller output `u0 + K [x̂; ξ]` before saturation [N].
+    /// Controller output `K [x̂; ξ]` (+ the feedforward) before saturation [N].
     pub command: f64,
     /// The command after saturation `|u| ≤ u_max` [N].
     pub command_saturated: f64,
@@ -319,7 +331,7 @@ struct LoopVars {
     feedforward_part: f64,
     applied: f64,
     // NaN before the first control instant.
-    #[serde(with = "dpcs_core::portable_f64")]
+    #[serde(with = "crate::portable_f64")]
     sampled_at: f64,
     u_max_abs: f64,
     errors: EstimationErrorStats,
@@ -368,9 +380,9 @@ impl std::fmt::Debug for ClosedLoop {
     }
 }
 
-/// Whether the actual delay range `[lo, hi]` lies in the design range of `c` (1 µs slack).
-fn delay_within(c: &Controller, lo: f64, hi: f64) -> bool {
-    let [a, b] = c.delay_range();
+/// Whether the actual delay range `[lo, hi]` lies in the design range of `d` (1 µs slack).
+fn delay_within(d: &GainDesign, lo: f64, hi: f64) -> bool {
+    let [a, b] = d.delay_range;
     lo >= a - 1e-6 && hi <= b + 1e-6
 }
 
@@ -414,15 +426,23 @@ impl ClosedLoop {
                 )
                 .into());
             }
-            dpcs_core::error::require_finite(
+            let [h1, h2] = spec.design.delay_range;
+            if !(h1.is_finite() && h2.is_finite() && 0.0 <= h1 && h1 <= h2) {
+                return Err(ConfigError::invalid(
+                    format!("loop.specs[{p}].design.delay_range"),
+                    format!("needs finite 0 ≤ h1 ≤ h2 [s], got [{h1}, {h2}]"),
+                )
+                .into());
+            }
+            crate::error::require_finite(
                 &format!("loop.specs[{p}].reference_force"),
                 spec.reference_force,
             )?;
-            if !delay_within(&spec.controller, lo, hi) {
-                let [a, b] = spec.controller.delay_range();
+            if !delay_within(&spec.design, lo, hi) {
+                let [a, b] = spec.design.delay_range;
                 let e = LoopError::DelayOutsideDesign {
                     pantograph: p,
-                    controller: spec.controller.label(),
+                    controller: spec.design.label,
                     lo_ms: lo * 1e3,
                     hi_ms: hi * 1e3,
                     design_lo_ms: a * 1e3,
@@ -886,7 +906,7 @@ impl ClosedLoop {
     }
 }
 
-/// For the library's infallible runners ([`dpcs_core::simulate_with`]): a failure is latched,
+/// For the library's infallible runners ([`crate::simulate_with`]): a failure is latched,
 /// the actuators keep their last commands, and [`ClosedLoop::check`] reports it after the run.
 impl Actuation for ClosedLoop {
     fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]) {

@@ -13,7 +13,7 @@
 //! workspaces are sized once); `tests/estimator_alloc.rs` checks that with a counting allocator.
 //!
 //! ```
-//! use dpcs_core::estimation::{Arrival, DiscreteModel, Estimator, IntermittentKalman};
+//! use dpcs_core::control::estimation::{Arrival, DiscreteModel, Estimator, IntermittentKalman};
 //! use nalgebra::DMatrix;
 //!
 //! // A scalar random walk measured directly.

@@ -1,7 +1,7 @@
 //! Sensor model: which pantograph signals are measured, Gaussian noise, Bernoulli arrival.
 //!
 //! The state layout is the control-oriented model's `[ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', (ξ)]`
-//! ([`crate::control_model`]). A channel reads the displacement or velocity of a stage, or the
+//! ([`crate::control::plant`]). A channel reads the displacement or velocity of a stage, or the
 //! contact-force deviation `Fpc − Fr`, which the caller passes in (it contains the wire
 //! disturbance, so it is not a function of the state alone). Each step draws the arrival: one
 //! Bernoulli(γ̄) for the whole vector ([`ArrivalMode::PerVector`]) or one per channel

@@ -19,7 +19,7 @@
 //! (which knows nothing about railways) can take it directly.
 //!
 //! ```
-//! use dpcs_core::control_model::{augmented_plant, equilibrium, OutputWeights};
+//! use dpcs_core::control::plant::{augmented_plant, equilibrium, OutputWeights};
 //! use dpcs_core::pantograph::PantographParams;
 //!
 //! let p = PantographParams::sss400plus();
@@ -29,7 +29,7 @@
 //! assert!((eq.y[0] - 150.0 / 4000.0).abs() < 1e-15);
 //! ```
 //!
-//! Maths: `shared/design/control-estimation.md` §A.3–§A.5.
+//! Maths: `docs/control-estimation.md` §A.3–§A.5.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};

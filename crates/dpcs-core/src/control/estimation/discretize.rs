@@ -182,7 +182,7 @@ pub fn white_noise_covariance(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control_model::{augmented_plant, plant_derivatives, OutputWeights};
+    use crate::control::plant::{augmented_plant, plant_derivatives, OutputWeights};
     use crate::pantograph::PantographParams;
 
     fn pantograph(k: f64) -> (PantographParams, ContinuousModel) {
@@ -239,7 +239,7 @@ mod tests {
 
     #[test]
     fn van_loan_derivatives_match_central_differences() {
-        use crate::control_model::UncertainParameter as U;
+        use crate::control::plant::UncertainParameter as U;
         let k = 4000.0;
         let (p, m) = pantograph(k);
         let rel = |x: &DMatrix<f64>, y: &DMatrix<f64>| (x - y).norm() / y.norm();

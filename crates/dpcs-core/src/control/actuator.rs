@@ -20,7 +20,7 @@
 //! acts the applied force is `initial`.
 //!
 //! ```
-//! use dpcs_core::actuator::{Actuator, DelayModel};
+//! use dpcs_core::control::actuator::{Actuator, DelayModel};
 //! let mut a = Actuator::new(DelayModel::Constant { tau: 0.03 }, 100.0, 1e-3, 0.0, 7).unwrap();
 //! a.command(0.0, 250.0);            // saturates to 100 N, arrives at 30 ms
 //! assert_eq!(a.applied(0.029), 0.0);

@@ -29,7 +29,7 @@ use dpcs_core::control::plant::{
 };
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::static_stiffness::StiffnessError;
+use dpcs_core::stiffness_profile::StiffnessError;
 use dpcs_lmi::synth::{
     synthesise, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Scaling,
     SynthesisSettings, SynthesisStatus,

@@ -98,7 +98,7 @@ fn the_seed_cases_runner_gives_the_scenario_runs_numbers() {
     let case = run_passage(&built.catenary, &passage).unwrap();
     let lib = run_quiet(&scenario, None).unwrap();
     for (p, (f, rep)) in case.force.iter().zip(&lib.pantographs).enumerate() {
-        let m = &rep.metrics.force;
+        let m = &rep.metrics;
         close(&format!("case mean {p}"), f.mean, m.mean);
         close(&format!("case std {p}"), f.std, m.std);
         close(&format!("case max {p}"), f.max, m.max);

@@ -2,7 +2,7 @@
 //! coefficients, the set update from the constraint values, and the iterations on the
 //! capacitance system.
 
-use crate::dense;
+use crate::dense_solve;
 use crate::model::Model;
 use crate::state::Workspace;
 
@@ -73,7 +73,7 @@ pub(crate) fn active_set_iterations(
             ws.cap[a * m + a] += 1.0 / kt;
             ws.phi[a] = ws.vz[ws.set[a]] + hk;
         }
-        if !dense::solve_in_place(&mut ws.cap[..m * m], m, &mut ws.phi[..m]) {
+        if !dense_solve::solve_in_place(&mut ws.cap[..m * m], m, &mut ws.phi[..m]) {
             return None;
         }
         for i in 0..ws.g.len() {

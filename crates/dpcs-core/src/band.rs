@@ -15,7 +15,7 @@
 //!
 //! ```
 //! use dpcs_core::band::BandLdl;
-//! use dpcs_core::sparse::SymPattern;
+//! use dpcs_core::sparse_cholesky::SymPattern;
 //! let n = 6;
 //! let p = SymPattern::from_entries(n, (1..n).map(|i| (i, i - 1)));
 //! let mut v = vec![0.0; p.nnz()];
@@ -34,7 +34,7 @@
 //! assert!(ax.iter().all(|b| (b - 1.0).abs() < 1e-14));
 //! ```
 
-use crate::sparse::SymPattern;
+use crate::sparse_cholesky::SymPattern;
 
 /// Widest half-bandwidth the banded kernels take; wider matrices go to the sparse Cholesky.
 pub const MAX_HALF_BANDWIDTH: usize = 16;
@@ -589,7 +589,7 @@ mod tests {
         }
     }
 
-    use crate::sparse::Cholesky;
+    use crate::sparse_cholesky::Cholesky;
     use faer::dyn_stack::{MemBuffer, MemStack};
     use rand::rngs::StdRng;
     use rand::{Rng, SeedableRng};

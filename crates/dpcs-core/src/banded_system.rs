@@ -6,7 +6,7 @@ use crate::band::{BandError, BandLdl};
 use crate::diag_band::DiagBand;
 use crate::dropper::DropperVec;
 use crate::influence::{Influence, TRUNCATION};
-use crate::sparse::SymPattern;
+use crate::sparse_cholesky::SymPattern;
 
 /// Model data of the banded step (built when the effective matrix is narrow).
 #[derive(Debug)]

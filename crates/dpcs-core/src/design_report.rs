@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::catenary::{Catenary, CatenaryParams, WireParams};
 use crate::error::{require_positive, ConfigError};
-use crate::static_stiffness::{contact_stiffness, StiffnessError};
+use crate::stiffness_profile::{contact_stiffness, StiffnessError};
 
 /// v/c above which the report warns: the operating speed should stay below about 70 % of the
 /// contact wire's wave speed (see `docs/design-report.md`).

@@ -12,7 +12,7 @@
 //!
 //! ```
 //! use dpcs_core::diag_band::DiagBand;
-//! use dpcs_core::sparse::SymPattern;
+//! use dpcs_core::sparse_cholesky::SymPattern;
 //! let n = 5;
 //! let p = SymPattern::from_entries(n, (2..n).map(|i| (i, i - 2)));
 //! let v: Vec<f64> = (0..p.nnz()).map(|k| 1.0 + k as f64).collect();
@@ -26,7 +26,7 @@
 //! ```
 
 use crate::band::{BandError, MAX_HALF_BANDWIDTH};
-use crate::sparse::SymPattern;
+use crate::sparse_cholesky::SymPattern;
 
 /// Rows per block (the block's sources, outputs and diagonal slices stay in L1).
 const BLOCK: usize = 512;

@@ -24,12 +24,13 @@ pub mod collector;
 pub mod config;
 pub mod contact;
 pub mod control;
-pub mod dense;
+pub mod dense_solve;
 pub mod design_report;
 pub mod diag_band;
 mod dropper;
 pub mod error;
 mod influence;
+mod initial_equilibrium;
 pub mod integrator;
 pub mod metrics;
 pub mod model;
@@ -40,11 +41,10 @@ pub mod portable_f64;
 pub mod postprocess;
 pub mod record;
 pub mod simulation;
-pub mod sparse;
+pub mod sparse_cholesky;
 pub mod state;
-pub mod static_stiffness;
-mod statics;
 pub mod step_error;
+pub mod stiffness_profile;
 
 pub use build_error::{BuildError, BuiltMatrix};
 pub use config::{

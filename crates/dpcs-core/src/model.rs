@@ -32,11 +32,11 @@ use crate::config::{ActiveSetSolver, InitialCondition, Integrator, LinearSolver,
 use crate::contact::ContactVector;
 pub(crate) use crate::dropper::DropperVec;
 use crate::error::{require_non_negative, require_positive, ConfigError};
+use crate::initial_equilibrium::{static_equilibrium, StaticProblem};
 use crate::newmark::fold_coefficients;
 pub use crate::newmark::StepCoefficients;
 use crate::pantograph::dynamics;
-use crate::sparse::{Cholesky, SymPattern};
-use crate::statics::{static_equilibrium, StaticProblem};
+use crate::sparse_cholesky::{Cholesky, SymPattern};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;

@@ -11,7 +11,7 @@ use crate::contact::{contact_force, ContactVector};
 use crate::error::ConfigError;
 use crate::influence::Influence;
 use crate::model::Model;
-use crate::sparse::Cholesky;
+use crate::sparse_cholesky::Cholesky;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::Mat;
 use serde::{Deserialize, Serialize};

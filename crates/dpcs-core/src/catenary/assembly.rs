@@ -17,7 +17,7 @@ use super::element::{beam_mass, beam_stiffness};
 use super::geometry::{layout, Layout, Role};
 use super::mesh::{CatenaryMesh, Dropper, Node, Support, Triplets, WireElement, WireKind};
 use super::params::{CatenaryParams, RayleighParams};
-use super::statics::{find_shape, Equilibrium};
+use super::shape_finding::{find_shape, Equilibrium};
 use super::verify;
 use crate::error::ConfigError;
 
@@ -291,7 +291,7 @@ fn assemble(prm: &CatenaryParams, lay: &Layout, eq: &Equilibrium) -> CatenaryMes
 
 #[cfg(test)]
 mod tests {
-    use super::super::sparse;
+    use super::super::sparse_lu;
     use super::*;
 
     fn dense(n: usize, t: &Triplets) -> Vec<Vec<f64>> {
@@ -368,7 +368,7 @@ mod tests {
                 let dof = mesh.nodes[node].dof_w.expect("free");
                 let mut f = vec![0.0; mesh.n_dof];
                 f[dof] = force;
-                let w = sparse::solve(mesh.n_dof, &k, &f).expect("regular")[dof];
+                let w = sparse_lu::solve(mesh.n_dof, &k, &f).expect("regular")[dof];
                 let pos = verify::solve_truss(&p, &lay, &eq, start.clone(), &[(node, force)])
                     .expect("truss")
                     .pos;

@@ -20,9 +20,9 @@ mod geometry;
 pub mod mesh;
 pub mod params;
 mod presets;
+mod shape_finding;
 pub mod single_wire;
-mod sparse;
-mod statics;
+mod sparse_lu;
 mod verify;
 
 pub use assembly::{build, Catenary, DropperStatics, StaticReport, MAX_HEIGHT_ERROR};

@@ -12,8 +12,8 @@
 use super::geometry::{Layout, Role};
 use super::mesh::WireKind;
 use super::params::{CatenaryParams, GRAVITY};
-use super::sparse;
-use super::statics::Equilibrium;
+use super::shape_finding::Equilibrium;
+use super::sparse_lu;
 use crate::error::ConfigError;
 
 /// Result of the check.
@@ -257,7 +257,7 @@ pub(crate) fn solve_truss(
             ));
         }
         let rhs: Vec<f64> = r.iter().map(|v| -v).collect();
-        let du = sparse::solve(dofs.n, &jac, &rhs).ok_or_else(|| {
+        let du = sparse_lu::solve(dofs.n, &jac, &rhs).ok_or_else(|| {
             ConfigError::invalid(
                 "catenary",
                 format!("2D truss check: singular tangent at iteration {iterations}"),
@@ -300,7 +300,7 @@ pub(crate) fn solve_truss(
 #[cfg(test)]
 mod tests {
     use super::super::geometry::layout;
-    use super::super::statics::find_shape;
+    use super::super::shape_finding::find_shape;
     use super::*;
 
     #[test]

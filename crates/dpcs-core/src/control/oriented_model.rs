@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use crate::catenary::Catenary;
 use crate::error::ConfigError;
-use crate::static_stiffness::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
+use crate::stiffness_profile::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
 
 /// Why a control-oriented model could not be made.
 #[derive(Debug, thiserror::Error)]

@@ -175,7 +175,7 @@ pub fn white_noise_covariance(
     let f12 = f.view((0, n), (n, n));
     let f22 = f.view((n, n), (n, n));
     let mut q = f22.transpose() * f12;
-    super::dense::symmetrize(&mut q);
+    super::small_matrix::symmetrize(&mut q);
     Ok(q)
 }
 

@@ -10,7 +10,7 @@
 
 use nalgebra::DMatrix;
 
-use super::dense::{self, Op};
+use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
     Estimator, EstimatorMemory,
@@ -77,20 +77,20 @@ impl UpdateWorkspace {
                 };
             }
         }
-        dense::gemm(&mut self.cp, 1.0, &self.cm, Op::N, p, Op::N, 0.0);
-        dense::gemm(&mut self.s, 1.0, &self.cp, Op::N, &self.cm, Op::T, 1.0);
-        if !dense::cholesky_in_place(&mut self.s) {
+        small_matrix::gemm(&mut self.cp, 1.0, &self.cm, Op::N, p, Op::N, 0.0);
+        small_matrix::gemm(&mut self.s, 1.0, &self.cp, Op::N, &self.cm, Op::T, 1.0);
+        if !small_matrix::cholesky_in_place(&mut self.s) {
             return Err(EstimationError::NotPositiveDefinite {
                 step,
                 what: "innovation covariance",
             });
         }
         self.gain_t.copy_from(&self.cp);
-        dense::cholesky_solve_in_place(&self.s, &mut self.gain_t);
+        small_matrix::cholesky_solve_in_place(&self.s, &mut self.gain_t);
         // x += Kr with K = (S⁻¹ Cm P⁻)ᵀ; P −= (Cm P⁻)ᵀ S⁻¹ Cm P⁻.
-        dense::gemv(x, 1.0, &self.gain_t, Op::T, &self.resid, 1.0);
-        dense::gemm(p, -1.0, &self.cp, Op::T, &self.gain_t, Op::N, 1.0);
-        dense::symmetrize(p);
+        small_matrix::gemv(x, 1.0, &self.gain_t, Op::T, &self.resid, 1.0);
+        small_matrix::gemm(p, -1.0, &self.cp, Op::T, &self.gain_t, Op::N, 1.0);
+        small_matrix::symmetrize(p);
         Ok(())
     }
 }
@@ -141,12 +141,12 @@ impl IntermittentKalman {
     pub fn time_update(&mut self, u: &[f64]) -> Result<(), EstimationError> {
         check_vector("u", u, self.model.n_inputs())?;
         self.x_prev.copy_from_slice(&self.x);
-        dense::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &self.x_prev, 0.0);
-        dense::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        dense::gemm(&mut self.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &self.x_prev, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(&mut self.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
         self.p.copy_from(&self.state_noise);
-        dense::gemm(&mut self.p, 1.0, &self.ap, Op::N, &self.model.a, Op::T, 1.0);
-        dense::symmetrize(&mut self.p);
+        small_matrix::gemm(&mut self.p, 1.0, &self.ap, Op::N, &self.model.a, Op::T, 1.0);
+        small_matrix::symmetrize(&mut self.p);
         Ok(())
     }
 

@@ -32,13 +32,13 @@
 //! assert!((kf.estimate()[0] - (2.0 * 1.01 / 2.01 + 0.5)).abs() < 1e-12);
 //! ```
 
-pub(crate) mod dense;
 pub mod discretize;
 pub mod kalman;
 pub mod model;
 pub mod pantograph_model;
 pub mod robust;
 pub mod sensor;
+pub(crate) mod small_matrix;
 pub mod unknown_arrival;
 
 pub use discretize::{

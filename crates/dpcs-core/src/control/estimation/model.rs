@@ -7,7 +7,7 @@
 
 use nalgebra::DMatrix;
 
-use super::dense;
+use super::small_matrix;
 use crate::error::ConfigError;
 
 /// A discrete linear model with noise covariances.
@@ -72,7 +72,7 @@ pub fn require_spd(field: &str, m: &DMatrix<f64>, n: usize) -> Result<(), Config
         }
     }
     let mut l = m.clone();
-    if !dense::cholesky_in_place(&mut l) {
+    if !small_matrix::cholesky_in_place(&mut l) {
         return Err(ConfigError::invalid(
             field,
             "must be positive definite (Cholesky factorisation failed)",
@@ -141,7 +141,7 @@ impl DiscreteModel {
     /// Full state-noise covariance `Bw Q Bwᵀ` (n×n).
     pub fn state_noise(&self) -> DMatrix<f64> {
         let mut q = &self.b_w * &self.q * self.b_w.transpose();
-        dense::symmetrize(&mut q);
+        small_matrix::symmetrize(&mut q);
         q
     }
 }

@@ -29,8 +29,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::dense::{self, Op};
 use super::kalman::UpdateWorkspace;
+use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
     Estimator, EstimatorMemory, ModelSensitivity,
@@ -179,12 +179,12 @@ impl RobustEstimator {
     fn plain_prediction(&mut self, u: &[f64]) {
         let ws = &mut self.ws;
         ws.x_prev.copy_from_slice(&self.x);
-        dense::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &ws.x_prev, 0.0);
-        dense::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        dense::gemm(&mut ws.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &ws.x_prev, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(&mut ws.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
         self.p.copy_from(&self.state_noise);
-        dense::gemm(&mut self.p, 1.0, &ws.ap, Op::N, &self.model.a, Op::T, 1.0);
-        dense::symmetrize(&mut self.p);
+        small_matrix::gemm(&mut self.p, 1.0, &ws.ap, Op::N, &self.model.a, Op::T, 1.0);
+        small_matrix::symmetrize(&mut self.p);
     }
 
     fn penalised_prediction(
@@ -211,7 +211,7 @@ impl RobustEstimator {
         ws.nmat.view_mut((0, 0), (n, n)).copy_from(&self.p);
         ws.nmat.view_mut((n, n), (nw, nw)).copy_from(&self.model.q);
         // Masked L and s_k = U u.
-        dense::gemv(&mut ws.su, 1.0, u_use, Op::N, u, 0.0);
+        small_matrix::gemv(&mut ws.su, 1.0, u_use, Op::N, u, 0.0);
         if all {
             ws.lm.copy_from(l_use);
         } else {
@@ -225,10 +225,10 @@ impl RobustEstimator {
                 }
             }
         }
-        dense::gemm(&mut ws.ln, 1.0, &ws.lm, Op::N, &ws.nmat, Op::N, 0.0);
+        small_matrix::gemm(&mut ws.ln, 1.0, &ws.lm, Op::N, &ws.nmat, Op::N, 0.0);
         ws.w.fill_with_identity();
-        dense::gemm(&mut ws.w, lam, &ws.ln, Op::N, &ws.lm, Op::T, 1.0);
-        if !dense::cholesky_in_place(&mut ws.w) {
+        small_matrix::gemm(&mut ws.w, lam, &ws.ln, Op::N, &ws.lm, Op::T, 1.0);
+        if !small_matrix::cholesky_in_place(&mut ws.w) {
             return Err(EstimationError::NotPositiveDefinite {
                 step: self.steps,
                 what: "sensitivity Gram matrix I + λ L N Lᵀ",
@@ -238,21 +238,21 @@ impl RobustEstimator {
         ws.z0[..n].copy_from_slice(&self.x);
         ws.z0[n..].fill(0.0);
         ws.rq.copy_from_slice(&ws.su);
-        dense::gemv(&mut ws.rq, 1.0, &ws.lm, Op::N, &ws.z0, 1.0);
-        dense::cholesky_solve_vec(&ws.w, &mut ws.rq);
+        small_matrix::gemv(&mut ws.rq, 1.0, &ws.lm, Op::N, &ws.z0, 1.0);
+        small_matrix::cholesky_solve_vec(&ws.w, &mut ws.rq);
         ws.zbar.copy_from_slice(&ws.z0);
-        dense::gemv(&mut ws.zbar, -lam, &ws.ln, Op::T, &ws.rq, 1.0);
+        small_matrix::gemv(&mut ws.zbar, -lam, &ws.ln, Op::T, &ws.rq, 1.0);
         // M⁻¹ = N − λ (LN)ᵀ W⁻¹ (LN).
         ws.wln.copy_from(&ws.ln);
-        dense::cholesky_solve_in_place(&ws.w, &mut ws.wln);
+        small_matrix::cholesky_solve_in_place(&ws.w, &mut ws.wln);
         ws.minv.copy_from(&ws.nmat);
-        dense::gemm(&mut ws.minv, -lam, &ws.ln, Op::T, &ws.wln, Op::N, 1.0);
+        small_matrix::gemm(&mut ws.minv, -lam, &ws.ln, Op::T, &ws.wln, Op::N, 1.0);
         // x̂⁻ = G z̄ + Bu u,  P⁻ = G M⁻¹ Gᵀ.
-        dense::gemv(&mut self.x, 1.0, &self.g, Op::N, &ws.zbar, 0.0);
-        dense::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        dense::gemm(&mut ws.gm, 1.0, &self.g, Op::N, &ws.minv, Op::N, 0.0);
-        dense::gemm(&mut self.p, 1.0, &ws.gm, Op::N, &self.g, Op::T, 0.0);
-        dense::symmetrize(&mut self.p);
+        small_matrix::gemv(&mut self.x, 1.0, &self.g, Op::N, &ws.zbar, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(&mut ws.gm, 1.0, &self.g, Op::N, &ws.minv, Op::N, 0.0);
+        small_matrix::gemm(&mut self.p, 1.0, &ws.gm, Op::N, &self.g, Op::T, 0.0);
+        small_matrix::symmetrize(&mut self.p);
         Ok(())
     }
 }

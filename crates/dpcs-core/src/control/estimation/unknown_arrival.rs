@@ -17,7 +17,7 @@
 
 use nalgebra::DMatrix;
 
-use super::dense::{self, Op};
+use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
     Estimator, EstimatorMemory,
@@ -106,12 +106,12 @@ impl Estimator for UnknownArrivalFilter {
         check_vector("u", u, self.model.n_inputs())?;
         check_measurement(y, &Arrival::All, np, self.steps)?;
         let (a, g) = (&self.model.a, self.gamma_bar);
-        dense::gemv(&mut self.bu_u, 1.0, &self.model.b_u, Op::N, u, 0.0);
+        small_matrix::gemv(&mut self.bu_u, 1.0, &self.model.b_u, Op::N, u, 0.0);
         // Second moment, using the old mean: X ← A X Aᵀ + (A m)(Bu u)ᵀ + (Bu u)(A m)ᵀ + (Bu u)(Bu u)ᵀ + BQBᵀ.
-        dense::gemv(&mut self.am, 1.0, a, Op::N, &self.mean, 0.0);
-        dense::gemm(&mut self.nn, 1.0, a, Op::N, &self.second, Op::N, 0.0);
+        small_matrix::gemv(&mut self.am, 1.0, a, Op::N, &self.mean, 0.0);
+        small_matrix::gemm(&mut self.nn, 1.0, a, Op::N, &self.second, Op::N, 0.0);
         self.second.copy_from(&self.state_noise);
-        dense::gemm(&mut self.second, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
+        small_matrix::gemm(&mut self.second, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
         let n = self.model.n_states();
         for j in 0..n {
             for i in 0..n {
@@ -120,39 +120,39 @@ impl Estimator for UnknownArrivalFilter {
                     + self.bu_u[i] * self.bu_u[j];
             }
         }
-        dense::symmetrize(&mut self.second);
+        small_matrix::symmetrize(&mut self.second);
         for i in 0..n {
             self.mean[i] = self.am[i] + self.bu_u[i];
         }
         // Prediction of the estimate.
         self.tmp_n.copy_from_slice(&self.x);
-        dense::gemv(&mut self.x, 1.0, a, Op::N, &self.tmp_n, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, a, Op::N, &self.tmp_n, 0.0);
         for i in 0..n {
             self.x[i] += self.bu_u[i];
         }
-        dense::gemm(&mut self.nn, 1.0, a, Op::N, &self.p, Op::N, 0.0);
+        small_matrix::gemm(&mut self.nn, 1.0, a, Op::N, &self.p, Op::N, 0.0);
         self.p.copy_from(&self.state_noise);
-        dense::gemm(&mut self.p, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
+        small_matrix::gemm(&mut self.p, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
         // Update.
         let c = &self.model.c;
-        dense::gemm(&mut self.cp, 1.0, c, Op::N, &self.p, Op::N, 0.0);
-        dense::gemm(&mut self.cx, 1.0, c, Op::N, &self.second, Op::N, 0.0);
+        small_matrix::gemm(&mut self.cp, 1.0, c, Op::N, &self.p, Op::N, 0.0);
+        small_matrix::gemm(&mut self.cx, 1.0, c, Op::N, &self.second, Op::N, 0.0);
         self.s.copy_from(&self.model.r);
-        dense::gemm(&mut self.s, g * g, &self.cp, Op::N, c, Op::T, 1.0);
-        dense::gemm(&mut self.s, g * (1.0 - g), &self.cx, Op::N, c, Op::T, 1.0);
-        if !dense::cholesky_in_place(&mut self.s) {
+        small_matrix::gemm(&mut self.s, g * g, &self.cp, Op::N, c, Op::T, 1.0);
+        small_matrix::gemm(&mut self.s, g * (1.0 - g), &self.cx, Op::N, c, Op::T, 1.0);
+        if !small_matrix::cholesky_in_place(&mut self.s) {
             return Err(EstimationError::NotPositiveDefinite {
                 step: self.steps,
                 what: "innovation covariance",
             });
         }
         self.resid.copy_from_slice(y);
-        dense::gemv(&mut self.resid, -g, c, Op::N, &self.x, 1.0);
+        small_matrix::gemv(&mut self.resid, -g, c, Op::N, &self.x, 1.0);
         self.gain_t.copy_from(&self.cp);
-        dense::cholesky_solve_in_place(&self.s, &mut self.gain_t);
+        small_matrix::cholesky_solve_in_place(&self.s, &mut self.gain_t);
         // K = γ̄ (S⁻¹ C P⁻)ᵀ;  P −= γ̄ K C P⁻ = γ̄² (C P⁻)ᵀ S⁻¹ C P⁻.
-        dense::gemv(&mut self.x, g, &self.gain_t, Op::T, &self.resid, 1.0);
-        dense::gemm(
+        small_matrix::gemv(&mut self.x, g, &self.gain_t, Op::T, &self.resid, 1.0);
+        small_matrix::gemm(
             &mut self.p,
             -g * g,
             &self.cp,
@@ -161,7 +161,7 @@ impl Estimator for UnknownArrivalFilter {
             Op::N,
             1.0,
         );
-        dense::symmetrize(&mut self.p);
+        small_matrix::symmetrize(&mut self.p);
         self.steps += 1;
         Ok(())
     }

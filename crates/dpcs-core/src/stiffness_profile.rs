@@ -11,7 +11,7 @@
 //! span length `L` (span harmonics and the dropper-spacing harmonic), by linear least squares.
 //!
 //! ```no_run
-//! # use dpcs_core::static_stiffness::{contact_stiffness, CosineFit};
+//! # use dpcs_core::stiffness_profile::{contact_stiffness, CosineFit};
 //! # fn demo(mesh: &dpcs_core::catenary::CatenaryMesh) -> Result<(), Box<dyn std::error::Error>> {
 //! let xs: Vec<f64> = (0..=200).map(|i| 500.0 + i as f64 * 0.5).collect();
 //! let profile = contact_stiffness(mesh, &xs)?;

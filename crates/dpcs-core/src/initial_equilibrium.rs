@@ -9,7 +9,7 @@
 use crate::build_error::{BuildError, BuiltMatrix};
 use crate::contact::ContactVector;
 use crate::dropper::DropperVec;
-use crate::sparse::{Cholesky, FactorError, SymPattern};
+use crate::sparse_cholesky::{Cholesky, FactorError, SymPattern};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;

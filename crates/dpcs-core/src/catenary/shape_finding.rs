@@ -22,7 +22,7 @@
 
 use super::geometry::{Layout, Role};
 use super::params::{CatenaryParams, DropperStiffness, GRAVITY};
-use super::sparse;
+use super::sparse_lu;
 use crate::error::ConfigError;
 
 /// Newton stops when the largest out-of-balance force is below this [N].
@@ -225,7 +225,7 @@ pub(crate) fn find_shape(prm: &CatenaryParams, lay: &Layout) -> Result<Equilibri
             ));
         }
         let rhs: Vec<f64> = r.iter().map(|v| -v).collect();
-        let du = sparse::solve(num.n, &jac, &rhs).ok_or_else(|| {
+        let du = sparse_lu::solve(num.n, &jac, &rhs).ok_or_else(|| {
             ConfigError::invalid(
                 "catenary",
                 format!("shape-finding Jacobian is singular at iteration {iterations}"),

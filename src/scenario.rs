@@ -134,26 +134,6 @@ pub enum Scheme {
     Newmark,
 }
 
-/// Active-set handling of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Solver {
-    /// Low-rank (Woodbury) correction of one factor.
-    LowRank,
-    /// Refactoring on every active-set iteration (the reference twin).
-    Refactor,
-}
-
-/// Initial condition of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Initial {
-    /// Static equilibrium with the pantographs in contact.
-    StaticEquilibrium,
-    /// Unloaded catenary and pantographs.
-    Undeformed,
-}
-
 /// Time integration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -167,9 +147,9 @@ pub struct IntegratorSection {
     /// Penalty contact stiffness [N/m]; default 50 000; > 0.
     pub contact_stiffness_n_m: f64,
     /// `low_rank` (default) or `refactor`.
-    pub solver: Solver,
+    pub solver: ActiveSetSolver,
     /// `static_equilibrium` (default) or `undeformed`.
-    pub initial: Initial,
+    pub initial: InitialCondition,
     /// A displacement beyond this [m] stops the run as diverged; default 5; > 0.
     pub divergence_limit_m: f64,
     /// Active-set iterations per step before a step is accepted as is; default 20; ≥ 1.
@@ -183,8 +163,8 @@ impl Default for IntegratorSection {
             scheme: Scheme::Hht,
             hht_alpha: -0.05,
             contact_stiffness_n_m: 50_000.0,
-            solver: Solver::LowRank,
-            initial: Initial::StaticEquilibrium,
+            solver: ActiveSetSolver::LowRank,
+            initial: InitialCondition::StaticEquilibrium,
             divergence_limit_m: 5.0,
             max_active_set_iterations: 20,
         }
@@ -654,14 +634,8 @@ impl Scenario {
             Scheme::Newmark => Integrator::Newmark,
         };
         config.contact_stiffness = ig.contact_stiffness_n_m;
-        config.solver = match ig.solver {
-            Solver::LowRank => ActiveSetSolver::LowRank,
-            Solver::Refactor => ActiveSetSolver::Refactor,
-        };
-        config.initial = match ig.initial {
-            Initial::StaticEquilibrium => InitialCondition::StaticEquilibrium,
-            Initial::Undeformed => InitialCondition::Undeformed,
-        };
+        config.solver = ig.solver;
+        config.initial = ig.initial;
         config.divergence_limit = ig.divergence_limit_m;
         config.max_active_set_iterations = ig.max_active_set_iterations;
         config.output = OutputPlan {

@@ -412,3 +412,23 @@ fn time_varying_delay_kind_builds_the_seeds_delay_model() {
     );
     assert_eq!(err(&|c| c.delay.ms = Some(30.0)), "control.delay.ms");
 }
+
+#[test]
+fn integrator_choices_are_the_cores_own_enums() {
+    use dpcs_core::{ActiveSetSolver, InitialCondition};
+    let text = "[integrator]\nsolver = \"refactor\"\ninitial = \"undeformed\"\n";
+    let built = Scenario::from_toml_str(text).unwrap().build().unwrap();
+    assert_eq!(built.config.solver, ActiveSetSolver::Refactor);
+    assert_eq!(built.config.initial, InitialCondition::Undeformed);
+    // Configuration files written before the scenario and the core shared the enums still read.
+    let old: ActiveSetSolver = serde_json::from_str("\"LowRank\"").unwrap();
+    assert_eq!(old, ActiveSetSolver::LowRank);
+    let old: InitialCondition = serde_json::from_str("\"StaticEquilibrium\"").unwrap();
+    assert_eq!(old, InitialCondition::StaticEquilibrium);
+    assert_eq!(
+        serde_json::to_string(&ActiveSetSolver::LowRank).unwrap(),
+        "\"low_rank\""
+    );
+    let bad = Scenario::from_toml_str("[integrator]\nsolver = \"cholesky\"\n").unwrap_err();
+    assert!(bad.to_string().contains("cholesky"), "{bad}");
+}

@@ -35,15 +35,21 @@ impl Integrator {
 
 /// How the step handles the moving contacts and slack droppers, which change the system matrix
 /// by a few rank-one terms.
+///
+/// Written `low_rank` / `refactor` (scenario key `integrator.solver`); the CamelCase names of
+/// older configuration files are still read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ActiveSetSolver {
     /// Keep the factor of the matrix with all droppers taut and no contact fixed; correct it
     /// through a small dense capacitance (Woodbury) system. One multi-column sparse solve per
     /// step. The default: about 2× faster than `Refactor` on the default double-pantograph
     /// model (`cargo bench --bench step`).
+    #[serde(alias = "LowRank")]
     LowRank,
     /// Refactor the full matrix (numeric factorisation, symbolic reused) on every active-set
     /// iteration of every step. The reference twin of `LowRank`.
+    #[serde(alias = "Refactor")]
     Refactor,
 }
 
@@ -131,13 +137,17 @@ impl Default for OutputPlan {
     }
 }
 
-/// Where the run starts.
+/// Where the run starts. Written `static_equilibrium` / `undeformed` (scenario key
+/// `integrator.initial`); the CamelCase names of older configuration files are still read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum InitialCondition {
     /// Static equilibrium of the catenary and the pantographs in contact at their start
     /// positions (lift and aerodynamic forces applied, droppers allowed to slacken), at rest.
+    #[serde(alias = "StaticEquilibrium")]
     StaticEquilibrium,
     /// Catenary at its equilibrium without pantograph load, pantographs unloaded, at rest.
+    #[serde(alias = "Undeformed")]
     Undeformed,
 }
 

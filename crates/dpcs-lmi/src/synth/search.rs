@@ -20,10 +20,10 @@
 //!   the ε grid runs; [`GammaPath`] says which path produced the result.
 
 use super::lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
+use super::spec::WIRTINGER_RETRY_TOL;
 use super::{
     Controller, DelayBound, EpsSearch, Evaluation, ForceLimit, GammaMethod, GammaPath,
     PolytopicPlant, SearchStats, Synthesis, SynthesisSettings, SynthesisStatus,
-    WIRTINGER_RETRY_TOL,
 };
 use crate::compile::{ConicProblem, Margin};
 use crate::error::{require_positive, LmiError};

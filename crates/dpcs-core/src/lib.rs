@@ -15,22 +15,22 @@
 #![allow(clippy::needless_range_loop)]
 
 mod active_set;
-pub mod actuator;
 pub mod band;
 mod banded_step;
 mod banded_system;
+pub mod build_error;
 pub mod catenary;
 pub mod collector;
 pub mod config;
 pub mod contact;
-pub mod control_model;
-pub mod dense;
+pub mod control;
+pub mod dense_solve;
 pub mod design_report;
 pub mod diag_band;
 mod dropper;
 pub mod error;
-pub mod estimation;
 mod influence;
+mod initial_equilibrium;
 pub mod integrator;
 pub mod metrics;
 pub mod model;
@@ -41,12 +41,12 @@ pub mod portable_f64;
 pub mod postprocess;
 pub mod record;
 pub mod simulation;
-pub mod sparse;
+pub mod sparse_cholesky;
 pub mod state;
-pub mod static_stiffness;
-mod statics;
 pub mod step_error;
+pub mod stiffness_profile;
 
+pub use build_error::{BuildError, BuiltMatrix};
 pub use config::{
     ActiveSetSolver, InitialCondition, Integrator, LinearSolver, OutputPlan, PantographSetup,
     Rayleigh, SimConfig,

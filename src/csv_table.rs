@@ -1,4 +1,5 @@
-//! Numeric CSV input tables (a line file, a height profile, a measured force trace): a header
+//! Numeric CSV input tables (a line file, a height profile, a measured force trace) and the
+//! linear interpolation of the curves read from them: a header
 //! naming the columns, then one row of numbers per line; `#` starts a comment line, cells are
 //! trimmed. Every error is a [`ConfigError`] naming the scenario key (`field`), and in its
 //! message the file, the 1-based data row (with its line in the file), the column and what is
@@ -142,6 +143,37 @@ impl CsvTable {
         })
     }
 
+    /// Columns `x` and `y` as a sampled curve, `x` strictly increasing from row to row (`what`
+    /// names its values in the error, e.g. "stations").
+    pub fn increasing_pair(
+        &self,
+        x: &str,
+        y: &str,
+        what: &str,
+    ) -> Result<(Vec<f64>, Vec<f64>), ConfigError> {
+        let (mut xs, mut ys) = (
+            Vec::with_capacity(self.len()),
+            Vec::with_capacity(self.len()),
+        );
+        for r in 0..self.len() {
+            let v = self.required(r, x)?;
+            if let Some(&prev) = xs.last() {
+                if v <= prev {
+                    return Err(self.error(
+                        Cell {
+                            row: r + 1,
+                            column: x,
+                        },
+                        format!("{v} does not follow {prev} m: {what} are strictly increasing"),
+                    ));
+                }
+            }
+            xs.push(v);
+            ys.push(self.required(r, y)?);
+        }
+        Ok((xs, ys))
+    }
+
     /// An error at `cell`, naming the file, the row (and its line) and the column.
     pub fn error(&self, cell: Cell<'_>, reason: impl std::fmt::Display) -> ConfigError {
         let line = self
@@ -158,6 +190,21 @@ impl CsvTable {
             ),
         )
     }
+}
+
+/// The curve `(xs, ys)` (`xs` strictly increasing) at `x` by linear interpolation; `None`
+/// outside `[xs[0], xs[last]]` (nothing is extrapolated) or for an empty curve.
+pub fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
+    let (&a, &b) = (xs.first()?, xs.last()?);
+    if !(a..=b).contains(&x) {
+        return None;
+    }
+    let i = xs.partition_point(|&s| s <= x);
+    if i == xs.len() {
+        return ys.last().copied();
+    }
+    let (x0, x1, y0, y1) = (xs[i - 1], xs[i], ys[i - 1], ys[i]);
+    Some(y0 + (y1 - y0) * (x - x0) / (x1 - x0))
 }
 
 /// A csv error's reason without the position the crate prefixes (the caller names the row).

@@ -11,7 +11,7 @@ use std::path::Path;
 use dpcs_core::catenary::CatenaryParams;
 use dpcs_core::ConfigError;
 
-use crate::csv_table::{Cell, CsvTable};
+use crate::csv_table::{interpolate, CsvTable};
 
 /// The scenario key every height-profile error names.
 pub const PROFILE_FIELD: &str = "catenary.height_profile";
@@ -29,42 +29,14 @@ impl HeightProfile {
     /// Reads and checks a profile file; errors name the file, the row and the column.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let t = CsvTable::read(PROFILE_FIELD, path, &["x_m", "z_m"], &[])?;
-        let mut p = Self {
-            x: Vec::with_capacity(t.len()),
-            z: Vec::with_capacity(t.len()),
-        };
-        for r in 0..t.len() {
-            let x = t.required(r, "x_m")?;
-            if let Some(&prev) = p.x.last() {
-                if x <= prev {
-                    return Err(t.error(
-                        Cell {
-                            row: r + 1,
-                            column: "x_m",
-                        },
-                        format!("{x} does not follow {prev} m: stations are strictly increasing"),
-                    ));
-                }
-            }
-            p.x.push(x);
-            p.z.push(t.required(r, "z_m")?);
-        }
-        Ok(p)
+        let (x, z) = t.increasing_pair("x_m", "z_m", "stations")?;
+        Ok(Self { x, z })
     }
 
     /// The deviation at station `x` by linear interpolation, or `None` outside
     /// `[x_first, x_last]`.
     pub fn at(&self, x: f64) -> Option<f64> {
-        let (&a, &b) = (self.x.first()?, self.x.last()?);
-        if !(a..=b).contains(&x) {
-            return None;
-        }
-        let i = self.x.partition_point(|&s| s <= x);
-        if i == self.x.len() {
-            return self.z.last().copied();
-        }
-        let (x0, x1, z0, z1) = (self.x[i - 1], self.x[i], self.z[i - 1], self.z[i]);
-        Some(z0 + (z1 - z0) * (x - x0) / (x1 - x0))
+        interpolate(&self.x, &self.z, x)
     }
 
     /// Adds the profile at every dropper station of `p` to its height offsets (creating them,

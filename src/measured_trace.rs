@@ -18,7 +18,7 @@ use dpcs_core::metrics::{ContactForceStats, LowPass};
 use dpcs_core::ConfigError;
 use serde::Serialize;
 
-use crate::csv_table::{Cell, CsvTable};
+use crate::csv_table::{interpolate, CsvTable};
 
 /// The key measured-trace errors name.
 pub const TRACE_FIELD: &str = "trace";
@@ -62,26 +62,11 @@ impl MeasuredTrace {
     /// Reads a trace file; errors name [`TRACE_FIELD`], the file, the row and the column.
     pub fn read(path: &Path) -> Result<Self, ConfigError> {
         let t = CsvTable::read(TRACE_FIELD, path, &["position_m", "force_n"], &[])?;
-        let mut trace = Self {
-            position_m: Vec::with_capacity(t.len()),
-            force_n: Vec::with_capacity(t.len()),
+        let (position_m, force_n) = t.increasing_pair("position_m", "force_n", "positions")?;
+        let trace = Self {
+            position_m,
+            force_n,
         };
-        for r in 0..t.len() {
-            let x = t.required(r, "position_m")?;
-            if let Some(&prev) = trace.position_m.last() {
-                if x <= prev {
-                    return Err(t.error(
-                        Cell {
-                            row: r + 1,
-                            column: "position_m",
-                        },
-                        format!("{x} does not follow {prev} m: positions are strictly increasing"),
-                    ));
-                }
-            }
-            trace.position_m.push(x);
-            trace.force_n.push(t.required(r, "force_n")?);
-        }
         if trace.position_m.len() < 2 {
             return Err(ConfigError::invalid(
                 TRACE_FIELD,
@@ -93,17 +78,7 @@ impl MeasuredTrace {
 
     /// The force at station `x` by linear interpolation, `None` outside the trace.
     pub fn at(&self, x: f64) -> Option<f64> {
-        let xs = &self.position_m;
-        if !(x >= xs[0] && x <= xs[xs.len() - 1]) {
-            return None;
-        }
-        let i = xs.partition_point(|&s| s <= x);
-        if i == xs.len() {
-            return self.force_n.last().copied();
-        }
-        let (x0, x1) = (xs[i - 1], xs[i]);
-        let (f0, f1) = (self.force_n[i - 1], self.force_n[i]);
-        Some(f0 + (f1 - f0) * (x - x0) / (x1 - x0))
+        interpolate(&self.position_m, &self.force_n, x)
     }
 }
 

@@ -35,8 +35,6 @@
 //! # assert_eq!(k.shape(), (1, 2));
 //! ```
 #![warn(missing_docs)]
-// Links the system OpenBLAS that Clarabel's SDP cone needs.
-extern crate openblas_src;
 
 mod compile;
 mod error;

@@ -31,7 +31,7 @@ use clarabel::solver::{
 };
 
 extern "C" {
-    /// OpenBLAS's thread count (the system OpenBLAS linked through `openblas-src`).
+    /// OpenBLAS's thread count (the system OpenBLAS that `build.rs` links).
     fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
 }
 

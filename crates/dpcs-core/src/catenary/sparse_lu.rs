@@ -1,6 +1,6 @@
 //! One sparse linear solve for the Newton iterations of the statics (faer LU with pivoting).
 
-use faer::prelude::Solve;
+use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Col;
 

@@ -179,10 +179,12 @@ fn controlled_run_reports_the_loop_and_bad_control_values_exit_2() {
 fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() {
     for (signal, code) in [("TERM", 143), ("INT", 130)] {
         let dir = temp_dir(&format!("sig{signal}"));
-        // An empty file is the default run: the seed's line at 360 km/h, seconds of stepping.
-        let file = dir.join("default.toml");
-        std::fs::write(&file, "").unwrap();
+        // The default run at 100 km/h: 3.6 times its stepping at 360 km/h (≈ 1.2 s wall on a
+        // fast machine), so it is still running when the signal arrives.
+        let file = dir.join("slow.toml");
+        std::fs::write(&file, "speed_kmh = 100.0\n").unwrap();
         let mcap = dir.join("run.mcap");
+        let partial = dir.join("run.partial.mcap");
         let child = dpcs()
             .arg("run")
             .arg(&file)
@@ -192,7 +194,23 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(1500));
+        // Signal once the run log is open (its temporary file exists) and a little has been
+        // stepped, not after a fixed time that a fast machine would outrun.
+        let logging = || {
+            std::fs::read_dir(&dir).unwrap().any(|e| {
+                let name = e.unwrap().file_name();
+                name.to_string_lossy().ends_with(".tmp")
+            })
+        };
+        let started = std::time::Instant::now();
+        while !logging() {
+            assert!(
+                started.elapsed() < std::time::Duration::from_secs(120),
+                "no run log opened after 120 s"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
         let sent = Command::new("kill")
             .arg(format!("-{signal}"))
             .arg(child.id().to_string())
@@ -203,7 +221,6 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(code), "SIG{signal}: {stderr}");
         assert!(stderr.contains("interrupted at step"), "{stderr}");
-        let partial = dir.join("run.partial.mcap");
         assert!(stderr.contains(&partial.display().to_string()), "{stderr}");
         assert!(
             !mcap.exists(),

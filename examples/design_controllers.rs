@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example design_controllers            # human-readable summary
 //! cargo run --release --example design_controllers -- --json  # machine-readable (schema below)
-//! # options: --method bisection|direct (γ search, default bisection), --threads N (threads of
+//! # options: --method auto|bisection|direct (γ search, default auto), --threads N (threads of
 //! # the ε trials on either path, default 1, 0 = all cores; the result does not depend on it),
 //! # --no-chordal (Clarabel without chordal decomposition: b updated in place)
 //! ```
@@ -99,9 +99,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .cloned()
     };
     let method = match value_of("--method").as_deref() {
-        None | Some("bisection") => GammaMethod::Bisection,
+        None | Some("auto") => GammaMethod::Auto,
+        Some("bisection") => GammaMethod::Bisection,
         Some("direct") => GammaMethod::Direct,
-        Some(other) => return Err(format!("--method {other}: expected direct or bisection").into()),
+        Some(other) => {
+            return Err(format!("--method {other}: expected auto, direct or bisection").into())
+        }
     };
     let threads: usize = match value_of("--threads") {
         None => 1,
@@ -143,14 +146,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut eps_ii = None;
     let mut gamma_ii = None;
     for c in designs {
-        // III is seeded with II's ε (errata 8: the constant delay τ = h is its binding case) and
-        // refined locally, which saves most of a full ε scan of the larger LMI.
+        // III takes II's ε (errata 8: the constant delay τ = h is its binding case, γ_III = γ_II),
+        // as the project's design path does; a local ε refinement costs four more solves of the
+        // larger LMI and moved γ by 1e-5 relative when measured.
         let s_c = match (c, eps_ii) {
             (Controller::IntervalDelay { .. }, Some(e)) => SynthesisSettings {
-                eps: EpsSearch::Grid {
-                    values: vec![e],
-                    refine: 2,
-                },
+                eps: EpsSearch::Fixed(e),
                 // II's γ as the first bracket (III over [0, h] contains τ = h).
                 gamma_hint: gamma_ii,
                 ..settings.clone()
@@ -194,7 +195,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "gamma_max": settings.gamma_max,
                 "eps_grid": EPS_GRID,
                 "eps_refine": 3,
-                "note": "III uses eps_grid = [eps of II], eps_refine = 2, gamma_hint = gamma of II",
+                "note": "III uses the eps of II (fixed) and gamma_hint = gamma of II",
             },
             "controllers": out,
         });

@@ -152,7 +152,10 @@ fn a_direct_gamma_is_certified_and_its_closed_loop_peaks_below_it() {
         &plant,
         Controller::NoDelay,
         None,
-        &SynthesisSettings::default(),
+        &SynthesisSettings {
+            method: GammaMethod::Bisection,
+            ..Default::default()
+        },
     )
     .unwrap();
     let g_bis = bis.gamma.unwrap();
@@ -164,10 +167,44 @@ fn a_direct_gamma_is_certified_and_its_closed_loop_peaks_below_it() {
 }
 
 #[test]
+fn auto_takes_the_direct_path_where_its_first_solve_is_solved() {
+    // The default method: on the Riccati plant the direct solve is Solved, so Auto is the direct
+    // path, solve for solve (one direct solve, one certificate), and agrees with Direct.
+    let plant = riccati_plant();
+    let run = |method| {
+        synthesise(
+            &plant,
+            Controller::NoDelay,
+            None,
+            &SynthesisSettings {
+                method,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    assert_eq!(SynthesisSettings::default().method, GammaMethod::Auto);
+    let (auto, direct) = (run(GammaMethod::Auto), run(GammaMethod::Direct));
+    assert_eq!(auto.path, Some(GammaPath::Direct));
+    assert_eq!(
+        (auto.stats.solves, auto.stats.direct),
+        (2, 1),
+        "{:?}",
+        auto.stats
+    );
+    assert_eq!(auto.gamma, direct.gamma);
+    assert_eq!(auto.gain, direct.gain);
+}
+
+#[test]
 fn an_unstabilisable_plant_gets_no_gain_on_any_path() {
     // Unstable and B2 = 0: no state feedback stabilises it, whatever γ.
     let plant = common::unstabilisable_plant();
-    for method in [GammaMethod::Bisection, GammaMethod::Direct] {
+    for method in [
+        GammaMethod::Bisection,
+        GammaMethod::Direct,
+        GammaMethod::Auto,
+    ] {
         for controller in [
             Controller::NoDelay,
             Controller::ConstantDelay { h: 0.1 },
@@ -239,6 +276,7 @@ fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
             controller,
             None,
             &SynthesisSettings {
+                method: GammaMethod::Bisection,
                 eps: EpsSearch::Fixed(0.7),
                 gamma_hint,
                 ..Default::default()
@@ -279,6 +317,7 @@ fn a_gamma_hint_does_not_make_an_unstabilisable_plant_feasible() {
         Controller::ConstantDelay { h: 0.1 },
         None,
         &SynthesisSettings {
+            method: GammaMethod::Bisection,
             eps: EpsSearch::Fixed(0.5),
             gamma_hint: Some(1.0),
             ..Default::default()
@@ -297,6 +336,7 @@ fn fridman_grid(threads: usize) -> dpcs_lmi::synth::Synthesis {
         Controller::IntervalDelay { h1: 0.0, h2: 0.3 },
         None,
         &SynthesisSettings {
+            method: GammaMethod::Bisection,
             threads,
             eps: EpsSearch::Grid {
                 values: vec![0.3, 0.7, 1.5, 3.0],
@@ -385,6 +425,7 @@ fn an_unstabilisable_plant_stays_infeasible_on_two_threads() {
             Controller::ConstantDelay { h: 0.1 },
             None,
             &SynthesisSettings {
+                method: GammaMethod::Bisection,
                 threads,
                 eps: EpsSearch::Grid {
                     values: vec![0.3, 1.0, 3.0],
@@ -423,6 +464,7 @@ fn the_grid_search_ends_at_the_optimum_of_its_best_eps() {
         Controller::IntervalDelay { h1: 0.0, h2: 0.3 },
         None,
         &SynthesisSettings {
+            method: GammaMethod::Bisection,
             eps: EpsSearch::Fixed(eps),
             ..Default::default()
         },

@@ -7,7 +7,8 @@ mod common;
 use common::fridman_plant;
 
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, EpsSearch, SynthesisSettings, SynthesisStatus, VerifySettings,
+    synthesise, verify, Controller, EpsSearch, GammaMethod, SynthesisSettings, SynthesisStatus,
+    VerifySettings,
 };
 use dpcs_lmi::SolveStatus;
 
@@ -15,6 +16,7 @@ use dpcs_lmi::SolveStatus;
 fn failed_solves_give_unknown_with_every_failure_recorded() {
     let controller = Controller::IntervalDelay { h1: 0.0, h2: 0.3 };
     let mut settings = SynthesisSettings {
+        method: GammaMethod::Bisection,
         eps: EpsSearch::Fixed(0.7),
         ..Default::default()
     };
@@ -48,6 +50,7 @@ fn failed_solves_give_unknown_with_every_failure_recorded() {
 fn solves_failing_near_the_optimum_leave_the_best_certified_gamma() {
     let controller = Controller::IntervalDelay { h1: 0.0, h2: 0.3 };
     let mut settings = SynthesisSettings {
+        method: GammaMethod::Bisection,
         eps: EpsSearch::Fixed(0.7),
         ..Default::default()
     };

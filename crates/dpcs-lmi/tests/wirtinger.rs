@@ -6,7 +6,7 @@ mod common;
 use common::fridman_plant;
 
 use dpcs_lmi::synth::{
-    certify, synthesise, verify, Controller, DelayBound, EpsSearch, PolytopicPlant,
+    certify, synthesise, verify, Controller, DelayBound, EpsSearch, GammaMethod, PolytopicPlant,
     SynthesisSettings, SynthesisStatus, VerifySettings,
 };
 use nalgebra::{dmatrix, DMatrix};
@@ -37,6 +37,7 @@ fn exact_margin() -> f64 {
 
 fn stability_settings(bound: DelayBound) -> SynthesisSettings {
     SynthesisSettings {
+        method: GammaMethod::Bisection,
         delay_bound: bound,
         // No disturbance path: any γ in the bracket is certified iff the loop is proven stable.
         gamma_min: 0.5,
@@ -127,6 +128,7 @@ fn wirtinger_gamma_is_never_above_jensen_gamma() {
         for controller in controllers {
             for eps in [0.5, 0.7] {
                 let settings = |bound| SynthesisSettings {
+                    method: GammaMethod::Bisection,
                     eps: EpsSearch::Fixed(eps),
                     delay_bound: bound,
                     ..Default::default()

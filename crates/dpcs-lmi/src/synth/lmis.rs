@@ -29,10 +29,65 @@ pub(crate) enum Structure {
 /// How γ enters the LMI.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum GammaSpec {
-    /// A fixed value (feasibility or margin maximisation).
+    /// A fixed value (feasibility or margin maximisation): blocks `−γ² I` (w) and `−I` (z).
     Fixed(f64),
-    /// γ² is a decision variable (direct minimisation).
+    /// γ is a decision variable (direct minimisation), in the form where it enters linearly:
+    /// blocks `−γ I` (w) and `−γ I` (z), every Lyapunov variable and Y scaled by γ
+    /// (docs/control-estimation.md §B.2, "γ linear").
     Variable,
+}
+
+/// The blocks through which γ enters every synthesis LMI: the w and z diagonal blocks and the
+/// corner of the force-bound LMI. For a fixed γ they are `−γ² I`, `−I` and `−1`; for γ as a
+/// variable g, the congruence diag(√γ I_x, I_w/√γ, √γ I_z) with every variable scaled by γ
+/// turns them into `−g I`, `−g I` and `−g`, so that γ itself is minimised: with γ² as the
+/// variable Clarabel stalled far below the optimum (`NumericalError`) even on Controller I.
+/// The positivity floors `⪰ δ I` then bind the γ-scaled variables (δ/γ on the others); the
+/// certificate at a fixed γ is in the first form.
+pub(super) struct GammaBlocks {
+    /// The variable g (γ) when γ is minimised.
+    pub g: Option<Variable>,
+    /// γ² of a fixed γ (unused when g is a variable).
+    gamma_sq: f64,
+}
+
+impl GammaBlocks {
+    /// Declares g in `p` when `gamma` is [`GammaSpec::Variable`].
+    pub fn new(p: &mut Problem, gamma: &GammaSpec) -> Self {
+        match gamma {
+            GammaSpec::Fixed(v) => Self {
+                g: None,
+                gamma_sq: v * v,
+            },
+            GammaSpec::Variable => Self {
+                g: Some(p.scalar("gamma")),
+                gamma_sq: f64::NAN,
+            },
+        }
+    }
+
+    /// `−g I` of size `k`, or `−c I` for a fixed γ.
+    fn minus(&self, k: usize, fixed: f64) -> Expr {
+        match &self.g {
+            None => Expr::identity(k).scale(-fixed),
+            Some(g) => Expr::scalar_times(&g.expr(), &DMatrix::identity(k, k)).scale(-1.0),
+        }
+    }
+
+    /// The w block: `−γ² I` or `−g I`.
+    pub fn w_block(&self, nw: usize) -> Expr {
+        self.minus(nw, self.gamma_sq)
+    }
+
+    /// The z block: `−I` or `−g I`.
+    pub fn z_block(&self, nz: usize) -> Expr {
+        self.minus(nz, 1.0)
+    }
+
+    /// The corner of the force-bound LMI: `−1` or `−g`.
+    fn force_corner(&self) -> Expr {
+        self.minus(1, 1.0)
+    }
 }
 
 /// The |u_i| ≤ u_max,i constraint with its ρ (LMI units).
@@ -49,7 +104,7 @@ pub(crate) struct Built {
     pub x: Variable,
     /// Y, absent when the gain is fixed (analysis of a given K).
     pub y: Option<Variable>,
-    /// γ² when it is a variable.
+    /// γ when it is a variable (the γ-linear form of [`GammaSpec::Variable`]).
     pub g: Option<Variable>,
 }
 
@@ -87,19 +142,9 @@ pub(super) fn gain_expr(
     }
 }
 
-/// `−γ² I` as an expression (constant or in the variable g).
-pub(super) fn minus_gamma_sq(gamma: &GammaSpec, g: &Option<Variable>, nw: usize) -> Expr {
-    match (gamma, g) {
-        (GammaSpec::Fixed(v), _) => Expr::identity(nw).scale(-v * v),
-        (GammaSpec::Variable, Some(g)) => {
-            Expr::scalar_times(&g.expr(), &DMatrix::identity(nw, nw)).scale(-1.0)
-        }
-        (GammaSpec::Variable, None) => Expr::zeros(nw, nw),
-    }
-}
-
 pub(super) fn force_constraints(
     p: &mut Problem,
+    gam: &GammaBlocks,
     bound: &Option<ForceBound>,
     y: &Expr,
     lyap: &Expr,
@@ -107,7 +152,8 @@ pub(super) fn force_constraints(
 ) -> Result<(), LmiError> {
     if let Some(b) = bound {
         for (i, umax) in b.u_max.iter().enumerate() {
-            // [ −1  √ρ Y_i ; *  −u_max² P ] ⪯ 0   (energy-to-peak bound of input i)
+            // [ −1  √ρ Y_i ; *  −u_max² P ] ⪯ 0   (energy-to-peak bound of input i; −g for
+            // the γ-scaled variables of the direct form)
             let yi = y.left_mul(&DMatrix::from_fn(1, y.nrows(), |_, k| {
                 if k == i {
                     1.0
@@ -116,7 +162,7 @@ pub(super) fn force_constraints(
                 }
             }));
             let mut blk = SymBlocks::new(&[1, n]);
-            blk.set(0, 0, Expr::scalar(-1.0));
+            blk.set(0, 0, gam.force_corner());
             blk.set(0, 1, yi.scale(b.rho.sqrt()));
             blk.set(1, 1, lyap.scale(-umax * umax));
             p.negative_semidefinite(&format!("force bound u[{i}]"), &blk.build())?;
@@ -157,11 +203,8 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
     let d11 = plant.d11();
     let d12 = plant.d12();
     let mut p = Problem::new();
-    let g = match gamma {
-        GammaSpec::Variable => Some(p.scalar("gamma^2")),
-        GammaSpec::Fixed(_) => None,
-    };
-    let mgam = minus_gamma_sq(&gamma, &g, nw);
+    let gam = GammaBlocks::new(&mut p, &gamma);
+    let g = gam.g.clone();
 
     match structure {
         Structure::NoDelay => {
@@ -178,13 +221,13 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
                     2,
                     x.right_mul(&c1.transpose()) + y.t().right_mul(&d12.transpose()),
                 );
-                s.set(1, 1, mgam.clone());
+                s.set(1, 1, gam.w_block(nw));
                 s.set(1, 2, c(&d11.transpose()));
-                s.set(2, 2, -Expr::identity(nz));
+                s.set(2, 2, gam.z_block(nz));
                 p.negative_definite(&format!("H-inf vertex {j}"), &s.build())?;
             }
             positive(&mut p, "X > 0", &xv, delta_pos)?;
-            force_constraints(&mut p, bound, &y, &x, n)?;
+            force_constraints(&mut p, &gam, bound, &y, &x, n)?;
             Ok(Built {
                 problem: p,
                 x: xv,
@@ -214,15 +257,15 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
                 s.set(1, 3, c(b1).scale(eps));
                 s.set(2, 2, -(&qb + &rb));
                 s.set(2, 4, y.t().right_mul(&d12.transpose()));
-                s.set(3, 3, mgam.clone());
+                s.set(3, 3, gam.w_block(nw));
                 s.set(3, 4, c(&d11.transpose()));
-                s.set(4, 4, -Expr::identity(nz));
+                s.set(4, 4, gam.z_block(nz));
                 p.negative_definite(&format!("delay vertex {j}"), &s.build())?;
             }
             positive(&mut p, "P > 0", &pv, delta_pos)?;
             positive(&mut p, "Q > 0", &qv, delta_pos)?;
             positive(&mut p, "R > 0", &rv, delta_pos)?;
-            force_constraints(&mut p, bound, &y, &pb, n)?;
+            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
             Ok(Built {
                 problem: p,
                 x: xv,
@@ -257,9 +300,9 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
                 s.set(2, 3, &rb - &s12.t());
                 s.set(3, 3, rb.scale(-2.0) + s12.he());
                 s.set(3, 5, y.t().right_mul(&d12.transpose()));
-                s.set(4, 4, mgam.clone());
+                s.set(4, 4, gam.w_block(nw));
                 s.set(4, 5, c(&d11.transpose()));
-                s.set(5, 5, -Expr::identity(nz));
+                s.set(5, 5, gam.z_block(nz));
                 p.negative_definite(&format!("interval-delay vertex {j}"), &s.build())?;
             }
             let mut rc = SymBlocks::new(&[n, n]);
@@ -270,7 +313,7 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             positive(&mut p, "P > 0", &pv, delta_pos)?;
             positive(&mut p, "S > 0", &sv, delta_pos)?;
             positive(&mut p, "R > 0", &rv, delta_pos)?;
-            force_constraints(&mut p, bound, &y, &pb, n)?;
+            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
             Ok(Built {
                 problem: p,
                 x: xv,
@@ -322,9 +365,9 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
                 s.set(3, 4, &r1 - &s12);
                 s.set(3, 6, y.t().right_mul(&d12.transpose()));
                 s.set(4, 4, -(&s1 + &r1));
-                s.set(5, 5, mgam.clone());
+                s.set(5, 5, gam.w_block(nw));
                 s.set(5, 6, c(&d11.transpose()));
-                s.set(6, 6, -Expr::identity(nz));
+                s.set(6, 6, gam.z_block(nz));
                 p.negative_definite(&format!("interval-delay vertex {j}"), &s.build())?;
             }
             let mut rc = SymBlocks::new(&[n, n]);
@@ -341,7 +384,7 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             ] {
                 positive(&mut p, name, v, delta_pos)?;
             }
-            force_constraints(&mut p, bound, &y, &pb, n)?;
+            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
             Ok(Built {
                 problem: p,
                 x: xv,

@@ -5,19 +5,22 @@
 //!   [`FixedGammaProblem`] per ε holds the compiled data and one Clarabel solver; every fixed-γ
 //!   solve after the first is an in-place update of `b` (a fresh set-up when Clarabel refuses,
 //!   e.g. under chordal decomposition).
-//! * **Bisection path** ([`GammaMethod::Bisection`], default): fixed-γ solves halve the bracket in
+//! * **Bisection path** ([`GammaMethod::Bisection`]): fixed-γ solves halve the bracket in
 //!   log γ²; each solve's dual gives the slope of the concave margin t*(γ²), whose tangent root is
 //!   a lower bound (Newton from below); once those steps are small the next trial sits just above
 //!   the bound (see [`Search::bisect`]). The ε trials (grid, then refinement around the best ε)
 //!   run on `SynthesisSettings::threads` threads without changing the result (see
 //!   [`eps_parallel`]).
-//! * **Direct path** ([`GammaMethod::Direct`]): γ² is a decision variable and minimised in one SDP
-//!   per ε; the ε search ranks ε by that γ (grid in parallel on the available cores, then golden
-//!   section in log ε); the best one is certified by one fixed-γ margin-maximisation solve at
+//! * **Direct path** ([`GammaMethod::Direct`]): γ is a decision variable and minimised in one SDP
+//!   per ε, in the form where it enters linearly (blocks `−γ I` for w and z, every variable
+//!   scaled by γ); the ε search ranks ε by that γ (grid in parallel on the available cores,
+//!   then golden section in log ε); the best one is certified by one fixed-γ margin-maximisation solve at
 //!   `γ(1 + rel_tol)` (margin > 0 and every LMI passing the eigenvalue check).
 //! * **Fallback**: when that certification fails, the secant/bisection search below runs from the
 //!   direct γ (a lower bound), and when nothing is certified at all the full bisection search over
 //!   the ε grid runs; [`GammaPath`] says which path produced the result.
+//! * **Auto** ([`GammaMethod::Auto`], default): the direct path when its first solve is
+//!   `Solved`, the bisection path otherwise.
 
 use super::lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
 use super::spec::WIRTINGER_RETRY_TOL;
@@ -150,7 +153,7 @@ struct DirectOutcome {
     solve_time_s: f64,
 }
 
-/// Minimises γ² at ε (`spec.gamma` must be [`GammaSpec::Variable`]); a free function so that
+/// Minimises γ at ε (`spec.gamma` must be [`GammaSpec::Variable`]); a free function so that
 /// several ε can be solved on separate threads.
 fn direct_solve(
     plant: &PolytopicPlant,
@@ -166,17 +169,17 @@ fn direct_solve(
         });
     };
     built.problem.minimise(&g.expr())?;
-    let upper = crate::Expr::scalar(-gamma_hi * gamma_hi) + g.expr();
+    let upper = crate::Expr::scalar(-gamma_hi) + g.expr();
     built
         .problem
-        .scalar_constraint("gamma^2 <= gamma_max^2", &upper, crate::Sense::LessEqual)?;
+        .scalar_constraint("gamma <= gamma_max", &upper, crate::Sense::LessEqual)?;
     let sol = built
         .problem
         .solve(Margin::Fixed(settings.direct_margin), &settings.solver)?;
     let gamma_s = match &sol.point {
         Some(p) => {
             let g_val = p.scalar(&g)?;
-            (g_val > 0.0).then(|| g_val.sqrt())
+            (g_val > 0.0).then_some(g_val)
         }
         None => None,
     };
@@ -432,6 +435,9 @@ impl Search<'_> {
 
     /// Direct minimisations at every ε of `eps`, on up to `threads` threads; results in order.
     fn direct_many(&mut self, eps: &[f64]) -> Result<Vec<Option<f64>>, LmiError> {
+        if eps.is_empty() {
+            return Ok(Vec::new());
+        }
         let threads = self.settings.thread_count().min(eps.len()).max(1);
         let plant = &self.plant_s;
         let specs: Vec<BuildSpec> = eps
@@ -480,16 +486,29 @@ impl Search<'_> {
 
     /// The ε with the smallest direct γ: the grid (in parallel), then golden section in log ε
     /// between the best grid value's neighbours (`refine` further solves). `None` when no direct
-    /// solve succeeded.
+    /// solve succeeded. `known` is a grid point already solved (its ε and direct γ).
     fn direct_eps_search(
         &mut self,
         values: &[f64],
         refine: usize,
+        known: Option<(f64, Option<f64>)>,
     ) -> Result<Option<(f64, f64)>, LmiError> {
         let mut grid = values.to_vec();
         grid.sort_by(f64::total_cmp);
         grid.dedup();
-        let gammas = self.direct_many(&grid)?;
+        let unsolved: Vec<f64> = grid
+            .iter()
+            .copied()
+            .filter(|&e| known.is_none_or(|(k, _)| k != e))
+            .collect();
+        let mut solved = self.direct_many(&unsolved)?.into_iter();
+        let gammas: Vec<Option<f64>> = grid
+            .iter()
+            .map(|&e| match known {
+                Some((k, g)) if k == e => g,
+                _ => solved.next().flatten(),
+            })
+            .collect();
         let mut best: Option<(f64, f64)> = None;
         let consider = |best: &mut Option<(f64, f64)>, e: f64, g: Option<f64>| {
             if let Some(g) = g {
@@ -614,8 +633,14 @@ impl Search<'_> {
         let mut close_run = 0;
         loop {
             let mut newton_close = std::mem::take(&mut after_unknown);
+            // On a concave t*(g) a tangent's root and a same-side chord's lie at or below the
+            // optimum, and the chord's from the highest infeasible to the lowest feasible sample
+            // at or above it; a lower bound above that one comes from inaccurate slopes (a dual,
+            // or two margins near the solver's tolerance) and bounds nothing.
+            let upper = infs.last().and_then(|&i| root(i, feas[0]));
+            let bounds = |r: f64| upper.is_none_or(|c| r <= c);
             if let Some(r) = tangent.take() {
-                if r > lo_g {
+                if bounds(r) && r > lo_g {
                     newton_close = (r - lo_g) / lo_g < NEWTON_CLOSE;
                     lo_g = r;
                     lo_proven = true;
@@ -623,12 +648,12 @@ impl Search<'_> {
             }
             // Lower bounds from same-side chords (capped margins carry no slope information).
             if feas.len() >= 2 && feas[1].1 < cap * (1.0 - 1e-5) && feas[1].1 > feas[0].1 {
-                if let Some(r) = root(feas[0], feas[1]) {
+                if let Some(r) = root(feas[0], feas[1]).filter(|&r| bounds(r)) {
                     lo_g = lo_g.max(r);
                 }
             }
             if infs.len() >= 2 && infs[1].1 > infs[0].1 {
-                if let Some(r) = root(infs[0], infs[1]) {
+                if let Some(r) = root(infs[0], infs[1]).filter(|&r| bounds(r)) {
                     lo_g = lo_g.max(r);
                 }
             }
@@ -844,13 +869,24 @@ pub(super) fn search(
 
     let mut path = GammaPath::Bisection;
     let mut best: Option<Certificate> = None;
-    if settings.method == GammaMethod::Direct {
+    if settings.method != GammaMethod::Bisection {
         let (values, refine) = match (&structure, &settings.eps) {
             (Structure::NoDelay, _) => (vec![1.0], 0),
             (_, EpsSearch::Fixed(e)) => (vec![*e], 0),
             (_, EpsSearch::Grid { values, refine }) => (values.clone(), *refine),
         };
-        if let Some((eps, gamma_direct)) = search.direct_eps_search(&values, refine)? {
+        // Auto: one direct solve at the first ε decides whether the direct form suits the plant.
+        let known = match (settings.method, values.first()) {
+            (GammaMethod::Auto, Some(&first)) => Some((first, search.direct_many(&[first])?[0])),
+            _ => None,
+        };
+        let direct_suits = known.is_none_or(|(_, g)| g.is_some());
+        let found = if direct_suits {
+            search.direct_eps_search(&values, refine, known)?
+        } else {
+            None
+        };
+        if let Some((eps, gamma_direct)) = found {
             let (c, p) = search.certify_direct(eps, gamma_direct)?;
             if c.is_some() {
                 best = c;

@@ -123,13 +123,20 @@ pub enum GammaMethod {
     /// in log γ² until the Newton steps from each solve's dual (the slope of the concave margin
     /// t*(γ²)) are small, then closed from just above the Newton bound: 2–10 solves per ε.
     Bisection,
-    /// γ² as a decision variable, minimised in one SDP per ε (the ε search ranks ε by it); the
-    /// best γ is certified by one fixed-γ margin-maximisation solve at `γ(1 + rel_tol)`, with
-    /// [`GammaMethod::Bisection`]'s search as the fallback when that certification fails
-    /// ([`Synthesis::path`] says which ran). The reported γ always carries a fixed-γ certificate.
-    /// Clarabel's direct minimisation ends in `NumericalError` on the pantograph plants of dpcs
-    /// (γ² stalls far below the optimum), so this path then costs one extra solve per ε.
+    /// γ as a decision variable, minimised in one SDP per ε in the form where it enters
+    /// linearly (w and z blocks `−γ I`, every variable scaled by γ; docs/control-estimation.md
+    /// §B.2); the ε search ranks ε by it, and the best γ is certified by one fixed-γ
+    /// margin-maximisation solve at `γ(1 + rel_tol)`, with [`GammaMethod::Bisection`]'s search as
+    /// the fallback when that certification fails ([`Synthesis::path`] says which ran). The
+    /// reported γ always carries a fixed-γ certificate. On the pantograph plants of dpcs the
+    /// direct solve of Controller I is `Solved` (2 solves in all), those of II and III end in
+    /// `NumericalError` a few per cent below the optimum (their duals on `Q, R ⪰ δ I` grow
+    /// past 10⁴), so there this path costs one extra solve per ε.
     Direct,
+    /// [`GammaMethod::Direct`] at the first ε of the search; the rest of the search stays
+    /// direct when that solve reports `Solved` and is [`GammaMethod::Bisection`]'s otherwise,
+    /// so a plant the direct form does not suit costs one solve more than the bisection.
+    Auto,
 }
 
 /// Settings of [`synthesise`].
@@ -141,7 +148,7 @@ pub struct SynthesisSettings {
     /// ε choice for Controllers II and III; default grid {0.03, 0.1, 0.3, 1, 3, 10} + 4 refinements
     /// (with [`GammaMethod::Direct`] a refinement is one golden-section step in log ε).
     pub eps: EpsSearch,
-    /// γ minimisation method; default [`GammaMethod::Bisection`].
+    /// γ minimisation method; default [`GammaMethod::Auto`].
     pub method: GammaMethod,
     /// Threads for the ε trials: the direct solves of the ε grid ([`GammaMethod::Direct`]) and
     /// the ε trials of the bisection path, where the next trials of the sequential schedule run
@@ -188,7 +195,7 @@ impl Default for SynthesisSettings {
                 values: vec![0.03, 0.1, 0.3, 1.0, 3.0, 10.0],
                 refine: 4,
             },
-            method: GammaMethod::Bisection,
+            method: GammaMethod::Auto,
             threads: 1,
             delay_bound: DelayBound::Jensen,
             gamma_max: 1e4,

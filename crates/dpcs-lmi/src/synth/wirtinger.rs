@@ -48,9 +48,7 @@
 //! exactly, while `W̄ = diag(P̄, Q̄/h)` and the force bound reduce to theirs. So at a fixed ε the
 //! Wirtinger γ is never above the Jensen γ (up to the bisection tolerance).
 
-use super::lmis::{
-    c, force_constraints, gain_expr, minus_gamma_sq, BuildSpec, Built, GammaSpec, Structure,
-};
+use super::lmis::{c, force_constraints, gain_expr, BuildSpec, Built, GammaBlocks, Structure};
 use super::plant::PolytopicPlant;
 use crate::error::LmiError;
 use crate::expr::{Expr, SymBlocks};
@@ -142,16 +140,18 @@ fn lower_diag(n: usize, parts: &[(f64, &Expr)]) -> Expr {
     b.build()
 }
 
-/// Positivity of V and the force bound through `W̄ = P̄ + blockdiag(0, …)` (module docs).
+/// Positivity of V and the force bound through `W̄ = P̄ + blockdiag(0, …)` (module docs); `y`
+/// is the gain variable Y (its columns are the n states).
 fn positivity_and_force(
     p: &mut Problem,
+    gam: &GammaBlocks,
     spec: &BuildSpec,
     pb: &Expr,
     w_extra: Expr,
     inv_lengths: &[f64],
     y: &Expr,
-    n: usize,
 ) -> Result<(), LmiError> {
+    let n = y.ncols();
     let m = pb.nrows();
     let w = pb + &w_extra;
     let mut floor = DMatrix::identity(m, m) * spec.delta_pos;
@@ -166,7 +166,7 @@ fn positivity_and_force(
         &(&w - &Expr::constant(floor)),
     )?;
     let pad = DMatrix::from_fn(n, m, |i, j| if i == j { 1.0 } else { 0.0 });
-    force_constraints(p, spec.bound, &y.right_mul(&pad), &w, m)
+    force_constraints(p, gam, spec.bound, &y.right_mul(&pad), &w, m)
 }
 
 fn positive(p: &mut Problem, name: &str, v: &Variable, delta: f64) -> Result<(), LmiError> {
@@ -187,14 +187,10 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
 }
 
 /// The γ block and the problem skeleton shared by the three forms.
-fn start(spec: &BuildSpec, nw: usize) -> (Problem, Option<Variable>, Expr) {
+fn start(spec: &BuildSpec) -> (Problem, Option<Variable>, GammaBlocks) {
     let mut p = Problem::new();
-    let g = match spec.gamma {
-        GammaSpec::Variable => Some(p.scalar("gamma^2")),
-        GammaSpec::Fixed(_) => None,
-    };
-    let mgam = minus_gamma_sq(&spec.gamma, &g, nw);
-    (p, g, mgam)
+    let gam = GammaBlocks::new(&mut p, &spec.gamma);
+    (p, gam.g.clone(), gam)
 }
 
 /// Controller II, blocks (x, ẋ, x(t−h), ν, w, z).
@@ -202,7 +198,7 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     let (n, nu, nw, nz) = dims(plant);
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
-    let (mut p, g, mgam) = start(spec, nw);
+    let (mut p, g, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
     let qv = p.symmetric("Q", n);
@@ -234,9 +230,9 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
         s.set(bd, 4, c(b1).scale(eps));
         s.set(bh, bh, -&qb);
         s.set(bh, 5, y.t().right_mul(&d12.transpose()));
-        s.set(4, 4, mgam.clone());
+        s.set(4, 4, gblk.w_block(nw));
         s.set(4, 5, c(&d11.transpose()));
-        s.set(5, 5, -Expr::identity(nz));
+        s.set(5, 5, gblk.z_block(nz));
         p.negative_definite(
             &format!("Wirtinger delay vertex {j}"),
             &(s.build() + &bounds),
@@ -245,7 +241,7 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     positive(&mut p, "Q > 0", &qv, spec.delta_pos)?;
     positive(&mut p, "R > 0", &rv, spec.delta_pos)?;
     let w_extra = lower_diag(n, &[(1.0 / h, &qb)]);
-    positivity_and_force(&mut p, spec, &pb, w_extra, &[1.0 / h], &y, n)?;
+    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &y)?;
     Ok(Built {
         problem: p,
         x: xv,
@@ -259,7 +255,7 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     let (n, nu, nw, nz) = dims(plant);
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
-    let (mut p, g, mgam) = start(spec, nw);
+    let (mut p, g, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
     let sv = p.symmetric("S", n);
@@ -306,9 +302,9 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
         s.set(bd, bw, c(b1).scale(eps));
         s.set(bh, bh, -&sb);
         s.set(bt, bz, y.t().right_mul(&d12.transpose()));
-        s.set(bw, bw, mgam.clone());
+        s.set(bw, bw, gblk.w_block(nw));
         s.set(bw, bz, c(&d11.transpose()));
-        s.set(bz, bz, -Expr::identity(nz));
+        s.set(bz, bz, gblk.z_block(nz));
         let base = s.build();
         for (end, extra) in ["tau = 0", "tau = h"].iter().zip(&ends) {
             p.negative_definite(
@@ -321,7 +317,7 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     positive(&mut p, "S > 0", &sv, spec.delta_pos)?;
     positive(&mut p, "R > 0", &rv, spec.delta_pos)?;
     let w_extra = lower_diag(n, &[(1.0 / h, &sb)]);
-    positivity_and_force(&mut p, spec, &pb, w_extra, &[1.0 / h], &y, n)?;
+    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &y)?;
     Ok(Built {
         problem: p,
         x: xv,
@@ -337,7 +333,7 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
     let h12 = h2 - h1;
-    let (mut p, g, mgam) = start(spec, nw);
+    let (mut p, g, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 3 * n);
     let s0v = p.symmetric("S0", n);
@@ -407,9 +403,9 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         s.set(b1h, b1h, &s1 - &s0);
         s.set(bt, bz, y.t().right_mul(&d12.transpose()));
         s.set(b2h, b2h, -&s1);
-        s.set(bw, bw, mgam.clone());
+        s.set(bw, bw, gblk.w_block(nw));
         s.set(bw, bz, c(&d11.transpose()));
-        s.set(bz, bz, -Expr::identity(nz));
+        s.set(bz, bz, gblk.z_block(nz));
         let base = s.build();
         for (end, extra) in ["tau = h1", "tau = h2"].iter().zip(&ends) {
             p.negative_definite(
@@ -428,7 +424,15 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         positive(&mut p, name, v, spec.delta_pos)?;
     }
     let w_extra = lower_diag(n, &[(1.0 / h1, &s0), (1.0 / h12, &s1)]);
-    positivity_and_force(&mut p, spec, &pb, w_extra, &[1.0 / h1, 1.0 / h12], &y, n)?;
+    positivity_and_force(
+        &mut p,
+        &gblk,
+        spec,
+        &pb,
+        w_extra,
+        &[1.0 / h1, 1.0 / h12],
+        &y,
+    )?;
     Ok(Built {
         problem: p,
         x: xv,

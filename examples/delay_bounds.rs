@@ -22,8 +22,8 @@
 //!   r_m1 = 0.25/6, r_c1 = 0.027, r_k1 = 0.036802.
 //!
 //! Design settings as `dpcs::design` (§A.6 scaling, rel_tol 1e-3, γ ≤ 300) with the ε grid
-//! {0.3, 1, 3, 10, 30} (T0 = 10 ms units) + 2 refinements for II; III on [0, h] starts from II's ε
-//! with 1 refinement (errata 8). The frequency check (`verify`) sweeps constant delays over the
+//! {0.3, 1, 3, 10, 30} (T0 = 10 ms units) + 2 refinements for II; III on [0, h] takes II's ε and starts
+//! its γ bracket at II's γ (errata 8). The frequency check (`verify`) sweeps constant delays over the
 //! design range at every vertex; `peak/γ` ≤ 1 is necessary for the certificate.
 
 use dpcs::design::{design_scaling, polytopic_plant};
@@ -130,6 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for &h in &delays {
             for &bound in &bounds {
                 let mut eps_ii = None;
+                let mut gamma_ii = None;
                 for controller in [
                     Controller::ConstantDelay { h },
                     Controller::IntervalDelay { h1: 0.0, h2: h },
@@ -141,15 +142,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         delay_bound: bound,
                         ..base.clone()
                     };
+                    // III on [0, h] takes II's ε and γ as its first bracket (errata 8: the
+                    // constant delay τ = h is its binding case), as `dpcs::design` does.
                     if let (Controller::IntervalDelay { .. }, Some(e)) = (controller, eps_ii) {
-                        settings.eps = EpsSearch::Grid {
-                            values: vec![e],
-                            refine: 1,
-                        };
+                        settings.eps = EpsSearch::Fixed(e);
+                        settings.gamma_hint = gamma_ii;
                     }
                     let s = synthesise(&plant, controller, Some(&force), &settings)?;
                     if matches!(controller, Controller::ConstantDelay { .. }) {
                         eps_ii = s.eps;
+                        gamma_ii = s.gamma;
                     }
                     let check = match (&s.gain, s.gamma) {
                         (Some(k), Some(g)) => {

@@ -9,7 +9,8 @@
 //!
 //! Options: `--bound jensen|wirtinger|both` (default both), `--box nominal|5pct|seed|all`
 //! (default all), `--delays 30,40` (ms, default 30,40), `--controllers II,III` (default both),
-//! `--eps 0.3,1,3,10,30` and `--refine 2` (II's ε grid in T0 units and its refinements),
+//! `--eps 10,30,3,1,0.3` and `--refine 2` (II's ε grid in T0 units, tried in that order, and its
+//! refinements),
 //! `--json`.
 //!
 //! Plant: §A.4 (dpcs-core `control::plant`), `PantographParams::sss400plus()` (m1 = 6 kg,
@@ -22,7 +23,9 @@
 //!   r_m1 = 0.25/6, r_c1 = 0.027, r_k1 = 0.036802.
 //!
 //! Design settings as `dpcs::design` (§A.6 scaling, rel_tol 1e-3, γ ≤ 300) with the ε grid
-//! {0.3, 1, 3, 10, 30} (T0 = 10 ms units) + 2 refinements for II; III on [0, h] takes II's ε and starts
+//! {10, 30, 3, 1, 0.3} (T0 = 10 ms units; the likely-best ε first, so that each later one costs one
+//! solve when it is not better: 15 solves for II at 40 ms on the seed box instead of 28 in
+//! increasing order) + 2 refinements for II; III on [0, h] takes II's ε and starts
 //! its γ bracket at II's γ (errata 8). The frequency check (`verify`) sweeps constant delays over the
 //! design range at every vertex; `peak/γ` ≤ 1 is necessary for the certificate.
 
@@ -99,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let want = |label: &str| ctrl_sel.split(',').any(|c| c.trim() == label);
 
     let eps_grid: Vec<f64> = arg("--eps")
-        .unwrap_or_else(|| "0.3,1,3,10,30".into())
+        .unwrap_or_else(|| "10,30,3,1,0.3".into())
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()

@@ -33,7 +33,7 @@ use dpcs::design::{design_scaling, polytopic_plant};
 use dpcs_core::control::plant::{box_vertices, stiffness_vertices, OutputWeights, UncertaintyBox};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_lmi::synth::{
-    synthesise, verify, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant,
+    synthesise, verify, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Synthesis,
     SynthesisSettings, VerifySettings,
 };
 use serde_json::{json, Value};
@@ -132,8 +132,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let plant = plant_for(&params, uncertainty.as_ref())?;
         for &h in &delays {
             for &bound in &bounds {
-                let mut eps_ii = None;
-                let mut gamma_ii = None;
+                let mut ii: Option<Synthesis> = None;
                 for controller in [
                     Controller::ConstantDelay { h },
                     Controller::IntervalDelay { h1: 0.0, h2: h },
@@ -145,17 +144,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         delay_bound: bound,
                         ..base.clone()
                     };
-                    // III on [0, h] takes II's ε and γ as its first bracket (errata 8: the
-                    // constant delay τ = h is its binding case), as `dpcs::design` does.
-                    if let (Controller::IntervalDelay { .. }, Some(e)) = (controller, eps_ii) {
-                        settings.eps = EpsSearch::Fixed(e);
-                        settings.gamma_hint = gamma_ii;
+                    // III on [0, h] takes II's ε (as `dpcs::design` does) and γ as its first
+                    // bracket (errata 8: the constant delay τ = h is its binding case).
+                    if let (Controller::IntervalDelay { .. }, Some(ii)) = (controller, &ii) {
+                        settings = settings.seeded_by_constant_delay(ii);
                     }
                     let s = synthesise(&plant, controller, Some(&force), &settings)?;
-                    if matches!(controller, Controller::ConstantDelay { .. }) {
-                        eps_ii = s.eps;
-                        gamma_ii = s.gamma;
-                    }
                     let check = match (&s.gain, s.gamma) {
                         (Some(k), Some(g)) => {
                             let v = verify(
@@ -198,6 +192,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         print_row(&row);
                     }
                     rows.push(row);
+                    if matches!(controller, Controller::ConstantDelay { .. }) {
+                        ii = Some(s);
+                    }
                 }
             }
         }

@@ -143,32 +143,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     let verbose = std::env::args().any(|a| a == "--verbose");
     let mut out = Vec::new();
-    let mut eps_ii = None;
-    let mut gamma_ii = None;
+    let mut ii: Option<Synthesis> = None;
     for c in designs {
-        // III takes II's ε (errata 8: the constant delay τ = h is its binding case, γ_III = γ_II),
-        // as the project's design path does; a local ε refinement costs four more solves of the
-        // larger LMI and moved γ by 1e-5 relative when measured.
-        let s_c = match (c, eps_ii) {
-            (Controller::IntervalDelay { .. }, Some(e)) => SynthesisSettings {
-                eps: EpsSearch::Fixed(e),
-                // II's γ as the first bracket (III over [0, h] contains τ = h).
-                gamma_hint: gamma_ii,
-                ..settings.clone()
-            },
+        // III takes II's ε and γ as its first bracket (errata 8), as the project's design path
+        // takes its ε; a local ε refinement costs four more solves of the larger LMI and moved γ
+        // by 1e-5 relative when measured.
+        let s_c = match (c, &ii) {
+            (Controller::IntervalDelay { .. }, Some(ii)) => settings.seeded_by_constant_delay(ii),
             _ => settings.clone(),
         };
         let s = synthesise(&plant, c, Some(&force), &s_c)?;
-        if matches!(c, Controller::ConstantDelay { .. }) {
-            eps_ii = s.eps;
-            gamma_ii = s.gamma;
-        }
         if verbose {
             for e in &s.evaluations {
                 eprintln!("{} {e:?}", c.label());
             }
         }
         out.push(controller_json(&s, &plant));
+        if matches!(c, Controller::ConstantDelay { .. }) {
+            ii = Some(s);
+        }
     }
     if as_json {
         let doc = json!({

@@ -44,39 +44,46 @@ pub(crate) enum GammaSpec {
 /// variable Clarabel stalled far below the optimum (`NumericalError`) even on Controller I.
 /// The positivity floors `⪰ δ I` then bind the γ-scaled variables (δ/γ on the others); the
 /// certificate at a fixed γ is in the first form.
-pub(super) struct GammaBlocks {
-    /// The variable g (γ) when γ is minimised.
-    pub g: Option<Variable>,
-    /// γ² of a fixed γ (unused when g is a variable).
-    gamma_sq: f64,
+pub(super) enum GammaBlocks {
+    /// γ fixed: its square.
+    Fixed { gamma_sq: f64 },
+    /// γ minimised: the variable g.
+    Variable(Variable),
 }
 
 impl GammaBlocks {
     /// Declares g in `p` when `gamma` is [`GammaSpec::Variable`].
     pub fn new(p: &mut Problem, gamma: &GammaSpec) -> Self {
         match gamma {
-            GammaSpec::Fixed(v) => Self {
-                g: None,
-                gamma_sq: v * v,
-            },
-            GammaSpec::Variable => Self {
-                g: Some(p.scalar("gamma")),
-                gamma_sq: f64::NAN,
-            },
+            GammaSpec::Fixed(v) => Self::Fixed { gamma_sq: v * v },
+            GammaSpec::Variable => Self::Variable(p.scalar("gamma")),
+        }
+    }
+
+    /// The variable g, when γ is minimised (for [`Built::g`]).
+    pub fn variable(&self) -> Option<Variable> {
+        match self {
+            Self::Fixed { .. } => None,
+            Self::Variable(g) => Some(g.clone()),
         }
     }
 
     /// `−g I` of size `k`, or `−c I` for a fixed γ.
     fn minus(&self, k: usize, fixed: f64) -> Expr {
-        match &self.g {
-            None => Expr::identity(k).scale(-fixed),
-            Some(g) => Expr::scalar_times(&g.expr(), &DMatrix::identity(k, k)).scale(-1.0),
+        match self {
+            Self::Fixed { .. } => Expr::identity(k).scale(-fixed),
+            Self::Variable(g) => {
+                Expr::scalar_times(&g.expr(), &DMatrix::identity(k, k)).scale(-1.0)
+            }
         }
     }
 
     /// The w block: `−γ² I` or `−g I`.
     pub fn w_block(&self, nw: usize) -> Expr {
-        self.minus(nw, self.gamma_sq)
+        match self {
+            Self::Fixed { gamma_sq } => self.minus(nw, *gamma_sq),
+            Self::Variable(_) => self.minus(nw, 1.0),
+        }
     }
 
     /// The z block: `−I` or `−g I`.
@@ -204,7 +211,7 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
     let d12 = plant.d12();
     let mut p = Problem::new();
     let gam = GammaBlocks::new(&mut p, &gamma);
-    let g = gam.g.clone();
+    let g = gam.variable();
 
     match structure {
         Structure::NoDelay => {

@@ -665,14 +665,13 @@ impl Search<'_> {
                 (lo_g * (1.0 + tol)).min(hi_g / (1.0 + 0.5 * tol))
             } else {
                 close_run = 0;
-                // The chord from the highest infeasible to the lowest feasible sample lies below
-                // the concave t*(g), so its root is at or above the optimum: a feasible trial,
-                // taken when it is closer than the bracket's midpoint.
+                // `upper`, the chord's root, is at or above the optimum: a feasible trial, taken
+                // when it is closer than the bracket's midpoint.
                 // Above an unknown lower end the chord's root (≥ the optimum) may lie below it:
                 // the feasible set near `lo_g` cannot be certified, and trials just above it
                 // would crawl up in steps of `tol`. Halve instead.
                 let mid = (lo_g * hi_g).sqrt();
-                match infs.last().and_then(|&i| root(i, feas[0])) {
+                match upper {
                     Some(r) if r < mid && (lo_proven || r > lo_g * (1.0 + tol)) => {
                         r.clamp(lo_g * (1.0 + tol), hi_g / (1.0 + 0.5 * tol))
                     }

@@ -213,6 +213,20 @@ impl Default for SynthesisSettings {
 }
 
 impl SynthesisSettings {
+    /// These settings for Controller III on [0, h] after Controller II at the same h: II's ε
+    /// fixed and II's γ as the first bracket (docs/control-estimation.md errata 8: the constant
+    /// delay τ = h is III's binding case, so γ_III ≥ γ_II and the two lie close). Each is left as
+    /// set here where II found none.
+    pub fn seeded_by_constant_delay(&self, constant_delay: &super::Synthesis) -> Self {
+        Self {
+            eps: constant_delay
+                .eps
+                .map_or_else(|| self.eps.clone(), EpsSearch::Fixed),
+            gamma_hint: constant_delay.gamma.or(self.gamma_hint),
+            ..self.clone()
+        }
+    }
+
     /// The number of threads the ε trials use (`threads`, 0 = the available cores).
     pub(crate) fn thread_count(&self) -> usize {
         match self.threads {

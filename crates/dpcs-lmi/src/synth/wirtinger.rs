@@ -186,11 +186,11 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
     }
 }
 
-/// The γ block and the problem skeleton shared by the three forms.
-fn start(spec: &BuildSpec) -> (Problem, Option<Variable>, GammaBlocks) {
+/// The problem skeleton shared by the three forms, with its γ blocks.
+fn start(spec: &BuildSpec) -> (Problem, GammaBlocks) {
     let mut p = Problem::new();
     let gam = GammaBlocks::new(&mut p, &spec.gamma);
-    (p, gam.g.clone(), gam)
+    (p, gam)
 }
 
 /// Controller II, blocks (x, ẋ, x(t−h), ν, w, z).
@@ -198,7 +198,7 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     let (n, nu, nw, nz) = dims(plant);
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
-    let (mut p, g, gblk) = start(spec);
+    let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
     let qv = p.symmetric("Q", n);
@@ -246,7 +246,7 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
         problem: p,
         x: xv,
         y: yv,
-        g,
+        g: gblk.variable(),
     })
 }
 
@@ -255,7 +255,7 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     let (n, nu, nw, nz) = dims(plant);
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
-    let (mut p, g, gblk) = start(spec);
+    let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
     let sv = p.symmetric("S", n);
@@ -322,7 +322,7 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
         problem: p,
         x: xv,
         y: yv,
-        g,
+        g: gblk.variable(),
     })
 }
 
@@ -333,7 +333,7 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
     let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
     let eps = spec.eps;
     let h12 = h2 - h1;
-    let (mut p, g, gblk) = start(spec);
+    let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 3 * n);
     let s0v = p.symmetric("S0", n);
@@ -437,7 +437,7 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         problem: p,
         x: xv,
         y: yv,
-        g,
+        g: gblk.variable(),
     })
 }
 

@@ -31,14 +31,19 @@ use crate::sparse_cholesky::SymPattern;
 /// Rows per block (the block's sources, outputs and diagonal slices stay in L1).
 const BLOCK: usize = 512;
 
+/// A sub-diagonal with non-zeros in fewer than `n / SPARSE_BELOW` rows is stored as a list.
+const SPARSE_BELOW: usize = 8;
+
 /// A symmetric band matrix held as its main diagonal and its non-zero sub-diagonals.
 #[derive(Debug, Clone)]
 pub struct DiagBand {
     n: usize,
-    /// Offsets `k ≥ 1` of the stored sub-diagonals, ascending.
+    /// Offsets `k ≥ 1` of the sub-diagonals stored densely, ascending.
     offsets: Vec<usize>,
-    /// Largest offset (0 if only the diagonal is stored).
+    /// Largest offset of any stored entry (0 if only the diagonal is stored).
     kmax: usize,
+    /// Entries `(i, j, M[i, j])`, `i > j`, of the sparsely filled sub-diagonals, by row `i`.
+    scattered: Vec<(u32, u32, f64)>,
     main: Vec<f64>,
     /// Sub-diagonal `j` at `sub[j·(n + kmax)..][..n + kmax]`, entry `i` = `M[i, i − offsets[j]]`
     /// (zero for `i < k` and `i ≥ n`, so both reads of a block stay in bounds without branches).
@@ -49,14 +54,19 @@ impl DiagBand {
     /// The leading `n × n` block of the matrix `values` on `pattern` (entries coupling to
     /// indices `≥ n` are ignored). Fails if it is wider than [`MAX_HALF_BANDWIDTH`].
     pub fn from_pattern(pattern: &SymPattern, values: &[f64], n: usize) -> Result<Self, BandError> {
-        let mut used = [false; MAX_HALF_BANDWIDTH + 1];
+        assert!(
+            n <= u32::MAX as usize,
+            "DiagBand: n = {n} exceeds u32 indices"
+        );
+        // Non-zero entries per sub-diagonal offset.
+        let mut count = [0usize; MAX_HALF_BANDWIDTH + 1];
         let mut kd = 0;
         for c in 0..n {
             for (k, &r) in pattern.col_range(c).zip(pattern.col_rows(c)) {
                 if r < n && r > c {
                     kd = kd.max(r - c);
                     if kd <= MAX_HALF_BANDWIDTH && values[k] != 0.0 {
-                        used[r - c] = true;
+                        count[r - c] += 1;
                     }
                 }
             }
@@ -67,8 +77,13 @@ impl DiagBand {
                 max: MAX_HALF_BANDWIDTH,
             });
         }
-        let offsets: Vec<usize> = (1..=MAX_HALF_BANDWIDTH).filter(|&k| used[k]).collect();
-        let kmax = offsets.last().copied().unwrap_or(0);
+        let kd = kd.min(MAX_HALF_BANDWIDTH);
+        // A sub-diagonal filled in fewer than one row in SPARSE_BELOW costs less as a list of
+        // entries than as a vector sweep (the default mass matrix: offsets 2 and 8 hold 40 and
+        // 19 of 9 509 rows).
+        let dense = |k: usize| count[k] * SPARSE_BELOW >= n;
+        let offsets: Vec<usize> = (1..=kd).filter(|&k| count[k] > 0 && dense(k)).collect();
+        let kmax = (1..=kd).rev().find(|&k| count[k] > 0).unwrap_or(0);
         let stride = n + kmax;
         let mut slot = [usize::MAX; MAX_HALF_BANDWIDTH + 1];
         for (j, &k) in offsets.iter().enumerate() {
@@ -76,24 +91,30 @@ impl DiagBand {
         }
         let mut main = vec![0.0; n];
         let mut sub = vec![0.0; offsets.len() * stride];
+        let mut scattered = Vec::new();
         for c in 0..n {
             for (k, &r) in pattern.col_range(c).zip(pattern.col_rows(c)) {
-                if r >= n {
+                if r >= n || values[k] == 0.0 {
                     continue;
                 }
                 if r == c {
                     main[r] = values[k];
                 } else if slot[r - c] != usize::MAX {
                     sub[slot[r - c] * stride + r] = values[k];
+                } else if r > c {
+                    // n < 2³² (checked below).
+                    scattered.push((r as u32, c as u32, values[k]));
                 }
             }
         }
+        scattered.sort_by_key(|&(i, j, _)| (i, j));
         Ok(Self {
             n,
             offsets,
             kmax,
             main,
             sub,
+            scattered,
         })
     }
 
@@ -102,9 +123,14 @@ impl DiagBand {
         self.n
     }
 
-    /// Offsets of the stored (non-zero) sub-diagonals, ascending.
+    /// Offsets of the densely stored sub-diagonals, ascending.
     pub fn offsets(&self) -> &[usize] {
         &self.offsets
+    }
+
+    /// Number of entries stored as a list (the sparsely filled sub-diagonals).
+    pub fn scattered_len(&self) -> usize {
+        self.scattered.len()
     }
 
     /// `y = M x` (allocation-free).
@@ -162,6 +188,7 @@ fn matvec_kernel(
     // s over [b − h, b + len + h), zero outside [0, n).
     let mut sbuf = [0.0f64; BLOCK + 2 * MAX_HALF_BANDWIDTH];
     let mut b = 0;
+    let mut next = 0;
     while b < n {
         let len = BLOCK.min(n - b);
         let lo = b.saturating_sub(h);
@@ -191,6 +218,15 @@ fn matvec_kernel(
                 yb[j] = fma(dl[j], sl[j], fma(du[j], su[j], yb[j]));
             }
         }
+        // The listed entries of rows in this block (their columns lie within the halo).
+        while next < m.scattered.len() && (m.scattered[next].0 as usize) < b + len {
+            let (i, j, v) = m.scattered[next];
+            let (i, j) = (i as usize, j as usize);
+            let (si, sj) = (sbuf[h + i - b], sbuf[h + j - b]);
+            y[i] = fma(v, sj, y[i]);
+            y[j] = fma(v, si, y[j]);
+            next += 1;
+        }
         b += len;
     }
 }
@@ -202,20 +238,24 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// Property: on random symmetric band matrices (n up to 1500 so that several blocks and
-    /// their seams are crossed, half-bandwidth 0–16, random empty diagonals) the diagonal
+    /// their seams are crossed, half-bandwidth 0–16, random empty, sparse and dense diagonals) the diagonal
     /// matvec equals a dense product and the compressed-column one to rounding, and the
     /// combined source is the combination of the three.
     #[test]
     fn diagonal_matvec_matches_dense_and_sparse_on_random_bands() {
         let mut rng = StdRng::seed_from_u64(21);
+        let mut listed = 0;
         for case in 0..60 {
             let n: usize = rng.random_range(1..1500);
             let kd: usize = rng.random_range(0..=MAX_HALF_BANDWIDTH);
-            let keep: Vec<bool> = (0..=kd).map(|_| rng.random_bool(0.7)).collect();
+            // Per offset: empty, sparsely filled (a list) or dense (a vector sweep).
+            let fill: Vec<f64> = (0..=kd)
+                .map(|_| [0.0, 0.03, 0.8][rng.random_range(0..3)])
+                .collect();
             let mut entries = Vec::new();
             for i in 0..n {
                 for j in i.saturating_sub(kd)..i {
-                    if keep[i - j] && rng.random_bool(0.8) {
+                    if rng.random_bool(fill[i - j]) {
                         entries.push((i, j));
                     }
                 }
@@ -223,6 +263,7 @@ mod tests {
             let p = SymPattern::from_entries(n, entries.iter().copied());
             let v: Vec<f64> = (0..p.nnz()).map(|_| rng.random_range(-1.0..1.0)).collect();
             let m = DiagBand::from_pattern(&p, &v, n).unwrap();
+            listed += m.scattered_len();
             let rand_vec = |rng: &mut StdRng| -> Vec<f64> {
                 (0..n).map(|_| rng.random_range(-1.0..1.0)).collect()
             };
@@ -263,6 +304,10 @@ mod tests {
                 }
             }
         }
+        assert!(
+            listed > 100,
+            "the sparse-diagonal list was exercised: {listed} entries"
+        );
     }
 
     #[test]

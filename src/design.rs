@@ -119,7 +119,9 @@ pub struct DesignSettings {
     pub u_max: f64,
     /// ρ of the energy-to-peak force constraint (scaled units); > 0.
     pub rho: f64,
-    /// Descriptor ε values tried for II and III.
+    /// Descriptor ε values tried for II and III, in this order (each after the first only
+    /// tests whether it beats the best γ so far, so the likely best goes first: measured
+    /// optima ε ≈ 10–17 for the nominal and the 16-vertex box designs, in the scaled units).
     pub eps_grid: Vec<f64>,
     /// ε refinement steps.
     pub eps_refine: usize,
@@ -148,7 +150,7 @@ impl Default for DesignSettings {
             },
             u_max: 100.0,
             rho: 1e5,
-            eps_grid: vec![0.1, 0.3, 1.0, 3.0],
+            eps_grid: vec![10.0, 30.0, 3.0, 1.0],
             eps_refine: 2,
             delay_bound: DelayBound::Jensen,
         }
@@ -215,24 +217,32 @@ impl Designer {
         &self.cache
     }
 
-    /// ε search: Controller III on [0, h] reuses the ε of a cached Controller II at h (errata 8:
-    /// the constant delay τ = h is III's binding case, γ_III = γ_II), which cuts III's synthesis
-    /// from minutes to one bisection; otherwise the grid of the settings.
-    fn eps_search(&self, controller: Controller, key: Option<[f64; 3]>) -> EpsSearch {
+    /// ε search and first γ bracket: Controller III on [0, h] takes the ε of a cached Controller
+    /// II at h and its γ as the first trial (errata 8: the constant delay τ = h is III's binding
+    /// case, γ_III ≈ γ_II; as `SynthesisSettings::seeded_by_constant_delay`), which cuts III's
+    /// synthesis to a few solves; otherwise the grid of the settings and no hint.
+    fn eps_search(
+        &self,
+        controller: Controller,
+        key: Option<[f64; 3]>,
+    ) -> (EpsSearch, Option<f64>) {
         if let Controller::IntervalDelay { h1, h2 } = controller {
             if h1 == 0.0 {
                 let twin = self.cache.iter().find(|d| {
                     d.controller == Controller::ConstantDelay { h: h2 } && d.uncertainty == key
                 });
-                if let Some(e) = twin.and_then(|d| d.eps) {
-                    return EpsSearch::Fixed(e);
+                if let Some(d) = twin {
+                    if let Some(e) = d.eps {
+                        return (EpsSearch::Fixed(e), Some(d.gamma));
+                    }
                 }
             }
         }
-        EpsSearch::Grid {
+        let grid = EpsSearch::Grid {
             values: self.settings.eps_grid.clone(),
             refine: self.settings.eps_refine,
-        }
+        };
+        (grid, None)
     }
 
     /// The gain for `controller`, robust to the relative collector box `uncertainty` if given
@@ -258,9 +268,11 @@ impl Designer {
             Some(b) => box_vertices_with_damping(&self.pantograph, kmin, kmax, cw, b, w)?,
         };
         let plant = polytopic_plant(&vertices)?;
+        let (eps, gamma_hint) = self.eps_search(controller, key);
         let settings = SynthesisSettings {
             scaling: design_scaling(self.settings.u_max),
-            eps: self.eps_search(controller, key),
+            eps,
+            gamma_hint,
             rel_tol: 1e-3,
             delay_bound: self.settings.delay_bound,
             // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back

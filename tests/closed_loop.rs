@@ -116,8 +116,9 @@ fn zero_gain_loop_reproduces_the_passive_run() {
     }
 }
 
-/// Designs for the delay comparisons, CI-sized: the descriptor ε is fixed at the value the default
-/// ε search settles on for this plant (3·√3), so each delay-aware synthesis is one γ bisection.
+/// Designs for the delay comparisons, CI-sized: the descriptor ε is fixed (3·√3, where the
+/// earlier default grid 0.1–3 settled for this plant), so each delay-aware synthesis is one γ
+/// bisection.
 fn fixed_eps_designer(cat: &Catenary) -> (Designer, f64) {
     let com = ControlOrientedModel::from_catenary(cat, 2, 0.05).unwrap();
     let k_mean = com.k_mean;

@@ -1,7 +1,7 @@
 //! The seed paper's five cases on the FEM double-pantograph–catenary plant, plus a delay sweep.
 //!
 //! ```text
-//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep] [--robust]
+//! cargo run --release --example paper -- [--json] [--case N] [--spans 20] [--no-sweep] [--no-robust]
 //! ```
 //!
 //! * COM: static stiffness of two central spans of the Wuhan–Guangzhou preset, cosine fit (span
@@ -9,15 +9,13 @@
 //! * Designs (SSS400+ nominal collector, cached): I; II at 30 and 40 ms; III on [0, 30] and
 //!   [0, 40] ms, all with `DesignSettings::default()` (weights chosen by
 //!   `examples/weight_study.rs` on a calibration condition outside these cases). By default
-//!   cases 4–5 use the nominal-collector designs and check robustness a posteriori on the
-//!   perturbed plants (errata 7: the ±5 % box makes II infeasible at 30 ms).
-//!   `--robust` designs II and III at 40 ms robust (16 vertices) to the smallest symmetric box
-//!   holding both fixed examples, m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 % (example I's ±5 % box is
-//!   checked a posteriori). Measured (before the weight study's ρ change): both are feasible,
-//!   γ = 6.135 (II) and 6.133 (III) against 3.50 nominal, but the syntheses took 44 and 34 min
-//!   on the shared 2-core machine, which is why they are not the default; with the II gain
-//!   case 4 reached 15.2/12.8 % (ex. I), 15.5/13.0 % (II), 14.4/12.8 % (III) against the nominal
-//!   design's 12.9/12.1, 11.1/10.6, 12.8/13.1 % (LP/TP).
+//!   cases 4–5 run the nominal-collector designs (robustness checked a posteriori on the
+//!   perturbed plants; errata 7: the ±5 % box makes II infeasible at 30 ms) and, beside them,
+//!   II and III at 40 ms designed robust (16 vertices) to the smallest symmetric box holding
+//!   both fixed examples, m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 % (rows `II/rob`, `III/rob`; example
+//!   I's ±5 % box is checked a posteriori); `--no-robust` leaves them out. III on [0, h] takes
+//!   II's ε and γ as its start (see `dpcs::design`). The spring+dashpot rows (`/sd`, `+FF`)
+//!   use nominal designs.
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
 //! * Cases 3 and 5 use the seed's random delay: a time-varying transport delay `u(t − τ(t))`, τ
 //!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, JSON kind `random`).
@@ -219,25 +217,51 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         com.fit.harmonics, 100.0 * com.fit.rms_rel_residual, 100.0 * com.fit.max_rel_residual
     );
     let k_mean = com.k_mean;
+    let want = |c: u32| only.is_none() || only == Some(c);
+    // Cases 4–5 also run II and III designed robust (16 vertices) to the smallest symmetric box
+    // holding both fixed examples (m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 %), rows `II/rob`, `III/rob`
+    // beside the nominal designs; `--no-robust` leaves them out. They take minutes, so their
+    // own designer runs on a thread while everything else designs and runs, and their passages
+    // go last.
+    let robust_box = (!args.iter().any(|a| a == "--no-robust")).then_some(UncertaintyBox {
+        m1: 0.042,
+        c1: 0.027,
+        k1: 0.037,
+    });
+    let robust_designs = robust_box.filter(|_| want(4) || want(5)).map(|b| {
+        let mut rd = Designer::new(nominal.clone(), com.clone(), DesignSettings::default());
+        let with_iii = want(5);
+        std::thread::spawn(move || -> Result<Vec<Design>, String> {
+            let rd = rd.as_mut().map_err(|e| e.to_string())?;
+            let ii = rd
+                .design(Controller::ConstantDelay { h: 0.04 }, Some(b))
+                .map_err(|e| e.to_string())?;
+            eprintln!(
+                "robust design II@40 ms: γ = {:.4}, {:.1} s",
+                ii.gamma, ii.solve_s
+            );
+            let mut out = vec![ii];
+            if with_iii {
+                let iii = rd
+                    .design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, Some(b))
+                    .map_err(|e| e.to_string())?;
+                eprintln!(
+                    "robust design III[0,40] ms: γ = {:.4}, {:.1} s",
+                    iii.gamma, iii.solve_s
+                );
+                out.push(iii);
+            }
+            Ok(out)
+        })
+    });
     let mut designer = Designer::new(nominal.clone(), com.clone(), DesignSettings::default())?;
     let d1 = designer.design(Controller::NoDelay, None)?;
     let d2_30 = designer.design(Controller::ConstantDelay { h: 0.03 }, None)?;
     let d3_30 = designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None)?;
-    let want = |c: u32| only.is_none() || only == Some(c);
-    // `--robust`: cases 4–5 with 16-vertex designs robust to the smallest symmetric box holding
-    // both fixed examples (m1 ±4.2 %, c1 ±2.7 %, k1 ±3.7 %); slow (II took 44 min).
-    let robust_box = args
-        .iter()
-        .any(|a| a == "--robust")
-        .then_some(UncertaintyBox {
-            m1: 0.042,
-            c1: 0.027,
-            k1: 0.037,
-        });
     let (d2_40, d3_40) = if want(4) || want(5) {
         (
-            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, robust_box)?),
-            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, robust_box)?),
+            Some(designer.design(Controller::ConstantDelay { h: 0.04 }, None)?),
+            Some(designer.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, None)?),
         )
     } else {
         (None, None)
@@ -307,10 +331,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             .then(|| damped.design(Controller::IntervalDelay { h1: 0.0, h2: 0.03 }, None))
             .transpose()?;
         let c = want(4)
-            .then(|| damped.design(Controller::ConstantDelay { h: 0.04 }, robust_box))
+            .then(|| damped.design(Controller::ConstantDelay { h: 0.04 }, None))
             .transpose()?;
         let d = want(5)
-            .then(|| damped.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, robust_box))
+            .then(|| damped.design(Controller::IntervalDelay { h1: 0.0, h2: 0.04 }, None))
             .transpose()?;
         (a, b, c, d)
     } else {
@@ -358,10 +382,17 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     for d in designer.designs() {
         eprintln!(
-            "design {:>3} {:?}: γ = {:.4}, ‖K‖ = {:.3e}, K = {:?}, {:.1} s",
+            "design {:>3} {:?} {}: γ = {:.4}, ε = {:?}, ‖K‖ = {:.3e}, K = {:?}, {:.1} s",
             d.controller.label(),
             d.controller.delay_range(),
+            d.uncertainty.map_or("nominal".to_string(), |b| format!(
+                "box m1 ±{:.1} % c1 ±{:.1} % k1 ±{:.1} %",
+                100.0 * b[0],
+                100.0 * b[1],
+                100.0 * b[2]
+            )),
             d.gamma,
+            d.eps,
             d.gain.iter().map(|g| g * g).sum::<f64>().sqrt(),
             d.gain,
             d.solve_s
@@ -572,7 +603,38 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     eprintln!("{} passages on 2 threads …", jobs.len());
-    let results = run_all(&cat, jobs)?;
+    let mut results = run_all(&cat, jobs)?;
+    // The robust rows, once their designs are done: inserted after the nominal II (case 4) or
+    // III (case 5) row.
+    let mut robust_out = Vec::new();
+    if let Some(h) = robust_designs {
+        let designs = h
+            .join()
+            .map_err(|_| "the robust design thread panicked".to_string())??;
+        let mut jobs: Vec<Job> = Vec::new();
+        for c in cases.iter_mut().filter(|c| c.case == 4 || c.case == 5) {
+            let (after, name, d) = match (c.case, designs.as_slice()) {
+                (4, [ii, ..]) => ("II", "II/rob", ii),
+                (5, [_, iii]) => ("III", "III/rob", iii),
+                _ => continue,
+            };
+            let ex = c.uncertainty.unwrap_or("nominal");
+            add(
+                &mut jobs,
+                format!("{name} {} {ex} {:?}", c.speed, c.delay),
+                passage(c.speed, c.uncertainty, Some(ctl(d, c.delay, robust))),
+            );
+            let at = c
+                .strategies
+                .iter()
+                .position(|(n, _, _)| *n == after)
+                .map_or(c.strategies.len(), |i| i + 1);
+            c.strategies.insert(at, (name, d.clone(), false));
+        }
+        eprintln!("{} robust-design passages on 2 threads …", jobs.len());
+        results.extend(run_all(&cat, jobs)?);
+        robust_out = designs;
+    }
     let get = |key: &str| results.iter().find(|(k, _)| k == key).map(|(_, o)| o);
 
     // Case 1.
@@ -720,7 +782,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         let doc = json!({"cases": cases_json, "delay_sweep": sweep_json, "case1": case1,
             "com": {"k_sampled": com.k_sampled, "k_range": com.k_range, "fit_rms_rel_residual": com.fit.rms_rel_residual,
                     "fit_max_rel_residual": com.fit.max_rel_residual, "harmonics": com.fit.harmonics},
-            "designs": designer.designs(), "designs_spring_dashpot": damped.designs(),
+            "designs": designer.designs(), "designs_robust": robust_out, "designs_spring_dashpot": damped.designs(),
             "identification": ids, "identified": {"k": k_id, "c_w": c_w}});
         println!("{doc}");
     }

@@ -228,11 +228,15 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         c1: 0.027,
         k1: 0.037,
     });
-    let robust_designs = robust_box.filter(|_| want(4) || want(5)).map(|b| {
-        let mut rd = Designer::new(nominal.clone(), com.clone(), DesignSettings::default());
+    let robust_designer = robust_box
+        .filter(|_| want(4) || want(5))
+        .map(|b| {
+            Designer::new(nominal.clone(), com.clone(), DesignSettings::default()).map(|d| (b, d))
+        })
+        .transpose()?;
+    let robust_designs = robust_designer.map(|(b, mut rd)| {
         let with_iii = want(5);
         std::thread::spawn(move || -> Result<Vec<Design>, String> {
-            let rd = rd.as_mut().map_err(|e| e.to_string())?;
             let ii = rd
                 .design(Controller::ConstantDelay { h: 0.04 }, Some(b))
                 .map_err(|e| e.to_string())?;

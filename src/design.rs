@@ -231,10 +231,8 @@ impl Designer {
                 let twin = self.cache.iter().find(|d| {
                     d.controller == Controller::ConstantDelay { h: h2 } && d.uncertainty == key
                 });
-                if let Some(d) = twin {
-                    if let Some(e) = d.eps {
-                        return (EpsSearch::Fixed(e), Some(d.gamma));
-                    }
+                if let Some((e, gamma)) = twin.and_then(|d| Some((d.eps?, d.gamma))) {
+                    return (EpsSearch::Fixed(e), Some(gamma));
                 }
             }
         }

@@ -397,10 +397,9 @@ fn solve_kernel<M: MulAdd, const W: usize, const R: usize>(
     let dinv = &dinv[lo..hi];
     // Forward (dot form on the rows of L): y_m sits in slot m mod W; rows are taken in aligned
     // blocks of W so that every slot index is a constant of the unrolled block and the window
-    // stays in registers without shifting. Only the last term waits for y_{i−1}.
-    // One accumulator per row, oldest term first: only the last FMA waits for y_{i−1}, and
-    // unchecked indexing keeps bounds checks out of the chain (measured: 24 % faster than two
-    // interleaved accumulators with checked indexing, 3.8 → 2.9 ns per row).
+    // stays in registers without shifting. One accumulator per row, oldest term first: only the
+    // last FMA waits for y_{i−1}, and unchecked indexing keeps bounds checks out of the chain
+    // (measured: 3.8 → 2.9 ns per row against two interleaved accumulators, checked indexing).
     assert!(rows.len() == n && x.len() >= (R - 1) * ld + n);
     let mut win = [[0.0f64; R]; W];
     macro_rules! forward_row {

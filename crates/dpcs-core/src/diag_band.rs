@@ -77,7 +77,6 @@ impl DiagBand {
                 max: MAX_HALF_BANDWIDTH,
             });
         }
-        let kd = kd.min(MAX_HALF_BANDWIDTH);
         // A sub-diagonal filled in fewer than one row in SPARSE_BELOW costs less as a list of
         // entries than as a vector sweep (the default mass matrix: offsets 2 and 8 hold 40 and
         // 19 of 9 509 rows).
@@ -102,7 +101,7 @@ impl DiagBand {
                 } else if slot[r - c] != usize::MAX {
                     sub[slot[r - c] * stride + r] = values[k];
                 } else if r > c {
-                    // n < 2³² (checked below).
+                    // n ≤ u32::MAX (asserted above).
                     scattered.push((r as u32, c as u32, values[k]));
                 }
             }

@@ -271,13 +271,8 @@ impl Designer {
             scaling: design_scaling(self.settings.u_max),
             eps,
             gamma_hint,
-            // The direct γ minimisation suits Controller I; on the delay LMIs of II and III its
-            // solve ends in NumericalError on these plants (see `GammaMethod::Direct`), so Auto's
-            // probe there would be one wasted solve: the bisection directly.
-            method: match controller {
-                Controller::NoDelay => GammaMethod::Auto,
-                _ => GammaMethod::Bisection,
-            },
+            // Direct for I, the bisection for II and III (see `GammaMethod::resolved`).
+            method: GammaMethod::Auto,
             rel_tol: 1e-3,
             delay_bound: self.settings.delay_bound,
             // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back

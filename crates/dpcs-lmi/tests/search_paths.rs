@@ -167,24 +167,27 @@ fn a_direct_gamma_is_certified_and_its_closed_loop_peaks_below_it() {
 }
 
 #[test]
-fn auto_takes_the_direct_path_where_its_first_solve_is_solved() {
-    // The default method: on the Riccati plant the direct solve is Solved, so Auto is the direct
-    // path, solve for solve (one direct solve, one certificate), and agrees with Direct.
+fn auto_is_the_direct_path_for_controller_i_and_the_bisection_for_ii() {
+    // The default method: Direct for Controller I (on the Riccati plant one direct solve and one
+    // certificate), Bisection for the delay controllers (no direct solve at all): solve for
+    // solve the same synthesis as the method it resolves to.
     let plant = riccati_plant();
-    let run = |method| {
+    let run = |controller, method| {
         synthesise(
             &plant,
-            Controller::NoDelay,
+            controller,
             None,
             &SynthesisSettings {
                 method,
+                eps: EpsSearch::Fixed(0.5),
                 ..Default::default()
             },
         )
         .unwrap()
     };
     assert_eq!(SynthesisSettings::default().method, GammaMethod::Auto);
-    let (auto, direct) = (run(GammaMethod::Auto), run(GammaMethod::Direct));
+    let i = Controller::NoDelay;
+    let (auto, direct) = (run(i, GammaMethod::Auto), run(i, GammaMethod::Direct));
     assert_eq!(auto.path, Some(GammaPath::Direct));
     assert_eq!(
         (auto.stats.solves, auto.stats.direct),
@@ -194,6 +197,14 @@ fn auto_takes_the_direct_path_where_its_first_solve_is_solved() {
     );
     assert_eq!(auto.gamma, direct.gamma);
     assert_eq!(auto.gain, direct.gain);
+    let ii = Controller::ConstantDelay { h: 0.1 };
+    let (auto, bis) = (run(ii, GammaMethod::Auto), run(ii, GammaMethod::Bisection));
+    assert_eq!(auto.status, SynthesisStatus::Feasible, "{:?}", auto.stats);
+    assert_eq!(auto.path, Some(GammaPath::Bisection));
+    assert_eq!(auto.stats.direct, 0, "{:?}", auto.stats);
+    assert_eq!(auto.stats.solves, bis.stats.solves);
+    assert_eq!(auto.gamma, bis.gamma);
+    assert_eq!(auto.gain, bis.gain);
 }
 
 #[test]
@@ -288,7 +299,8 @@ fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
     assert_eq!(plain.status, SynthesisStatus::Feasible);
     let g0 = plain.gamma.unwrap();
     assert!((g0 - 1.06887).abs() < 1e-3, "γ = {g0}");
-    for factor in [1.0, 1.0 + 1e-4, 0.5, 2.0] {
+    // g0 lies within rel_tol = 1e-5 above the optimum, and so do hints at it and 2e-6 below it.
+    for factor in [1.0 - 2e-6, 1.0, 1.0 + 1e-4, 0.5, 2.0] {
         let s = run(Some(g0 * factor));
         assert_eq!(s.status, SynthesisStatus::Feasible, "hint ×{factor}");
         let g = s.gamma.unwrap();
@@ -297,14 +309,20 @@ fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
             (g - g0).abs() / g0 < 3e-5,
             "hint ×{factor}: γ = {g}, without a hint {g0}"
         );
-        if (1.0..=1.0 + 1e-4).contains(&factor) {
-            assert!(
-                s.stats.solves < plain.stats.solves,
-                "hint ×{factor}: {} solves, without a hint {}",
-                s.stats.solves,
-                plain.stats.solves
-            );
-        }
+        // A hint within rel_tol of the optimum ends the search in the bracket's two solves, or
+        // three when the optimum lies below the bracket (its third trial steps 1e-3 down and the
+        // tangent there closes the gap); one 10·rel_tol above costs no more than no hint.
+        let most = match factor {
+            f if (1.0 - 2e-6..=1.0).contains(&f) => 3.min(plain.stats.solves - 1),
+            f if f == 1.0 + 1e-4 => plain.stats.solves,
+            _ => usize::MAX,
+        };
+        assert!(
+            s.stats.solves <= most,
+            "hint ×{factor}: {} solves, without a hint {}",
+            s.stats.solves,
+            plain.stats.solves
+        );
     }
 }
 

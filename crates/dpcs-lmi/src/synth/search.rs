@@ -19,8 +19,8 @@
 //! * **Fallback**: when that certification fails, the secant/bisection search below runs from the
 //!   direct γ (a lower bound), and when nothing is certified at all the full bisection search over
 //!   the ε grid runs; [`GammaPath`] says which path produced the result.
-//! * **Auto** ([`GammaMethod::Auto`], default): the direct path when its first solve is
-//!   `Solved`, the bisection path otherwise.
+//! * **Auto** ([`GammaMethod::Auto`], default): the direct path for Controller I, the bisection
+//!   path for II and III (see [`GammaMethod::resolved`]).
 
 use super::lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
 use super::spec::WIRTINGER_RETRY_TOL;
@@ -46,8 +46,13 @@ const NEWTON_CLOSE: f64 = 1e-2;
 /// Longest run of trials just above the lower bound before a halving step.
 const MAX_CLOSE_RUN: usize = 2;
 
-/// Relative half-width of the first bracket around `SynthesisSettings::gamma_hint`.
-const HINT_WIDTH: f64 = 1e-3;
+/// Relative half-width of the first bracket around `SynthesisSettings::gamma_hint`, as a
+/// fraction of the search's γ tolerance: just under half, so that the bracket's two ends, one
+/// feasible and one not, already meet the tolerance (a hint within it costs two solves).
+const HINT_HALF_WIDTH: f64 = 0.49;
+
+/// Relative step below the hint when the bracket's lower end was feasible too.
+const HINT_WIDE: f64 = 1e-3;
 
 /// A certified point of one fixed-γ problem.
 #[derive(Debug, Clone)]
@@ -486,29 +491,16 @@ impl Search<'_> {
 
     /// The ε with the smallest direct γ: the grid (in parallel), then golden section in log ε
     /// between the best grid value's neighbours (`refine` further solves). `None` when no direct
-    /// solve succeeded. `known` is a grid point already solved (its ε and direct γ).
+    /// solve succeeded.
     fn direct_eps_search(
         &mut self,
         values: &[f64],
         refine: usize,
-        known: Option<(f64, Option<f64>)>,
     ) -> Result<Option<(f64, f64)>, LmiError> {
         let mut grid = values.to_vec();
         grid.sort_by(f64::total_cmp);
         grid.dedup();
-        let unsolved: Vec<f64> = grid
-            .iter()
-            .copied()
-            .filter(|&e| known.is_none_or(|(k, _)| k != e))
-            .collect();
-        let mut solved = self.direct_many(&unsolved)?.into_iter();
-        let gammas: Vec<Option<f64>> = grid
-            .iter()
-            .map(|&e| match known {
-                Some((k, g)) if k == e => g,
-                _ => solved.next().flatten(),
-            })
-            .collect();
+        let gammas = self.direct_many(&grid)?;
         let mut best: Option<(f64, f64)> = None;
         let consider = |best: &mut Option<(f64, f64)>, e: f64, g: Option<f64>| {
             if let Some(g) = g {
@@ -732,15 +724,29 @@ impl Search<'_> {
         let mut all_proven = true;
         // A hint: try just above and just below it first (used once, for the first ε).
         if let Some(hint) = self.hint.take() {
-            let hi = hint * (1.0 + HINT_WIDTH);
+            let width = HINT_HALF_WIDTH * self.tol;
+            let hi = hint * (1.0 + width);
             if hi > self.gamma_lo && hi < self.gamma_hi {
                 match self.evaluate(hi, eps)? {
                     Verdict::Feasible(c) => {
-                        let below = (hint / (1.0 + HINT_WIDTH)).max(self.gamma_lo);
+                        let below = (hint / (1.0 + width)).max(self.gamma_lo);
                         return match self.evaluate(below, eps)? {
                             Verdict::Feasible(c_below) => {
-                                // The optimum is lower still: search below `below`.
-                                Ok((Some(self.bisect(eps, lo, None, c_below)?), false))
+                                // The optimum is lower still: one wider step down, then the
+                                // search below the lowest feasible trial.
+                                let wide = (hint / (1.0 + HINT_WIDE)).max(self.gamma_lo);
+                                match self.evaluate(wide, eps)? {
+                                    Verdict::Feasible(c_wide) => {
+                                        Ok((Some(self.bisect(eps, lo, None, c_wide)?), false))
+                                    }
+                                    Verdict::Infeasible(t) => {
+                                        let inf = t.map(|t| (wide, t));
+                                        Ok((Some(self.bisect(eps, wide, inf, c_below)?), false))
+                                    }
+                                    Verdict::Unknown => {
+                                        Ok((Some(self.bisect(eps, wide, None, c_below)?), false))
+                                    }
+                                }
                             }
                             Verdict::Infeasible(t) => {
                                 let inf = t.map(|t| (below, t));
@@ -868,24 +874,13 @@ pub(super) fn search(
 
     let mut path = GammaPath::Bisection;
     let mut best: Option<Certificate> = None;
-    if settings.method != GammaMethod::Bisection {
+    if settings.method.resolved(controller) == GammaMethod::Direct {
         let (values, refine) = match (&structure, &settings.eps) {
             (Structure::NoDelay, _) => (vec![1.0], 0),
             (_, EpsSearch::Fixed(e)) => (vec![*e], 0),
             (_, EpsSearch::Grid { values, refine }) => (values.clone(), *refine),
         };
-        // Auto: one direct solve at the first ε decides whether the direct form suits the plant.
-        let known = match (settings.method, values.first()) {
-            (GammaMethod::Auto, Some(&first)) => Some((first, search.direct_many(&[first])?[0])),
-            _ => None,
-        };
-        let direct_suits = known.is_none_or(|(_, g)| g.is_some());
-        let found = if direct_suits {
-            search.direct_eps_search(&values, refine, known)?
-        } else {
-            None
-        };
-        if let Some((eps, gamma_direct)) = found {
+        if let Some((eps, gamma_direct)) = search.direct_eps_search(&values, refine)? {
             let (c, p) = search.certify_direct(eps, gamma_direct)?;
             if c.is_some() {
                 best = c;

@@ -133,10 +133,24 @@ pub enum GammaMethod {
     /// `NumericalError` a few per cent below the optimum (their duals on `Q, R ⪰ δ I` grow
     /// past 10⁴), so there this path costs one extra solve per ε.
     Direct,
-    /// [`GammaMethod::Direct`] at the first ε of the search; the rest of the search stays
-    /// direct when that solve reports `Solved` and is [`GammaMethod::Bisection`]'s otherwise,
-    /// so a plant the direct form does not suit costs one solve more than the bisection.
+    /// [`GammaMethod::Direct`] for Controller I and [`GammaMethod::Bisection`] for II and III
+    /// (see [`GammaMethod::resolved`]).
     Auto,
+}
+
+impl GammaMethod {
+    /// The method that runs for `controller`: `Auto` is [`GammaMethod::Direct`] for
+    /// [`Controller::NoDelay`] and [`GammaMethod::Bisection`] for the delay controllers, whose
+    /// direct solve ended in `NumericalError` on every plant measured (the pantograph plants of
+    /// dpcs, nominal and over the 16-vertex collector box): a direct attempt there is one
+    /// wasted solve before the bisection. The others are themselves.
+    pub fn resolved(self, controller: Controller) -> Self {
+        match (self, controller) {
+            (Self::Auto, Controller::NoDelay) => Self::Direct,
+            (Self::Auto, _) => Self::Bisection,
+            (m, _) => m,
+        }
+    }
 }
 
 /// Settings of [`synthesise`].
@@ -167,8 +181,10 @@ pub struct SynthesisSettings {
     pub gamma_min: f64,
     /// A γ expected near the optimum (physical units), e.g. Controller II's for Controller III
     /// at the same delay; default none; > 0. The bisection path then brackets the first ε from
-    /// `hint·(1 ± HINT_WIDTH)` instead of the ×10 ladder from below. It only moves the trials:
-    /// the result is still the certified γ of the search, and a wrong hint costs a few solves.
+    /// `hint·(1 ± 0.49·tol)` instead of the ×10 ladder from below (tol the search's γ accuracy
+    /// at that ε), so that a hint within the tolerance of the optimum ends the search in two
+    /// solves. It only moves the trials: the result is still the certified γ of the search, and
+    /// a wrong hint costs a few solves.
     pub gamma_hint: Option<f64>,
     /// Relative γ accuracy of the bisection; default 1e-5; (0, 1).
     pub rel_tol: f64,

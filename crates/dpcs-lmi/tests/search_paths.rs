@@ -299,7 +299,8 @@ fn a_gamma_hint_moves_the_trials_but_not_the_certified_gamma() {
     assert_eq!(plain.status, SynthesisStatus::Feasible);
     let g0 = plain.gamma.unwrap();
     assert!((g0 - 1.06887).abs() < 1e-3, "γ = {g0}");
-    // g0 lies within rel_tol = 1e-5 above the optimum, and so do hints at it and 2e-6 below it.
+    // g0 lies within rel_tol = 1e-5 above the optimum; hints at it and 2e-6 below it lie within
+    // rel_tol of the optimum.
     for factor in [1.0 - 2e-6, 1.0, 1.0 + 1e-4, 0.5, 2.0] {
         let s = run(Some(g0 * factor));
         assert_eq!(s.status, SynthesisStatus::Feasible, "hint ×{factor}");

@@ -48,7 +48,8 @@ const MAX_CLOSE_RUN: usize = 2;
 
 /// Relative half-width of the first bracket around `SynthesisSettings::gamma_hint`, as a
 /// fraction of the search's γ tolerance: just under half, so that the bracket's two ends, one
-/// feasible and one not, already meet the tolerance (a hint within it costs two solves).
+/// feasible and one not, already meet the tolerance (a hint within it costs two or three
+/// solves, see `HINT_WIDE`).
 const HINT_HALF_WIDTH: f64 = 0.49;
 
 /// Relative step below the hint when the bracket's lower end was feasible too.

@@ -182,9 +182,10 @@ pub struct SynthesisSettings {
     /// A γ expected near the optimum (physical units), e.g. Controller II's for Controller III
     /// at the same delay; default none; > 0. The bisection path then brackets the first ε from
     /// `hint·(1 ± 0.49·tol)` instead of the ×10 ladder from below (tol the search's γ accuracy
-    /// at that ε), so that a hint within the tolerance of the optimum ends the search in two
-    /// solves. It only moves the trials: the result is still the certified γ of the search, and
-    /// a wrong hint costs a few solves.
+    /// at that ε), then one step 1e-3 down when both ends are feasible, so that a hint within
+    /// the tolerance of the optimum ends the search in two or three solves. It only moves the
+    /// trials: the result is still the certified γ of the search, and a wrong hint costs a few
+    /// solves.
     pub gamma_hint: Option<f64>,
     /// Relative γ accuracy of the bisection; default 1e-5; (0, 1).
     pub rel_tol: f64,

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+from collections.abc import Iterator
+
 import pytest
 
 import dpcs
@@ -29,3 +32,15 @@ def short_sim() -> dpcs.Simulation:
 @pytest.fixture(scope="session")
 def short_result(short_sim: dpcs.Simulation) -> dpcs.SimulationResult:
     return short_sim.result()
+
+
+@pytest.fixture
+def python_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler for the test: a process started in the background by a
+    shell without job control inherits SIGINT ignored, and Python then installs no handler, so
+    a Ctrl-C test would see nothing (measured: the three Ctrl-C tests fail under `( … & )`)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -80,6 +80,7 @@ def test_scenario_recording_path_is_used(tmp_path: Path) -> None:
     assert dpcs.Simulation(short_scenario()).run().mcap is None
 
 
+@pytest.mark.usefixtures("python_sigint")
 def test_interrupted_run_leaves_a_partial_log(tmp_path: Path) -> None:
     out = tmp_path / "run.mcap"
     sim = dpcs.Simulation(short_scenario())

@@ -155,6 +155,7 @@ def _interrupt_after(seconds: float) -> threading.Timer:
     return timer
 
 
+@pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_interrupts_a_run_which_can_continue(short_result: dpcs.SimulationResult) -> None:
     sim = dpcs.Simulation(short_scenario())
     timer = _interrupt_after(0.2)
@@ -166,6 +167,7 @@ def test_ctrl_c_interrupts_a_run_which_can_continue(short_result: dpcs.Simulatio
     np.testing.assert_array_equal(sim.result().contact_force, short_result.contact_force)
 
 
+@pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_interrupts_run_many() -> None:
     timer = _interrupt_after(0.5)
     t0 = time.perf_counter()

@@ -31,8 +31,8 @@ use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::stiffness_profile::StiffnessError;
 use dpcs_lmi::synth::{
-    synthesise, Controller, DelayBound, EpsSearch, ForceLimit, GammaMethod, PolytopicPlant,
-    Scaling, SynthesisSettings, SynthesisStatus,
+    synthesise, Controller, DelayBound, EpsSearch, ForceLimit, PolytopicPlant, Scaling,
+    SynthesisSettings, SynthesisStatus,
 };
 use dpcs_lmi::LmiError;
 use serde::Serialize;
@@ -271,8 +271,6 @@ impl Designer {
             scaling: design_scaling(self.settings.u_max),
             eps,
             gamma_hint,
-            // Direct for I, the bisection for II and III (see `GammaMethod::resolved`).
-            method: GammaMethod::Auto,
             rel_tol: 1e-3,
             delay_bound: self.settings.delay_bound,
             // γ ≈ 2–10 for this plant; at γ = 1e4 (the default bracket) the fixed-γ SDPs come back

@@ -700,6 +700,21 @@ impl Search<'_> {
         }
     }
 
+    /// Evaluates `at` below the feasible `above`: when `at` is not feasible, the search of
+    /// `[at, above]` (`Ok`); when it is, its certificate (`Err`), the new upper end.
+    fn close_below(
+        &mut self,
+        eps: f64,
+        at: f64,
+        above: Certificate,
+    ) -> Result<Result<Certificate, Certificate>, LmiError> {
+        Ok(match self.evaluate(at, eps)? {
+            Verdict::Feasible(c) => Err(c),
+            Verdict::Infeasible(t) => Ok(self.bisect(eps, at, t.map(|t| (at, t)), above)?),
+            Verdict::Unknown => Ok(self.bisect(eps, at, None, above)?),
+        })
+    }
+
     /// Best certified γ at this ε strictly below `below` (or below gamma_max).
     /// Returns the certificate and whether the top evaluation was a proven infeasibility.
     fn gamma_for_eps(
@@ -730,33 +745,16 @@ impl Search<'_> {
             if hi > self.gamma_lo && hi < self.gamma_hi {
                 match self.evaluate(hi, eps)? {
                     Verdict::Feasible(c) => {
-                        let below = (hint / (1.0 + width)).max(self.gamma_lo);
-                        return match self.evaluate(below, eps)? {
-                            Verdict::Feasible(c_below) => {
-                                // The optimum is lower still: one wider step down, then the
-                                // search below the lowest feasible trial.
-                                let wide = (hint / (1.0 + HINT_WIDE)).max(self.gamma_lo);
-                                match self.evaluate(wide, eps)? {
-                                    Verdict::Feasible(c_wide) => {
-                                        Ok((Some(self.bisect(eps, lo, None, c_wide)?), false))
-                                    }
-                                    Verdict::Infeasible(t) => {
-                                        let inf = t.map(|t| (wide, t));
-                                        Ok((Some(self.bisect(eps, wide, inf, c_below)?), false))
-                                    }
-                                    Verdict::Unknown => {
-                                        Ok((Some(self.bisect(eps, wide, None, c_below)?), false))
-                                    }
-                                }
+                        // Step down from the feasible end until a trial is not feasible: just
+                        // below the hint, then (the optimum lower still) 1e-3 below it.
+                        let mut above = c;
+                        for at in [hint / (1.0 + width), hint / (1.0 + HINT_WIDE)] {
+                            match self.close_below(eps, at.max(self.gamma_lo), above)? {
+                                Ok(done) => return Ok((Some(done), false)),
+                                Err(feasible) => above = feasible,
                             }
-                            Verdict::Infeasible(t) => {
-                                let inf = t.map(|t| (below, t));
-                                Ok((Some(self.bisect(eps, below, inf, c)?), false))
-                            }
-                            Verdict::Unknown => {
-                                Ok((Some(self.bisect(eps, below, None, c)?), false))
-                            }
-                        };
+                        }
+                        return Ok((Some(self.bisect(eps, lo, None, above)?), false));
                     }
                     Verdict::Infeasible(t) => {
                         lo = lo.max(hi);

@@ -1,6 +1,7 @@
 //! Step cost on the default double-pantograph model (Wuhan–Guangzhou, 20 spans, 0.5 m elements,
 //! SSS400+ pair 150 m apart, 360 km/h, dt = 1 ms), against the floor: one banded forward/backward
-//! solve (one right-hand side) with the same effective matrix, measured in the same run. Also the
+//! solve (one right-hand side, one chain) with the same effective matrix, measured in the same
+//! run, and the step's own solve of it (the band split into four blocks solved side by side). Also the
 //! low-rank step on faer's sparse Cholesky (`LinearSolver::Sparse`, the unfolded reference) and
 //! its one-RHS solve, the refactoring twin of the low-rank step, and the low-rank step with both
 //! collectors' (m1, c1, k1) redrawn in the ±5 % box at every step (the seed's example I).
@@ -111,6 +112,15 @@ fn bench_step(c: &mut Criterion) {
             m.solve_effective_in_place(black_box(&mut rhs), &mut buf);
         })
     });
+    let mut lanes = Vec::new();
+    if m.solve_effective_split_in_place(&mut rhs, &mut lanes) {
+        g.bench_function("solve_split", |b| {
+            b.iter(|| {
+                rhs.copy_from_slice(&source);
+                m.solve_effective_split_in_place(black_box(&mut rhs), &mut lanes);
+            })
+        });
+    }
     g.bench_function("solve_floor_sparse", |b| {
         b.iter(|| {
             rhs.copy_from_slice(&source);

@@ -34,6 +34,9 @@
 //! assert!(ax.iter().all(|b| (b - 1.0).abs() < 1e-14));
 //! ```
 
+#[cfg(target_arch = "x86_64")]
+use crate::fma_kernel::Separate;
+use crate::fma_kernel::{each_slot, Fused, MulAdd};
 use crate::sparse_cholesky::SymPattern;
 
 /// Widest half-bandwidth the banded kernels take; wider matrices go to the sparse Cholesky.
@@ -146,6 +149,24 @@ impl BandSym {
         }
     }
 
+    /// Removes the entries coupling different blocks of `m` consecutive rows (row `r` and
+    /// column `c` with `r / m ≠ c / m`) and returns them as `(r, c, value)`, `r > c`: what is
+    /// left is the block diagonal part.
+    pub(crate) fn split_coupling(&mut self, m: usize) -> Vec<(usize, usize, f64)> {
+        let w = self.w;
+        let mut out = Vec::new();
+        for r in 0..self.n {
+            for c in r.saturating_sub(w)..r {
+                let at = r * w + c + w - r;
+                if r / m != c / m && self.lower[at] != 0.0 {
+                    out.push((r, c, self.lower[at]));
+                    self.lower[at] = 0.0;
+                }
+            }
+        }
+        out
+    }
+
     /// `y = A x` (allocation-free).
     pub fn matvec(&self, x: &[f64], y: &mut [f64]) {
         assert!(x.len() >= self.n && y.len() >= self.n);
@@ -182,15 +203,26 @@ impl BandLdl {
     pub fn new(pattern: &SymPattern, values: &[f64]) -> Result<Self, BandError> {
         let n = pattern.n();
         let a = BandSym::from_pattern(pattern, values, n)?;
+        Self::from_band(a, half_bandwidth(pattern))
+    }
+
+    /// Factorises the band matrix `a`, whose half-bandwidth is at most `kd`.
+    pub(crate) fn from_band(a: BandSym, kd: usize) -> Result<Self, BandError> {
         let mut this = Self {
-            n,
-            kd: half_bandwidth(pattern),
+            n: a.n,
+            kd,
             w: a.w,
             l: a.lower,
             dinv: a.diag,
         };
         this.factor_in_place()?;
         Ok(this)
+    }
+
+    /// The stored factor: `L` row by row ([`BandLdl::width`] values per row, row `i` holding
+    /// columns `i − w .. i`) and `1/dᵢ`.
+    pub(crate) fn rows(&self) -> (&[f64], &[f64]) {
+        (&self.l, &self.dinv)
     }
 
     /// Row-oriented (Crout) `L D Lᵀ` on the band held in `self.l` / `self.dinv` (which hold `A`
@@ -293,48 +325,6 @@ impl BandLdl {
             12 => go!(12),
             _ => go!(16),
         }
-    }
-}
-
-/// Expands `$row!(base, T)` for the slots `T = 0, 1, …, 15` (ascending) or `15, …, 0`
-/// (descending); each row macro skips `T ≥ W`, so after monomorphisation a block of `W` rows is
-/// unrolled with constant slot indices (LLVM does not fully unroll blocks this large itself).
-macro_rules! each_slot {
-    ($row:ident, $base:expr) => {
-        each_slot!(@ $row, $base; 0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15)
-    };
-    (rev $row:ident, $base:expr) => {
-        each_slot!(@ $row, $base; 15 14 13 12 11 10 9 8 7 6 5 4 3 2 1 0)
-    };
-    (@ $row:ident, $base:expr; $($t:literal)*) => {
-        $( if $t < W { $row!($base + $t, $t); } )*
-    };
-}
-
-/// `a · b + c`, fused or not.
-trait MulAdd {
-    fn mul_add(a: f64, b: f64, c: f64) -> f64;
-}
-
-/// One rounding: `f64::mul_add` (an FMA instruction where the CPU has one and it is enabled).
-struct Fused;
-
-impl MulAdd for Fused {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a.mul_add(b, c)
-    }
-}
-
-/// Two roundings; for x86-64 CPUs without FMA, where `f64::mul_add` would be a library call.
-#[cfg(target_arch = "x86_64")]
-struct Separate;
-
-#[cfg(target_arch = "x86_64")]
-impl MulAdd for Separate {
-    #[inline(always)]
-    fn mul_add(a: f64, b: f64, c: f64) -> f64 {
-        a * b + c
     }
 }
 
@@ -549,7 +539,7 @@ fn matvec_kernel<M: MulAdd, const W: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Dense copy of a band matrix.
@@ -597,7 +587,7 @@ mod tests {
     /// A random SPD matrix with half-bandwidth `kd` (entries in the band present with
     /// probability 0.6, the last band diagonal always), made definite by a diagonal that exceeds
     /// the row's absolute sum by a random 0.1 %–100 %.
-    fn random_spd(rng: &mut StdRng, n: usize, kd: usize) -> (SymPattern, Vec<f64>) {
+    pub(crate) fn random_spd(rng: &mut StdRng, n: usize, kd: usize) -> (SymPattern, Vec<f64>) {
         let mut entries = Vec::new();
         for i in 0..n {
             for j in i.saturating_sub(kd)..i {
@@ -622,7 +612,7 @@ mod tests {
         (p, v)
     }
 
-    fn dense_solve(p: &SymPattern, v: &[f64], b: &[f64]) -> Vec<f64> {
+    pub(crate) fn dense_solve(p: &SymPattern, v: &[f64], b: &[f64]) -> Vec<f64> {
         let n = p.n();
         let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
         for c in 0..n {
@@ -638,7 +628,7 @@ mod tests {
         x.as_slice().to_vec()
     }
 
-    fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    pub(crate) fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
         let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         a.iter()
             .zip(b)

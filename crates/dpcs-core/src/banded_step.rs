@@ -167,7 +167,7 @@ pub(crate) fn solve(
     let np = ws.cv.len();
     let nd = model.droppers.len();
     let w = 1.0 + model.coef.alpha;
-    bd.factor.solve_in_place(&mut ws.z);
+    bd.solve_in_place(&mut ws.z, &mut ws.lanes);
     for p in 0..np {
         let v = ws.cv[p];
         let mut col = std::mem::take(&mut ws.contact_cols[p]);

@@ -7,12 +7,16 @@ use crate::diag_band::DiagBand;
 use crate::dropper::DropperVec;
 use crate::influence::{Influence, TRUNCATION};
 use crate::sparse_cholesky::SymPattern;
+use crate::split_band::{Lanes, SplitLdl};
 
 /// Model data of the banded step (built when the effective matrix is narrow).
 #[derive(Debug)]
 pub(crate) struct BandedData {
     /// `L D Lᵀ` of the effective matrix (all droppers taut, no contact).
     pub factor: BandLdl,
+    /// The same matrix split into blocks solved side by side: the step's full solve (`None` on
+    /// systems too short to split; the single chain `factor` then).
+    pub split: Option<SplitLdl>,
     /// Catenary block of the mass matrix, by diagonals.
     pub mass: DiagBand,
     /// `s = Σ s_coef · (u, v, a)` on the catenary.
@@ -47,6 +51,7 @@ impl BandedData {
         collector: Option<&[(usize, Option<usize>)]>,
     ) -> Result<(Self, Vec<f64>, Vec<f64>), BandError> {
         let factor = BandLdl::new(pattern, effective)?;
+        let split = SplitLdl::new(pattern, effective)?;
         let mass = DiagBand::from_pattern(pattern, mass, n_cat)?;
         let n = pattern.n();
         let mut x = vec![0.0; n];
@@ -147,6 +152,7 @@ impl BandedData {
         Ok((
             Self {
                 factor,
+                split,
                 mass,
                 s_coef: fold.0,
                 y_coef: fold.1,
@@ -159,6 +165,15 @@ impl BandedData {
             full_cols_dots,
             collector_gram,
         ))
+    }
+
+    /// `x ← A⁻¹ x` with the split solve where there is one (`lanes` from the workspace), else
+    /// the single chain.
+    pub fn solve_in_place(&self, x: &mut [f64], lanes: &mut [Lanes]) {
+        match &self.split {
+            Some(s) => s.solve_in_place(x, lanes),
+            None => self.factor.solve_in_place(x),
+        }
     }
 
     /// Values a contact column needs at most (catenary window + pantograph stages).

@@ -37,6 +37,7 @@ use crate::newmark::fold_coefficients;
 pub use crate::newmark::StepCoefficients;
 use crate::pantograph::dynamics;
 use crate::sparse_cholesky::{Cholesky, SymPattern};
+use crate::split_band::{Lanes, LANES};
 use crate::step_error::Place;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::Mat;
@@ -770,13 +771,28 @@ impl Model {
         self.banded.as_ref().map(|b| b.radius)
     }
 
-    /// One forward/backward solve with the effective matrix, in place, with the step's solver
-    /// (banded if [`Model::half_bandwidth`] is `Some`, else sparse): the physical floor of one
-    /// step, for benchmarks.
+    /// One forward/backward solve with the effective matrix, in place, as one chain (banded if
+    /// [`Model::half_bandwidth`] is `Some`, else sparse): the floor a step was measured against,
+    /// for benchmarks.
     pub fn solve_effective_in_place(&self, rhs: &mut [f64], buf: &mut MemBuffer) {
         match &self.banded {
             Some(b) => b.factor.solve_in_place(rhs),
             None => self.solve_effective_sparse_in_place(rhs, buf),
+        }
+    }
+
+    /// The banded step's own full solve, in place: the effective matrix split into blocks
+    /// solved side by side ([`crate::split_band`]), in the lane buffer `lanes` (sized on first
+    /// use). Returns `false` (and leaves `rhs` alone) if the model has no split (sparse step, or
+    /// too few DOFs).
+    pub fn solve_effective_split_in_place(&self, rhs: &mut [f64], lanes: &mut Vec<Lanes>) -> bool {
+        match self.banded.as_ref().and_then(|b| b.split.as_ref()) {
+            Some(s) => {
+                lanes.resize(s.block_rows(), [0.0; LANES]);
+                s.solve_in_place(rhs, lanes);
+                true
+            }
+            None => false,
         }
     }
 

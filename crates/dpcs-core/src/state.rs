@@ -12,6 +12,7 @@ use crate::error::ConfigError;
 use crate::influence::Influence;
 use crate::model::Model;
 use crate::sparse_cholesky::Cholesky;
+use crate::split_band::{Lanes, LANES};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
@@ -271,6 +272,8 @@ pub struct Workspace {
     pub(crate) a_new: Vec<f64>,
     /// Banded path: `A⁻¹ v` of each contact vector, truncated.
     pub(crate) contact_cols: Vec<Influence>,
+    /// Banded path: the lane layout of the split solve (empty without a split).
+    pub(crate) lanes: Vec<Lanes>,
 }
 
 impl Workspace {
@@ -299,7 +302,12 @@ impl Workspace {
                 .collect(),
             None => Vec::new(),
         };
+        let lanes = match banded.and_then(|b| b.split.as_ref()) {
+            Some(s) => vec![[0.0; LANES]; s.block_rows()],
+            None => Vec::new(),
+        };
         Workspace {
+            lanes,
             z: full(banded.is_some()),
             v_new: full(banded.is_some()),
             a_new: full(banded.is_some()),

@@ -4,7 +4,10 @@
 //! **Why.** A single `L D Lᵀ` band sweep is a chain: every row waits for the row before it (one
 //! fused multiply-add latency per row forwards and again backwards), so it runs far below the
 //! CPU's arithmetic throughput. Four independent chains of a quarter of the length, one per lane
-//! of a 4-wide vector, cost about as much per row as one chain and finish in a quarter of the rows.
+//! of a 4-wide vector, cost about as much per row as one chain and finish in a quarter of the rows
+//! (measured on the default model, 9 515 rows: 41.5 µs against 60 µs for one chain; the lanes are
+//! then bound by the FMA throughput of a 128-bit-datapath CPU, and the gather, scatter and
+//! interface corrections come on top).
 //!
 //! **Maths.** Cut the `n` rows into `P = LANES` consecutive blocks of `m` rows (the last padded
 //! with identity rows) and write `A = D + R`, `D = diag(A₁, …, A_P)` the diagonal blocks and `R`

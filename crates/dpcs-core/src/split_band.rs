@@ -58,6 +58,13 @@ struct Side {
     vals: Vec<f64>,
 }
 
+impl Side {
+    /// Rows kept.
+    fn rows(&self) -> usize {
+        self.vals.len() / self.count.max(1)
+    }
+}
+
 /// The split factor of a symmetric positive definite band matrix (see the module docs).
 #[derive(Debug, Clone)]
 pub struct SplitLdl {
@@ -194,10 +201,7 @@ impl SplitLdl {
 
     /// Rows the interface corrections touch (all cuts, both sides).
     pub fn correction_rows(&self) -> usize {
-        self.sides
-            .iter()
-            .map(|s| s.vals.len() / s.count.max(1))
-            .sum()
+        self.sides.iter().map(Side::rows).sum()
     }
 
     /// Overwrites `x` (length `n`) with `A⁻¹ x`, using `buf` ([`SplitLdl::block_rows`] long) for
@@ -229,6 +233,8 @@ impl SplitLdl {
     /// vectorised and plain builds round alike there.
     #[inline(always)]
     fn solve<M: MulAdd>(&self, x: &mut [f64], buf: &mut [Lanes]) {
+        // The gather and scatter below are written out for four blocks.
+        const { assert!(LANES == 4) };
         let (n, m) = (self.n, self.m);
         let tail = n - (LANES - 1) * m; // real rows of the last block
         {
@@ -291,7 +297,7 @@ impl SplitLdl {
         }
         // x −= D⁻¹ E_I t on the kept windows, column by column (contiguous axpys).
         for side in &self.sides {
-            let rows = side.vals.len() / side.count.max(1);
+            let rows = side.rows();
             let window = &mut x[side.lo..side.lo + rows];
             for (col, &tc) in side.vals.chunks_exact(rows.max(1)).zip(&t[side.first..]) {
                 for (xi, &v) in window.iter_mut().zip(col) {

@@ -1,7 +1,18 @@
 #!/usr/bin/env bash
 # Installs what dpcs needs on a fresh Debian 12 machine (run as root): the system OpenBLAS and
-# gfortran runtime that Clarabel's SDP cone links against, and the Python build/test tools.
+# gfortran runtime that Clarabel's SDP cone links against, and, unless the argument is `build`,
+# the Python build and test tools of requirements-dev.txt (maturin, pytest, numpy, pandas,
+# pyarrow, dask, ray, …: 80 s to download and install into an empty environment, measured, and
+# neither the Rust build nor the paper example needs them).
 set -euo pipefail
+what="${1:-all}"
+case "$what" in
+  build | all) ;;
+  *)
+    echo "usage: bash scripts/bootstrap.sh [build]  (build: system packages only)" >&2
+    exit 2
+    ;;
+esac
 if command -v apt-get >/dev/null 2>&1; then
   need=""
   for p in libopenblas-dev libgfortran-12-dev pkg-config; do
@@ -12,4 +23,6 @@ if command -v apt-get >/dev/null 2>&1; then
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $need
   fi
 fi
-python3 -m pip install -q --disable-pip-version-check -r requirements-dev.txt
+if [ "$what" = all ]; then
+  python3 -m pip install -q --disable-pip-version-check -r "$(dirname "$0")/../requirements-dev.txt"
+fi

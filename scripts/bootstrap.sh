@@ -9,7 +9,7 @@ what="${1:-all}"
 case "$what" in
   build | all) ;;
   *)
-    echo "usage: bash scripts/bootstrap.sh [build]  (build: system packages only)" >&2
+    echo "usage: bash scripts/bootstrap.sh [build|all]  (build: system packages only; all, the default: and the Python tools)" >&2
     exit 2
     ;;
 esac

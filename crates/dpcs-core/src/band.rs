@@ -219,8 +219,8 @@ impl BandLdl {
         Ok(this)
     }
 
-    /// The stored factor: `L` row by row (the kernel width `w` of values per row, row `i`
-    /// holding columns `i − w .. i`) and `1/dᵢ`.
+    /// The stored factor: `L` row by row (`w` values per row, `w` the kernel width; row `i`
+    /// holds columns `i − w .. i`) and `1/dᵢ`.
     pub(crate) fn rows(&self) -> (&[f64], &[f64]) {
         (&self.l, &self.dinv)
     }

@@ -4,7 +4,8 @@
 //! run, and the step's own solve of it (the band split into four blocks solved side by side). Also the
 //! low-rank step on faer's sparse Cholesky (`LinearSolver::Sparse`, the unfolded reference) and
 //! its one-RHS solve, the refactoring twin of the low-rank step, and the low-rank step with both
-//! collectors' (m1, c1, k1) redrawn in the ±5 % box at every step (the seed's example I).
+//! collectors' (m1, c1, k1) redrawn in the ±5 % box at every step (the seed's example I); the
+//! low-rank steps also on two threads (`step_threads = 2`, the same results to the bit).
 //!
 //! ```text
 //! cargo bench --bench step
@@ -18,7 +19,7 @@ use dpcs_core::passage::train_on_catenary;
 use dpcs_core::{step, ActiveSetSolver, LinearSolver, Model, State, Workspace};
 use std::hint::black_box;
 
-fn model(solver: ActiveSetSolver, varies: bool, linear: LinearSolver) -> Model {
+fn model(solver: ActiveSetSolver, varies: bool, linear: LinearSolver, threads: usize) -> Model {
     let cat = CatenaryParams::wuhan_guangzhou()
         .build()
         .expect("preset builds");
@@ -32,6 +33,7 @@ fn model(solver: ActiveSetSolver, varies: bool, linear: LinearSolver) -> Model {
     .expect("valid passage");
     cfg.solver = solver;
     cfg.linear_solver = linear;
+    cfg.step_threads = threads;
     if varies {
         let bounds = CollectorBox::relative(&PantographParams::sss400plus(), 0.05).expect("box");
         cfg.collector_variation = (0..2)
@@ -52,33 +54,22 @@ fn warm_state(model: &Model, ws: &mut Workspace) -> State {
 
 fn bench_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("double_pantograph_360");
-    for (name, solver, varies, linear) in [
+    let (low, auto) = (ActiveSetSolver::LowRank, LinearSolver::Auto);
+    for (name, solver, varies, linear, threads) in [
+        ("step_low_rank", low, false, auto, 1),
+        ("step_low_rank_two_threads", low, false, auto, 2),
+        ("step_low_rank_sparse", low, false, LinearSolver::Sparse, 1),
+        ("step_refactor", ActiveSetSolver::Refactor, false, auto, 1),
+        ("step_low_rank_collector_redraw", low, true, auto, 1),
         (
-            "step_low_rank",
-            ActiveSetSolver::LowRank,
-            false,
-            LinearSolver::Auto,
-        ),
-        (
-            "step_low_rank_sparse",
-            ActiveSetSolver::LowRank,
-            false,
-            LinearSolver::Sparse,
-        ),
-        (
-            "step_refactor",
-            ActiveSetSolver::Refactor,
-            false,
-            LinearSolver::Auto,
-        ),
-        (
-            "step_low_rank_collector_redraw",
-            ActiveSetSolver::LowRank,
+            "step_low_rank_collector_redraw_two_threads",
+            low,
             true,
-            LinearSolver::Auto,
+            auto,
+            2,
         ),
     ] {
-        let m = model(solver, varies, linear);
+        let m = model(solver, varies, linear, threads);
         let mut ws = Workspace::new(&m);
         let snapshot = warm_state(&m, &mut ws);
         let mut state = snapshot.clone();
@@ -92,7 +83,7 @@ fn bench_step(c: &mut Criterion) {
             })
         });
     }
-    let m = model(ActiveSetSolver::LowRank, false, LinearSolver::Auto);
+    let m = model(ActiveSetSolver::LowRank, false, LinearSolver::Auto, 1);
     let mut buf = m.solve_buffer();
     let source: Vec<f64> = (0..m.n_dof()).map(|i| (i as f64 * 0.1).sin()).collect();
     let mut rhs = source.clone();

@@ -1,10 +1,11 @@
 //! Passive double-pantograph run on the default Wuhan–Guangzhou catenary: an SSS400+ pair 150 m
 //! apart, statistics over the middle 8 of 20 spans (each pantograph's own passage over them),
-//! at 300, 340, 360 and 380 km/h.
+//! at 300, 340, 360 and 380 km/h. Each step runs on two threads by default (`step_threads`, the
+//! same results to the bit as on one; `--step-threads 1` for one).
 //!
 //! ```text
 //! cargo run --release --example double_pantograph -- [--json] [--speeds 300,340,360,380]
-//!     [--element-length 0.5] [--dt 0.001] [--spans 20]
+//!     [--element-length 0.5] [--dt 0.001] [--spans 20] [--step-threads 2]
 //! ```
 
 use dpcs_core::catenary::CatenaryParams;
@@ -25,6 +26,7 @@ struct Run {
     build_s: f64,
     steps: u64,
     dofs: usize,
+    step_threads: usize,
     real_time_factor: f64,
 }
 
@@ -39,6 +41,7 @@ struct Args {
     element_length: Option<f64>,
     dt: Option<f64>,
     spans: Option<usize>,
+    step_threads: usize,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -48,6 +51,7 @@ fn parse_args() -> Result<Args, String> {
         element_length: None,
         dt: None,
         spans: None,
+        step_threads: 2,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -78,6 +82,11 @@ fn parse_args() -> Result<Args, String> {
                         .parse()
                         .map_err(|e| format!("--spans: {e}"))?,
                 )
+            }
+            "--step-threads" => {
+                a.step_threads = value("--step-threads")?
+                    .parse()
+                    .map_err(|e| format!("--step-threads: {e}"))?
             }
             other => return Err(format!("unknown argument {other}")),
         }
@@ -114,17 +123,19 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         if let Some(dt) = args.dt {
             cfg.dt = dt;
         }
+        cfg.step_threads = args.step_threads;
         let t0 = std::time::Instant::now();
         let model = Model::build(&cfg)?;
         let build_s = t0.elapsed().as_secs_f64();
+        let threads = dpcs_core::Workspace::new(&model).step_threads();
         let res = simulate(&model)?;
         let m = passage_metrics(&model, &plan, &res)?;
         if !args.json {
             println!(
-                "{v_kmh:5.0} km/h: LP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | TP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | uplift LP {:.1} TP {:.1} mm | {} steps, {} DOFs, sim {:.2} s, wall {:.2} s (build {:.2} s), RTF {:.2}, unsettled {}",
+                "{v_kmh:5.0} km/h: LP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | TP mean {:6.1} σ {:5.2} max {:6.1} min {:6.1} | uplift LP {:.1} TP {:.1} mm | {} steps, {} DOFs, sim {:.2} s, wall {:.2} s (build {:.2} s), {} step thread(s), RTF {:.2}, unsettled {}",
                 m[0].mean, m[0].std, m[0].max, m[0].min, m[1].mean, m[1].std, m[1].max, m[1].min,
                 m[0].uplift_max_mm.unwrap_or(f64::NAN), m[1].uplift_max_mm.unwrap_or(f64::NAN),
-                res.steps, model.n_dof(), plan.duration, res.wall_s, build_s,
+                res.steps, model.n_dof(), plan.duration, res.wall_s, build_s, threads,
                 plan.duration / res.wall_s, res.unsettled_steps
             );
         }
@@ -146,6 +157,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             build_s,
             steps: res.steps,
             dofs: model.n_dof(),
+            step_threads: threads,
             real_time_factor: plan.duration / res.wall_s,
         });
     }

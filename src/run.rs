@@ -562,6 +562,7 @@ fn scenario_field(config_field: &str) -> String {
         "contact_stiffness" => "integrator.contact_stiffness_n_m".into(),
         "divergence_limit" => "integrator.divergence_limit_m".into(),
         "max_active_set_iterations" => "integrator.max_active_set_iterations".into(),
+        "step_threads" => "integrator.step_threads".into(),
         "rayleigh" => format!("catenary.rayleigh_{}", rest.trim_start_matches('.')),
         _ => config_field.to_string(),
     }

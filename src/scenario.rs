@@ -154,6 +154,9 @@ pub struct IntegratorSection {
     pub divergence_limit_m: f64,
     /// Active-set iterations per step before a step is accepted as is; default 20; ≥ 1.
     pub max_active_set_iterations: usize,
+    /// Threads one step runs on: 1 (default) or 2 (half of the banded step's passes on a helper
+    /// thread; the same results to the bit). For a single run; sweeps already use every core.
+    pub step_threads: usize,
 }
 
 impl Default for IntegratorSection {
@@ -167,6 +170,7 @@ impl Default for IntegratorSection {
             initial: InitialCondition::StaticEquilibrium,
             divergence_limit_m: 5.0,
             max_active_set_iterations: 20,
+            step_threads: 1,
         }
     }
 }
@@ -528,6 +532,13 @@ impl Scenario {
                 ">= 1",
             ));
         }
+        if !(1..=2).contains(&ig.step_threads) {
+            return Err(ConfigError::out_of_range(
+                "integrator.step_threads",
+                ig.step_threads as f64,
+                "1 or 2",
+            ));
+        }
         let steps = (duration / dt).round().max(1.0);
         for (key, decimation, carries) in [
             (
@@ -644,6 +655,7 @@ impl Scenario {
         config.initial = ig.initial;
         config.divergence_limit = ig.divergence_limit_m;
         config.max_active_set_iterations = ig.max_active_set_iterations;
+        config.step_threads = ig.step_threads;
         config.output = OutputPlan {
             decimation: self.output.decimation,
             field_decimation: self.output.field_decimation,

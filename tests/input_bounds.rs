@@ -208,6 +208,17 @@ fn a_run_shorter_than_the_filter_window_is_refused() {
     check(|s| s.passage.duration_s = Some(ta + 0.051)).unwrap();
 }
 
+#[test]
+fn a_step_thread_count_other_than_one_or_two_is_refused() {
+    for bad in [0, 3] {
+        let message = refused("integrator.step_threads", |s| {
+            s.integrator.step_threads = bad
+        });
+        assert!(message.contains("1 or 2"), "{message}");
+    }
+    check(|s| s.integrator.step_threads = 2).unwrap();
+}
+
 /// `small()` with a `[control]` section changed by `f`.
 fn controlled(f: impl FnOnce(&mut ControlSection)) -> Result<(), ConfigError> {
     check(|s| {

@@ -343,7 +343,8 @@ class Integrator(_Section):
     """The ``integrator`` section: ``dt_s`` (1e-3), ``scheme`` (``"hht"`` or ``"newmark"``),
     ``hht_alpha`` (−0.05), ``contact_stiffness_n_m`` (50 000), ``solver`` (``"low_rank"`` or
     ``"refactor"``), ``initial`` (``"static_equilibrium"`` or ``"undeformed"``),
-    ``divergence_limit_m`` (5), ``max_active_set_iterations`` (20)."""
+    ``divergence_limit_m`` (5), ``max_active_set_iterations`` (20), ``step_threads`` (1, or 2:
+    half of each step on a helper thread, the same results to the bit)."""
 
     _kind = "integrator"
     __slots__ = ()

@@ -55,14 +55,19 @@ fn collector_dot(model: &Model, k: usize, w: &Influence) -> f64 {
 /// The load vector `M s + f` (without `A y`) into `ws.z`, and `p`, `q_c`, `r` on the pantograph
 /// rows into `ws.p`, `ws.qc`, `ws.r` (the collector terms read them there).
 pub(crate) fn load(model: &Model, bd: &BandedData, state: &State, ws: &mut Workspace) {
-    let c = model.coef;
-    let (al, w) = (c.alpha, 1.0 + c.alpha);
-    let (n, nc) = (model.n_dof, model.n_cat);
     bd.mass.combined_matvec(
         bd.s_coef,
         [&state.q, &state.qd, &state.qdd],
-        &mut ws.z[..nc],
+        &mut ws.z[..model.n_cat],
     );
+    load_pantographs(model, state, ws);
+}
+
+/// The pantograph rows of [`load`].
+pub(crate) fn load_pantographs(model: &Model, state: &State, ws: &mut Workspace) {
+    let c = model.coef;
+    let (al, w) = (c.alpha, 1.0 + c.alpha);
+    let (n, nc) = (model.n_dof, model.n_cat);
     for i in nc..n {
         let (u, v, a) = (state.q[i], state.qd[i], state.qdd[i]);
         ws.p[i] = c.a0 * u + c.a2 * v + c.a3 * a;
@@ -93,6 +98,19 @@ fn fold_y(model: &Model, bd: &BandedData, state: &State, i: usize) -> f64 {
         c[0] * state.q[i] + c[1] * state.qd[i] + c[2] * state.qdd[i]
     } else {
         0.0
+    }
+}
+
+/// [`contact_column`] of pantographs `first..first + cols.len()` into `cols`.
+pub(crate) fn contact_columns(
+    model: &Model,
+    bd: &BandedData,
+    cv: &[ContactVector],
+    cols: &mut [Influence],
+    first: usize,
+) {
+    for (k, col) in cols.iter_mut().enumerate() {
+        contact_column(model, bd, first + k, &cv[first + k], col);
     }
 }
 
@@ -155,10 +173,24 @@ fn gram(model: &Model, ws: &Workspace, i: usize, j: usize) -> f64 {
     }
 }
 
-/// The rest of the low-rank step once the load is in `ws.z`: solve, active set, corrections and
-/// the fused update into `ws.z` (new `q`), `ws.v_new`, `ws.a_new`. Returns `(iterations,
-/// settled)`, `None` if the capacitance system is singular. `state` is not modified.
+/// The rest of the low-rank step once the load is in `ws.z`: solve, contact columns, then
+/// [`finish`]. Returns `(iterations, settled)`, `None` if the capacitance system is singular.
+/// `state` is not modified.
 pub(crate) fn solve(
+    model: &Model,
+    bd: &BandedData,
+    state: &State,
+    ws: &mut Workspace,
+) -> Option<(usize, bool)> {
+    bd.solve_in_place(&mut ws.z, &mut ws.lanes);
+    contact_columns(model, bd, &ws.cv, &mut ws.contact_cols, 0);
+    finish(model, bd, state, ws)
+}
+
+/// Once `ws.z = A⁻¹(M s + f)` and the contact columns are in place: the active set on the
+/// capacitance system and its corrections to `ws.z`. Returns `(iterations, settled)`, `None` if
+/// the capacitance system is singular.
+pub(crate) fn finish(
     model: &Model,
     bd: &BandedData,
     state: &State,
@@ -167,13 +199,6 @@ pub(crate) fn solve(
     let np = ws.cv.len();
     let nd = model.droppers.len();
     let w = 1.0 + model.coef.alpha;
-    bd.solve_in_place(&mut ws.z, &mut ws.lanes);
-    for p in 0..np {
-        let v = ws.cv[p];
-        let mut col = std::mem::take(&mut ws.contact_cols[p]);
-        contact_column(model, bd, p, &v, &mut col);
-        ws.contact_cols[p] = col;
-    }
     // vᵀz with z = A⁻¹(M s + f) + y.
     let zy = |i: usize| ws.z[i] + fold_y(model, bd, state, i);
     for p in 0..np {
@@ -224,14 +249,27 @@ pub(crate) fn update(
     limit: f64,
 ) -> bool {
     let n = model.n_dof;
+    let src = [&state.q[..n], &state.qd[..n], &state.qdd[..n]];
+    let out = [&mut ws.z[..n], &mut ws.v_new[..n], &mut ws.a_new[..n]];
+    update_part(model, bd, limit, model.n_cat, src, out)
+}
+
+/// [`update`] on a range of rows (equal-length slices `src = [q, v, a]`, `out = [z, v', a']`)
+/// whose first `nc` rows are catenary rows and the rest pantograph rows.
+pub(crate) fn update_part(
+    model: &Model,
+    bd: &BandedData,
+    limit: f64,
+    nc: usize,
+    src: [&[f64]; 3],
+    out: [&mut [f64]; 3],
+) -> bool {
     let args = UpdateArgs {
         c: model.coef,
         yc: bd.y_coef,
-        nc: model.n_cat,
+        nc,
         limit,
     };
-    let src = [&state.q[..n], &state.qd[..n], &state.qdd[..n]];
-    let out = [&mut ws.z[..n], &mut ws.v_new[..n], &mut ws.a_new[..n]];
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {

@@ -33,6 +33,9 @@ pub(crate) struct BandedData {
     pub dropper_cols: Vec<Influence>,
     /// `A⁻¹ e_h`, `A⁻¹ d` of each pantograph (with collector variation), 3-sparse.
     pub collector_cols: Vec<Influence>,
+    /// Two-thread step: the mass product's rows `..mass_seam` on the caller, the rest on the
+    /// helper (a [seam](DiagBand::is_seam) near the middle of the catenary rows).
+    pub mass_seam: usize,
 }
 
 impl BandedData {
@@ -153,6 +156,7 @@ impl BandedData {
             Self {
                 factor,
                 split,
+                mass_seam: mass.seam_near(n_cat / 2),
                 mass,
                 s_coef: fold.0,
                 y_coef: fold.1,

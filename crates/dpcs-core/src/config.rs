@@ -187,6 +187,20 @@ pub struct SimConfig {
     /// Per-step linear solver of the low-rank path; default automatic (banded when narrow).
     #[serde(default, skip_serializing_if = "LinearSolver::is_auto")]
     pub linear_solver: LinearSolver,
+    /// Threads one step runs on: 1 (default) or 2. With 2, the banded split step hands half of
+    /// its passes (mass product, block solves, update) to a helper thread owned by the
+    /// [`crate::Workspace`]; the results are the same to the bit. Other solvers use one thread.
+    /// Worth it for a single run; a batch that already keeps every core busy gains nothing.
+    #[serde(default = "one_thread", skip_serializing_if = "is_one_thread")]
+    pub step_threads: usize,
+}
+
+fn one_thread() -> usize {
+    1
+}
+
+fn is_one_thread(n: &usize) -> bool {
+    *n == 1
 }
 
 impl SimConfig {
@@ -213,6 +227,7 @@ impl SimConfig {
             max_active_set_iterations: 20,
             collector_variation: Vec::new(),
             linear_solver: LinearSolver::Auto,
+            step_threads: 1,
         }
     }
 

@@ -140,56 +140,108 @@ impl DiagBand {
     /// `y = M s` with `s_i = c₀ u_i + c₁ v_i + c₂ a_i` formed once per row (the step's folded
     /// Newmark predictor, see [`crate::banded_step`]); `src = [u, v, a]`.
     pub fn combined_matvec(&self, c: [f64; 3], src: [&[f64]; 3], y: &mut [f64]) {
+        self.combined_matvec_rows(c, src, 0..self.n, &mut y[..self.n]);
+    }
+
+    /// Whether rows `..s` and `s..` of the product can be formed apart: no listed entry
+    /// couples a row below `s` to one at or above it (the dense diagonals never do: each
+    /// output row sums its own terms).
+    pub fn is_seam(&self, s: usize) -> bool {
+        s <= self.n
+            && !self
+                .scattered
+                .iter()
+                .any(|&(i, j, _)| (j as usize) < s && s <= i as usize)
+    }
+
+    /// The [seam](DiagBand::is_seam) nearest to `target` (`target` itself if it is one).
+    pub fn seam_near(&self, target: usize) -> usize {
+        let target = target.min(self.n);
+        (0..=self.n)
+            .flat_map(|d| [target.checked_sub(d), Some(target + d)])
+            .flatten()
+            .find(|&s| self.is_seam(s))
+            .unwrap_or(self.n)
+    }
+
+    /// Rows `rows` of [`DiagBand::combined_matvec`] into `y` (`rows.len()` long), each to the
+    /// bit as in the whole product; `rows` must start and end at [seams](DiagBand::is_seam).
+    pub fn combined_matvec_rows(
+        &self,
+        c: [f64; 3],
+        src: [&[f64]; 3],
+        rows: std::ops::Range<usize>,
+        y: &mut [f64],
+    ) {
         let n = self.n;
-        assert!(src.iter().all(|s| s.len() >= n) && y.len() >= n);
+        assert!(src.iter().all(|s| s.len() >= n) && rows.end <= n && y.len() == rows.len());
+        assert!(
+            self.is_seam(rows.start) && self.is_seam(rows.end),
+            "rows {rows:?} do not start and end at seams"
+        );
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("fma")
             {
                 // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
-                return unsafe { matvec_avx512(self, c, src, y) };
+                return unsafe { matvec_avx512(self, c, src, rows, y) };
             }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
             {
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                return unsafe { matvec_avx2(self, c, src, y) };
+                return unsafe { matvec_avx2(self, c, src, rows, y) };
             }
         }
-        matvec_kernel(self, c, src, y, |a, b, c| a * b + c);
+        matvec_kernel(self, c, src, rows, y, |a, b, c| a * b + c);
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn matvec_avx512(m: &DiagBand, c: [f64; 3], src: [&[f64]; 3], y: &mut [f64]) {
-    matvec_kernel(m, c, src, y, f64::mul_add);
+fn matvec_avx512(
+    m: &DiagBand,
+    c: [f64; 3],
+    src: [&[f64]; 3],
+    rows: std::ops::Range<usize>,
+    y: &mut [f64],
+) {
+    matvec_kernel(m, c, src, rows, y, f64::mul_add);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn matvec_avx2(m: &DiagBand, c: [f64; 3], src: [&[f64]; 3], y: &mut [f64]) {
-    matvec_kernel(m, c, src, y, f64::mul_add);
+fn matvec_avx2(
+    m: &DiagBand,
+    c: [f64; 3],
+    src: [&[f64]; 3],
+    rows: std::ops::Range<usize>,
+    y: &mut [f64],
+) {
+    matvec_kernel(m, c, src, rows, y, f64::mul_add);
 }
 
-/// The blocked diagonal sweep; `fma(a, b, c) = a·b + c` (fused where the caller's target has it).
+/// The blocked diagonal sweep over `rows` (output row `i` at `y[i − rows.start]`);
+/// `fma(a, b, c) = a·b + c` (fused where the caller's target has it).
 #[inline(always)]
 fn matvec_kernel(
     m: &DiagBand,
     c: [f64; 3],
     [u, v, a]: [&[f64]; 3],
+    rows: std::ops::Range<usize>,
     y: &mut [f64],
     fma: impl Fn(f64, f64, f64) -> f64 + Copy,
 ) {
     let (n, h) = (m.n, m.kmax);
     let stride = n + h;
+    let r0 = rows.start;
     // s over [b − h, b + len + h), zero outside [0, n).
     let mut sbuf = [0.0f64; BLOCK + 2 * MAX_HALF_BANDWIDTH];
-    let mut b = 0;
-    let mut next = 0;
-    while b < n {
-        let len = BLOCK.min(n - b);
+    let mut b = r0;
+    let mut next = m.scattered.partition_point(|e| (e.0 as usize) < r0);
+    while b < rows.end {
+        let len = BLOCK.min(rows.end - b);
         let lo = b.saturating_sub(h);
         let hi = (b + len + h).min(n);
         let off = lo + h - b; // sbuf index of s_lo
@@ -202,7 +254,7 @@ fn matvec_kernel(
             }
         }
         sbuf[off + (hi - lo)..len + 2 * h].fill(0.0);
-        let yb = &mut y[b..b + len];
+        let yb = &mut y[b - r0..b - r0 + len];
         {
             let (d, s) = (&m.main[b..b + len], &sbuf[h..h + len]);
             for j in 0..len {
@@ -222,8 +274,8 @@ fn matvec_kernel(
             let (i, j, v) = m.scattered[next];
             let (i, j) = (i as usize, j as usize);
             let (si, sj) = (sbuf[h + i - b], sbuf[h + j - b]);
-            y[i] = fma(v, sj, y[i]);
-            y[j] = fma(v, si, y[j]);
+            y[i - r0] = fma(v, sj, y[i - r0]);
+            y[j - r0] = fma(v, si, y[j - r0]);
             next += 1;
         }
         b += len;
@@ -307,6 +359,44 @@ mod tests {
             listed > 100,
             "the sparse-diagonal list was exercised: {listed} entries"
         );
+    }
+
+    /// Rows formed in two parts split at a seam equal the whole product to the bit, and a row
+    /// whose listed entry crosses a split is not a seam.
+    #[test]
+    fn rows_split_at_a_seam_reproduce_the_whole_product() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let n = 3000;
+        let mut entries: Vec<(usize, usize)> = (1..n).map(|i| (i, i - 1)).collect();
+        entries.extend((3..n).map(|i| (i, i - 3)));
+        // A sparsely filled offset 6: listed entries.
+        entries.extend((6..n).step_by(97).map(|i| (i, i - 6)));
+        let p = SymPattern::from_entries(n, entries.iter().copied());
+        let v: Vec<f64> = (0..p.nnz()).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let m = DiagBand::from_pattern(&p, &v, n).unwrap();
+        assert!(m.scattered_len() > 10);
+        assert!(!m.is_seam(1458) && !m.is_seam(1461), "(1461, 1455) crosses");
+        let src: Vec<Vec<f64>> = (0..3)
+            .map(|_| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect())
+            .collect();
+        let src = [&src[0][..], &src[1][..], &src[2][..]];
+        let c = [3.0, -0.5, 1e-3];
+        let mut whole = vec![0.0; n];
+        m.combined_matvec(c, src, &mut whole);
+        for target in [1, 700, 1458, 1500, 2999] {
+            let s = m.seam_near(target);
+            assert!(
+                m.is_seam(s) && s.abs_diff(target) <= 6,
+                "seam {s} near {target}"
+            );
+            let mut parts = vec![f64::NAN; n];
+            let (lo, hi) = parts.split_at_mut(s);
+            m.combined_matvec_rows(c, src, s..n, hi);
+            m.combined_matvec_rows(c, src, 0..s, lo);
+            for (i, (a, b)) in parts.iter().zip(&whole).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "split {s}, row {i}");
+            }
+        }
     }
 
     #[test]

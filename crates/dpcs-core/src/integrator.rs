@@ -27,11 +27,15 @@
 
 use crate::active_set::{active_set_iterations, candidate_coefs, update_set};
 use crate::banded_step;
+use crate::banded_system::BandedData;
 use crate::config::ActiveSetSolver;
 use crate::contact::contact_force;
+use crate::fork_join::Helper;
 use crate::model::{spring_entries, Model};
+use crate::split_band::SplitLdl;
 use crate::state::{ContactPoint, State, Workspace};
 use crate::step_error::StepError;
+use crate::two_thread_step;
 use faer::dyn_stack::MemStack;
 
 /// Advances `state` by one step of `model.dt()` with `actuator_forces[p]` [N] (upwards on the
@@ -99,23 +103,16 @@ pub fn step(
     }
 
     if let (Some(bd), ActiveSetSolver::LowRank) = (&model.banded, model.config.solver) {
-        banded_step::load(model, bd, state, ws);
-        let mut b = std::mem::take(&mut ws.z);
-        add_loads(model, state, actuator_forces, &mut b);
-        if model.collector_varies {
-            collector_terms(model, state, ws, &mut b);
-        }
-        ws.z = b;
-        initial_set(model, state, ws);
-        let (iterations, settled) =
-            banded_step::solve(model, bd, state, ws).ok_or(StepError::NotPositiveDefinite {
-                step: step_no,
-                time: t1,
-            })?;
-        let limit = model.config.divergence_limit;
-        if banded_step::update(model, bd, state, ws, limit) {
-            return Err(divergence(model, state, &ws.z, step_no, t1));
-        }
+        // The helper is out of the workspace during the step (its passes borrow the workspace)
+        // and back before any return.
+        let mut helper = ws.helper.take();
+        let two = match (helper.as_mut(), &bd.split) {
+            (Some(h), Some(split)) => Some((h, split)),
+            _ => None,
+        };
+        let outcome = banded(model, bd, two, state, ws, actuator_forces, (t1, step_no));
+        ws.helper = helper;
+        let (iterations, settled) = outcome?;
         std::mem::swap(&mut state.q, &mut ws.z);
         std::mem::swap(&mut state.qd, &mut ws.v_new);
         std::mem::swap(&mut state.qdd, &mut ws.a_new);
@@ -182,6 +179,48 @@ pub fn step(
         (iterations, settled),
     );
     Ok(())
+}
+
+/// The banded low-rank step up to the new `(q, v, a)` in `ws.z`, `ws.v_new`, `ws.a_new`, on one
+/// thread or, with `two = Some((helper, split))`, on two ([`crate::two_thread_step`]).
+/// Returns `(iterations, settled)`; `state` is not modified.
+fn banded(
+    model: &Model,
+    bd: &BandedData,
+    mut two: Option<(&mut Helper, &SplitLdl)>,
+    state: &State,
+    ws: &mut Workspace,
+    actuator_forces: &[f64],
+    (t1, step_no): (f64, u64),
+) -> Result<(usize, bool), StepError> {
+    match two.as_mut() {
+        Some((h, _)) => two_thread_step::load(model, bd, h, state, ws),
+        None => banded_step::load(model, bd, state, ws),
+    }
+    let mut b = std::mem::take(&mut ws.z);
+    add_loads(model, state, actuator_forces, &mut b);
+    if model.collector_varies {
+        collector_terms(model, state, ws, &mut b);
+    }
+    ws.z = b;
+    initial_set(model, state, ws);
+    let solved = match two.as_mut() {
+        Some((h, split)) => two_thread_step::solve(model, bd, split, h, state, ws),
+        None => banded_step::solve(model, bd, state, ws),
+    };
+    let (iterations, settled) = solved.ok_or(StepError::NotPositiveDefinite {
+        step: step_no,
+        time: t1,
+    })?;
+    let limit = model.config.divergence_limit;
+    let diverged = match two.as_mut() {
+        Some((h, _)) => two_thread_step::update(model, bd, h, state, ws, limit),
+        None => banded_step::update(model, bd, state, ws, limit),
+    };
+    if diverged {
+        return Err(divergence(model, state, &ws.z, step_no, t1));
+    }
+    Ok((iterations, settled))
 }
 
 /// Pantograph forces, actuators and the HHT history of the active terms, added to `b`.

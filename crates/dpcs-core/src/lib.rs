@@ -30,6 +30,7 @@ pub mod diag_band;
 mod dropper;
 pub mod error;
 mod fma_kernel;
+mod fork_join;
 mod influence;
 mod initial_equilibrium;
 pub mod integrator;
@@ -47,6 +48,7 @@ pub mod split_band;
 pub mod state;
 pub mod step_error;
 pub mod stiffness_profile;
+mod two_thread_step;
 
 pub use build_error::{BuildError, BuiltMatrix};
 pub use config::{

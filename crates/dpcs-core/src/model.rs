@@ -184,6 +184,13 @@ fn validate(cfg: &SimConfig) -> Result<(), ConfigError> {
     require_non_negative("rayleigh.alpha", cfg.rayleigh.alpha)?;
     require_non_negative("rayleigh.beta", cfg.rayleigh.beta)?;
     require_positive("divergence_limit", cfg.divergence_limit)?;
+    if !(1..=2).contains(&cfg.step_threads) {
+        return Err(ConfigError::out_of_range(
+            "step_threads",
+            cfg.step_threads as f64,
+            "1 or 2",
+        ));
+    }
     if let Integrator::Hht { alpha } = cfg.integrator {
         if !(alpha.is_finite() && (-1.0 / 3.0..=0.0).contains(&alpha)) {
             return Err(ConfigError::out_of_range(

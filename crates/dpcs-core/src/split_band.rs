@@ -83,7 +83,22 @@ pub struct SplitLdl {
     /// `H`, `|I| × |I|` column-major.
     h: Vec<f64>,
     sides: Vec<Side>,
+    /// `l` and `dinv` regrouped two lanes at a time for the two-thread step: group `g` holds
+    /// blocks `2g` and `2g + 1`.
+    pairs: [PairFactor; 2],
+    /// Interface positions below this lie in blocks 0–1 (group 0), the others in blocks 2–3.
+    interface_split: usize,
 }
+
+/// Two lanes of the split factor (see [`SplitLdl::pairs`]).
+#[derive(Debug, Clone)]
+struct PairFactor {
+    l: Vec<Pair>,
+    dinv: Vec<Pair>,
+}
+
+/// One value per block of a group, at the same row of each.
+pub(crate) type Pair = [f64; 2];
 
 impl SplitLdl {
     /// Splits and factorises the symmetric matrix `values` on `pattern` (lower triangle).
@@ -177,6 +192,21 @@ impl SplitLdl {
         };
         let h_mat = r_ii * z_inv;
         let h = h_mat.as_slice().to_vec(); // nalgebra stores column-major
+        let pairs = [0, 1].map(|g| PairFactor {
+            l: l.iter().map(|r| [r[2 * g], r[2 * g + 1]]).collect(),
+            dinv: dinv.iter().map(|r| [r[2 * g], r[2 * g + 1]]).collect(),
+        });
+        let interface_split = interface.partition_point(|&i| i < 2 * m);
+        // Every side's columns live in one block (D is block diagonal), so in one group.
+        for side in &sides {
+            let group = usize::from(side.first >= interface_split);
+            let (lo, hi) = (side.lo, side.lo + side.rows());
+            assert!(
+                side.rows() == 0 || (lo >= 2 * m * group && hi <= (2 * m * (group + 1)).min(n)),
+                "interface columns {lo}..{hi} cross the group boundary {}",
+                2 * m
+            );
+        }
         Ok(Some(Self {
             n,
             m,
@@ -186,6 +216,8 @@ impl SplitLdl {
             interface,
             h,
             sides,
+            pairs,
+            interface_split,
         }))
     }
 
@@ -202,6 +234,125 @@ impl SplitLdl {
     /// Rows the interface corrections touch (all cuts, both sides).
     pub fn correction_rows(&self) -> usize {
         self.sides.iter().map(Side::rows).sum()
+    }
+
+    /// First row of group 1 in the two-thread solve (blocks 2–3 start here).
+    pub(crate) fn group_start(&self) -> usize {
+        2 * self.m
+    }
+
+    /// Interface values per group: `(group 0, group 1)`.
+    pub(crate) fn interface_counts(&self) -> (usize, usize) {
+        (
+            self.interface_split,
+            self.interface.len() - self.interface_split,
+        )
+    }
+
+    /// First half of the two-thread solve, for group `g` on its rows `x` (`x[..2m]` for group 0,
+    /// `x[2m..]` for group 1): the block solves `g = D⁻¹ f` of its two blocks in place (the same
+    /// operations as [`SplitLdl::solve_in_place`]), and its interface values `g_I` into `g_i`
+    /// ([`SplitLdl::interface_counts`] long). `buf` is [`SplitLdl::block_rows`] long.
+    pub(crate) fn pair_solve(&self, g: usize, x: &mut [f64], buf: &mut [Pair], g_i: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                unsafe { self.pair_solve_avx2_fma(g, x, buf, g_i) };
+            } else {
+                self.pair_solve_with::<Separate>(g, x, buf, g_i);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.pair_solve_with::<Fused>(g, x, buf, g_i);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn pair_solve_avx2_fma(&self, g: usize, x: &mut [f64], buf: &mut [Pair], g_i: &mut [f64]) {
+        self.pair_solve_with::<Fused>(g, x, buf, g_i);
+    }
+
+    #[inline(always)]
+    fn pair_solve_with<M: MulAdd>(
+        &self,
+        g: usize,
+        x: &mut [f64],
+        buf: &mut [Pair],
+        g_i: &mut [f64],
+    ) {
+        let m = self.m;
+        let base = 2 * m * g;
+        assert!(g < 2 && x.len() == (self.n - base).min(2 * m) && buf.len() == m);
+        let (xa, xb) = x.split_at_mut(m);
+        let tail = xb.len();
+        for (i, b) in buf.iter_mut().enumerate() {
+            *b = [xa[i], if i < tail { xb[i] } else { 0.0 }];
+        }
+        let pf = &self.pairs[g];
+        macro_rules! go {
+            ($w:literal) => {
+                sweep::<M, $w, 2>(&pf.l, &pf.dinv, buf)
+            };
+        }
+        match self.w {
+            4 => go!(4),
+            8 => go!(8),
+            12 => go!(12),
+            _ => go!(16),
+        }
+        let range = if g == 0 {
+            0..self.interface_split
+        } else {
+            self.interface_split..self.interface.len()
+        };
+        assert!(g_i.len() == range.len());
+        for (gv, &i) in g_i.iter_mut().zip(&self.interface[range]) {
+            let r = i - base;
+            *gv = buf[r % m][r / m];
+        }
+        for (i, b) in buf.iter().enumerate() {
+            xa[i] = b[0];
+            if i < tail {
+                xb[i] = b[1];
+            }
+        }
+    }
+
+    /// Second half of the two-thread solve, for group `g` on its rows `x`: `t = H g_I` on the
+    /// group's interface rows (`g_i` all of `g_I`, group 0's values first) and the corrections
+    /// `x −= D⁻¹ E_I t` of its blocks, in the order of [`SplitLdl::solve_in_place`].
+    pub(crate) fn pair_correct(&self, g: usize, x: &mut [f64], g_i: &[f64]) {
+        let (m, ni) = (self.m, self.interface.len());
+        let base = 2 * m * g;
+        assert!(g < 2 && x.len() == (self.n - base).min(2 * m) && g_i.len() == ni);
+        let range = if g == 0 {
+            0..self.interface_split
+        } else {
+            self.interface_split..ni
+        };
+        let mut t = [0.0; MAX_INTERFACE];
+        let t = &mut t[range.clone()];
+        for (&gv, h_col) in g_i.iter().zip(self.h.chunks_exact(ni)) {
+            for (ta, &h) in t.iter_mut().zip(&h_col[range.clone()]) {
+                *ta += h * gv;
+            }
+        }
+        for side in self.sides.iter().filter(|s| range.contains(&s.first)) {
+            let rows = side.rows();
+            if rows == 0 {
+                continue;
+            }
+            let window = &mut x[side.lo - base..side.lo - base + rows];
+            let tc = &t[side.first - range.start..];
+            for (col, &tc) in side.vals.chunks_exact(rows).zip(tc) {
+                for (xi, &v) in window.iter_mut().zip(col) {
+                    *xi -= v * tc;
+                }
+            }
+        }
     }
 
     /// Overwrites `x` (length `n`) with `A⁻¹ x`, using `buf` ([`SplitLdl::block_rows`] long) for
@@ -256,7 +407,7 @@ impl SplitLdl {
         }
         macro_rules! go {
             ($w:literal) => {
-                sweep::<M, $w>(&self.l, &self.dinv, buf)
+                sweep::<M, $w, LANES>(&self.l, &self.dinv, buf)
             };
         }
         match self.w {
@@ -310,15 +461,20 @@ impl SplitLdl {
 
 /// `c − a·b` per lane.
 #[inline(always)]
-fn fnma<M: MulAdd>(a: Lanes, b: Lanes, c: Lanes) -> Lanes {
+fn fnma<M: MulAdd, const G: usize>(a: [f64; G], b: [f64; G], c: [f64; G]) -> [f64; G] {
     std::array::from_fn(|j| M::mul_add(-a[j], b[j], c[j]))
 }
 
 /// Forward `L y = b` then backward `Lᵀ x = D⁻¹ y` on every lane at once, with the register
 /// windows of [`crate::band`]'s single-chain kernel (same operations in the same order per lane).
-/// `x.len()` is a multiple of `W`.
+/// `x.len()` is a multiple of `W`. `G` lanes: all four blocks, or two of them (one thread's half
+/// of the two-thread step); each lane's operations are the same either way.
 #[inline(always)]
-fn sweep<M: MulAdd, const W: usize>(l: &[Lanes], dinv: &[Lanes], x: &mut [Lanes]) {
+fn sweep<M: MulAdd, const W: usize, const G: usize>(
+    l: &[[f64; G]],
+    dinv: &[[f64; G]],
+    x: &mut [[f64; G]],
+) {
     let m = x.len();
     let (rows, _) = l.as_chunks::<W>();
     assert!(rows.len() == m + W && dinv.len() == m && m.is_multiple_of(W) && m >= W);
@@ -327,7 +483,7 @@ fn sweep<M: MulAdd, const W: usize>(l: &[Lanes], dinv: &[Lanes], x: &mut [Lanes]
     // only one FMA per row lies on the chain. (The dot form's W-long chain per row was 2× slower
     // with four lanes.) Each row still receives its terms oldest first, as in the dot form of
     // the single chain, so the results are the same to the bit.
-    let mut acc: [Lanes; W] = std::array::from_fn(|s| x[s]);
+    let mut acc: [[f64; G]; W] = std::array::from_fn(|s| x[s]);
     macro_rules! forward_row {
         ($j:expr, $t:expr) => {{
             let (j, t) = ($j, $t);
@@ -337,16 +493,16 @@ fn sweep<M: MulAdd, const W: usize>(l: &[Lanes], dinv: &[Lanes], x: &mut [Lanes]
             for k in 1..W {
                 let slot = (t + k) % W;
                 let below = unsafe { rows.get_unchecked(j + k) };
-                acc[slot] = fnma::<M>(below[W - k], yj, acc[slot]);
+                acc[slot] = fnma::<M, G>(below[W - k], yj, acc[slot]);
             }
             // Slot t now takes row j + W (zero rows past the end).
             let entering = if j + W < m {
                 unsafe { *x.get_unchecked(j + W) }
             } else {
-                [0.0; LANES]
+                [0.0; G]
             };
             let below = unsafe { rows.get_unchecked(j + W) };
-            acc[t] = fnma::<M>(below[0], yj, entering);
+            acc[t] = fnma::<M, G>(below[0], yj, entering);
         }};
     }
     let mut base = 0;
@@ -354,11 +510,12 @@ fn sweep<M: MulAdd, const W: usize>(l: &[Lanes], dinv: &[Lanes], x: &mut [Lanes]
         each_slot!(forward_row, base);
         base += W;
     }
-    let seed = |x: &[Lanes], i: usize| -> Lanes { std::array::from_fn(|j| x[i][j] * dinv[i][j]) };
+    let seed =
+        |x: &[[f64; G]], i: usize| -> [f64; G] { std::array::from_fn(|j| x[i][j] * dinv[i][j]) };
     // Slot s of the last block is row m − W + s (m is a multiple of W); built with constant
     // slot indices so that the window stays in registers (a runtime-indexed store here put the
     // whole window on the stack: measured 2× slower).
-    let mut acc: [Lanes; W] = std::array::from_fn(|s| seed(x, m - W + s));
+    let mut acc: [[f64; G]; W] = std::array::from_fn(|s| seed(x, m - W + s));
     macro_rules! backward_row {
         ($i:expr, $t:expr) => {{
             let (i, t) = ($i, $t);
@@ -368,11 +525,11 @@ fn sweep<M: MulAdd, const W: usize>(l: &[Lanes], dinv: &[Lanes], x: &mut [Lanes]
             unsafe { *x.get_unchecked_mut(i) = xi };
             for k in 1..W {
                 let slot = (t + k) % W;
-                acc[slot] = fnma::<M>(row[k], xi, acc[slot]);
+                acc[slot] = fnma::<M, G>(row[k], xi, acc[slot]);
             }
             // Slot t now holds index i − W.
-            let entering = if i >= W { seed(x, i - W) } else { [0.0; LANES] };
-            acc[t] = fnma::<M>(row[0], xi, entering);
+            let entering = if i >= W { seed(x, i - W) } else { [0.0; G] };
+            acc[t] = fnma::<M, G>(row[0], xi, entering);
         }};
     }
     let mut base = m;
@@ -426,6 +583,39 @@ mod tests {
         assert!(SplitLdl::new(&p, &v).unwrap().is_none());
     }
 
+    /// The two-thread halves (each group's block solves, then its corrections) give the
+    /// four-lane solve to the bit, half-bandwidths 1–16, lengths not a multiple of the blocks.
+    #[test]
+    fn pair_halves_reproduce_the_four_lane_solve_bit_for_bit() {
+        let mut rng = StdRng::seed_from_u64(8);
+        for case in 0..12 {
+            let n = rng.random_range(4 * MIN_BLOCK_ROWS..7000);
+            let kd = rng.random_range(1..=MAX_HALF_BANDWIDTH);
+            let (p, v) = random_spd(&mut rng, n, kd);
+            let split = SplitLdl::new(&p, &v).unwrap().unwrap();
+            let m = split.block_rows();
+            let b: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut whole = b.clone();
+            split.solve_in_place(&mut whole, &mut vec![[0.0; LANES]; m]);
+            let mut x = b.clone();
+            let (n0, n1) = split.interface_counts();
+            let mut g_i = vec![f64::NAN; n0 + n1];
+            let (x0, x1) = x.split_at_mut(split.group_start());
+            let (g0, g1) = g_i.split_at_mut(n0);
+            split.pair_solve(1, x1, &mut vec![[0.0; 2]; m], g1);
+            split.pair_solve(0, x0, &mut vec![[0.0; 2]; m], g0);
+            split.pair_correct(1, x1, &g_i);
+            split.pair_correct(0, x0, &g_i);
+            for (r, (a, b)) in x.iter().zip(&whole).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "case {case} (n {n}, kd {kd}) row {r}"
+                );
+            }
+        }
+    }
+
     /// The lanes reproduce the single-chain solve of the block diagonal part to the bit, and the
     /// interface corrections touch only rows next to the cuts when the inverse decays.
     #[test]
@@ -446,7 +636,7 @@ mod tests {
             .collect();
         // Fused is the exact fma on every target (a library call without FMA instructions), as
         // the single chain uses on FMA CPUs.
-        sweep::<Fused, 8>(&split.l, &split.dinv, &mut buf);
+        sweep::<Fused, 8, LANES>(&split.l, &split.dinv, &mut buf);
         for (r, &gr) in g.iter().enumerate() {
             assert_eq!(buf[r % m][r / m].to_bits(), gr.to_bits(), "row {r}");
         }

@@ -9,10 +9,11 @@ use crate::collector::CollectorParams;
 use crate::config::ActiveSetSolver;
 use crate::contact::{contact_force, ContactVector};
 use crate::error::ConfigError;
+use crate::fork_join::Helper;
 use crate::influence::Influence;
 use crate::model::Model;
 use crate::sparse_cholesky::Cholesky;
-use crate::split_band::{Lanes, LANES};
+use crate::split_band::{Lanes, Pair, LANES};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::Mat;
 use serde::{Deserialize, Serialize};
@@ -235,7 +236,9 @@ impl State {
     }
 }
 
-/// Preallocated buffers of [`crate::step`]; one per model (and per thread).
+/// Preallocated buffers of [`crate::step`]; one per model (and per thread). With
+/// [`crate::SimConfig::step_threads`] = 2 it also owns the step's helper thread, which spins
+/// between steps and parks after about a millisecond without work; dropping the workspace ends it.
 pub struct Workspace {
     /// Right-hand sides: column 0 the step's load, columns 1..=P the contact vectors.
     pub(crate) rhs: Mat<f64>,
@@ -274,6 +277,11 @@ pub struct Workspace {
     pub(crate) contact_cols: Vec<Influence>,
     /// Banded path: the lane layout of the split solve (empty without a split).
     pub(crate) lanes: Vec<Lanes>,
+    /// Two-thread step ([`crate::two_thread_step`]): the helper thread (`None` on one thread),
+    /// each group's two-lane layout and the interface values `g_I`.
+    pub(crate) helper: Option<Helper>,
+    pub(crate) pair_lanes: [Vec<Pair>; 2],
+    pub(crate) g_i: Vec<f64>,
 }
 
 impl Workspace {
@@ -302,11 +310,29 @@ impl Workspace {
                 .collect(),
             None => Vec::new(),
         };
-        let lanes = match banded.and_then(|b| b.split.as_ref()) {
+        let split = banded.and_then(|b| b.split.as_ref());
+        let lanes = match split {
             Some(s) => vec![[0.0; LANES]; s.block_rows()],
             None => Vec::new(),
         };
+        let two_threads =
+            model.config.step_threads == 2 && model.config.solver == ActiveSetSolver::LowRank;
+        // A refused thread leaves the step on one (same results); `step_threads()` tells.
+        let (helper, pair_lanes, g_i) = match split.filter(|_| two_threads) {
+            Some(s) => (
+                Helper::new(),
+                [0, 1].map(|_| vec![[0.0; 2]; s.block_rows()]),
+                {
+                    let (a, b) = s.interface_counts();
+                    vec![0.0; a + b]
+                },
+            ),
+            None => (None, [Vec::new(), Vec::new()], Vec::new()),
+        };
         Workspace {
+            helper,
+            pair_lanes,
+            g_i,
             lanes,
             z: full(banded.is_some()),
             v_new: full(banded.is_some()),
@@ -334,11 +360,20 @@ impl Workspace {
     }
 }
 
+impl Workspace {
+    /// Threads a step with this workspace runs on: 2 with a helper thread
+    /// ([`crate::SimConfig::step_threads`] = 2 on the banded split step), else 1.
+    pub fn step_threads(&self) -> usize {
+        1 + usize::from(self.helper.is_some())
+    }
+}
+
 impl std::fmt::Debug for Workspace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Workspace")
             .field("n_dof", &self.b.len())
             .field("candidates", &self.g.len())
+            .field("step_threads", &self.step_threads())
             .finish_non_exhaustive()
     }
 }

@@ -1,5 +1,5 @@
 //! `step` must not allocate once the model and workspace exist — with and without time-varying
-//! collectors, on both active-set solvers. Counted with a global allocator.
+//! collectors, on both active-set solvers, on one thread and on two. Counted with a global allocator.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -73,4 +73,43 @@ fn steps_do_not_allocate() {
             assert!(state.contacts.iter().all(|c| c.force > 0.0));
         }
     }
+    two_thread_steps_do_not_allocate();
+}
+
+/// The two-thread step hands its halves over without allocating either (a wire long enough for
+/// the split solve: 600 elements, 1 200 catenary DOFs). Called from the one test: the count is
+/// process-wide, and the test harness allocates when it reports a finished test.
+fn two_thread_steps_do_not_allocate() {
+    let mesh = SingleWire {
+        length: 300.0,
+        n_elements: 600,
+        ei: 195.0,
+        tension: 20e3,
+        density: 1.35,
+    }
+    .build()
+    .unwrap();
+    let p = PantographParams::sss400plus();
+    let pantos = [60.0, 40.0]
+        .map(|x0| PantographSetup {
+            params: p.clone(),
+            x0,
+        })
+        .to_vec();
+    let mut cfg = SimConfig::new(mesh, pantos, 200.0, 0.5);
+    cfg.step_threads = 2;
+    let model = Model::build(&cfg).unwrap();
+    let mut state = State::new(&model);
+    let mut ws = Workspace::new(&model);
+    assert_eq!(ws.step_threads(), 2, "the split step on two threads");
+    for _ in 0..10 {
+        step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
+    }
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for _ in 0..300 {
+        step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
+    }
+    let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+    assert_eq!(n, 0, "two threads: {n} allocations");
+    assert!(state.contacts.iter().all(|c| c.force > 0.0));
 }

@@ -179,60 +179,61 @@ impl DiagBand {
             self.is_seam(rows.start) && self.is_seam(rows.end),
             "rows {rows:?} do not start and end at seams"
         );
+        let job = Product {
+            m: self,
+            c,
+            src,
+            rows,
+        };
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f")
                 && std::arch::is_x86_feature_detected!("fma")
             {
                 // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
-                return unsafe { matvec_avx512(self, c, src, rows, y) };
+                return unsafe { matvec_avx512(job, y) };
             }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
             {
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                return unsafe { matvec_avx2(self, c, src, rows, y) };
+                return unsafe { matvec_avx2(job, y) };
             }
         }
-        matvec_kernel(self, c, src, rows, y, |a, b, c| a * b + c);
+        matvec_kernel(job, y, |a, b, c| a * b + c);
     }
+}
+
+/// What [`DiagBand::combined_matvec_rows`] multiplies: `M s` with `s = Σ c_k src_k`, on `rows`.
+struct Product<'a> {
+    m: &'a DiagBand,
+    c: [f64; 3],
+    src: [&'a [f64]; 3],
+    rows: std::ops::Range<usize>,
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-fn matvec_avx512(
-    m: &DiagBand,
-    c: [f64; 3],
-    src: [&[f64]; 3],
-    rows: std::ops::Range<usize>,
-    y: &mut [f64],
-) {
-    matvec_kernel(m, c, src, rows, y, f64::mul_add);
+fn matvec_avx512(job: Product, y: &mut [f64]) {
+    matvec_kernel(job, y, f64::mul_add);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn matvec_avx2(
-    m: &DiagBand,
-    c: [f64; 3],
-    src: [&[f64]; 3],
-    rows: std::ops::Range<usize>,
-    y: &mut [f64],
-) {
-    matvec_kernel(m, c, src, rows, y, f64::mul_add);
+fn matvec_avx2(job: Product, y: &mut [f64]) {
+    matvec_kernel(job, y, f64::mul_add);
 }
 
 /// The blocked diagonal sweep over `rows` (output row `i` at `y[i − rows.start]`);
 /// `fma(a, b, c) = a·b + c` (fused where the caller's target has it).
 #[inline(always)]
-fn matvec_kernel(
-    m: &DiagBand,
-    c: [f64; 3],
-    [u, v, a]: [&[f64]; 3],
-    rows: std::ops::Range<usize>,
-    y: &mut [f64],
-    fma: impl Fn(f64, f64, f64) -> f64 + Copy,
-) {
+fn matvec_kernel(job: Product, y: &mut [f64], fma: impl Fn(f64, f64, f64) -> f64 + Copy) {
+    let Product {
+        m,
+        c,
+        src: [u, v, a],
+        rows,
+    } = job;
     let (n, h) = (m.n, m.kmax);
     let stride = n + h;
     let r0 = rows.start;

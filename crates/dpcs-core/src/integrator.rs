@@ -142,13 +142,7 @@ pub fn step(
         ],
         &mut ws.b,
     );
-    let mut b = std::mem::take(&mut ws.b);
-    add_loads(model, state, actuator_forces, &mut b);
-    if model.collector_varies {
-        collector_terms(model, state, ws, &mut b);
-    }
-    ws.b = b;
-    initial_set(model, state, ws);
+    complete_load(model, state, ws, actuator_forces, |ws| &mut ws.b);
     let (iterations, settled) = match model.config.solver {
         ActiveSetSolver::LowRank => low_rank(model, ws),
         ActiveSetSolver::Refactor => refactor(model, ws),
@@ -197,13 +191,7 @@ fn banded(
         Some((h, _)) => two_thread_step::load(model, bd, h, state, ws),
         None => banded_step::load(model, bd, state, ws),
     }
-    let mut b = std::mem::take(&mut ws.z);
-    add_loads(model, state, actuator_forces, &mut b);
-    if model.collector_varies {
-        collector_terms(model, state, ws, &mut b);
-    }
-    ws.z = b;
-    initial_set(model, state, ws);
+    complete_load(model, state, ws, actuator_forces, |ws| &mut ws.z);
     let solved = match two.as_mut() {
         Some((h, split)) => two_thread_step::solve(model, bd, split, h, state, ws),
         None => banded_step::solve(model, bd, state, ws),
@@ -221,6 +209,25 @@ fn banded(
         return Err(divergence(model, state, &ws.z, step_no, t1));
     }
     Ok((iterations, settled))
+}
+
+/// Adds the pantograph, actuator, HHT-history and collector terms to the load vector `load(ws)`
+/// and starts the active set from the previous step's.
+fn complete_load(
+    model: &Model,
+    state: &State,
+    ws: &mut Workspace,
+    actuator_forces: &[f64],
+    load: fn(&mut Workspace) -> &mut Vec<f64>,
+) {
+    // Taken out of the workspace: the collector terms read other workspace buffers.
+    let mut b = std::mem::take(load(ws));
+    add_loads(model, state, actuator_forces, &mut b);
+    if model.collector_varies {
+        collector_terms(model, state, ws, &mut b);
+    }
+    *load(ws) = b;
+    initial_set(model, state, ws);
 }
 
 /// Pantograph forces, actuators and the HHT history of the active terms, added to `b`.

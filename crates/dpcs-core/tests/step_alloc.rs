@@ -5,6 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dpcs_core::catenary::single_wire::SingleWire;
+use dpcs_core::catenary::CatenaryMesh;
 use dpcs_core::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{step, ActiveSetSolver, Model, PantographSetup, SimConfig, State, Workspace};
@@ -27,15 +28,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn steps_do_not_allocate() {
-    let mesh = SingleWire {
-        length: 80.0,
-        n_elements: 160,
-        ei: 195.0,
-        tension: 20e3,
-        density: 1.35,
-    }
-    .build()
-    .unwrap();
+    let mesh = wire(80.0, 160);
     let p = PantographParams::sss400plus();
     let pantos = vec![
         PantographSetup {
@@ -58,19 +51,8 @@ fn steps_do_not_allocate() {
                     Some(CollectorSchedule::Uniform { bounds, seed: 2 }),
                 ];
             }
-            let model = Model::build(&cfg).unwrap();
-            let mut state = State::new(&model);
-            let mut ws = Workspace::new(&model);
-            for _ in 0..10 {
-                step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
-            }
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
-            for _ in 0..300 {
-                step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
-            }
-            let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
+            let n = allocations_in_steps(&cfg, 1);
             assert_eq!(n, 0, "{solver:?}, variation {varies}: {n} allocations");
-            assert!(state.contacts.iter().all(|c| c.force > 0.0));
         }
     }
     two_thread_steps_do_not_allocate();
@@ -80,15 +62,7 @@ fn steps_do_not_allocate() {
 /// the split solve: 600 elements, 1 200 catenary DOFs). Called from the one test: the count is
 /// process-wide, and the test harness allocates when it reports a finished test.
 fn two_thread_steps_do_not_allocate() {
-    let mesh = SingleWire {
-        length: 300.0,
-        n_elements: 600,
-        ei: 195.0,
-        tension: 20e3,
-        density: 1.35,
-    }
-    .build()
-    .unwrap();
+    let mesh = wire(300.0, 600);
     let p = PantographParams::sss400plus();
     let pantos = [60.0, 40.0]
         .map(|x0| PantographSetup {
@@ -96,12 +70,33 @@ fn two_thread_steps_do_not_allocate() {
             x0,
         })
         .to_vec();
-    let mut cfg = SimConfig::new(mesh, pantos, 200.0, 0.5);
-    cfg.step_threads = 2;
+    let cfg = SimConfig::new(mesh, pantos, 200.0, 0.5);
+    let n = allocations_in_steps(&cfg, 2);
+    assert_eq!(n, 0, "two threads: {n} allocations");
+}
+
+/// A single tensioned wire of `length` [m] in `n_elements` elements.
+fn wire(length: f64, n_elements: usize) -> CatenaryMesh {
+    SingleWire {
+        length,
+        n_elements,
+        ei: 195.0,
+        tension: 20e3,
+        density: 1.35,
+    }
+    .build()
+    .unwrap()
+}
+
+/// Allocations during 300 steps of `cfg` (after 10 warm-up steps) on `threads` step threads;
+/// checks that the step ran on that many and that both pantographs stayed in contact.
+fn allocations_in_steps(cfg: &SimConfig, threads: usize) -> usize {
+    let mut cfg = cfg.clone();
+    cfg.step_threads = threads;
     let model = Model::build(&cfg).unwrap();
     let mut state = State::new(&model);
     let mut ws = Workspace::new(&model);
-    assert_eq!(ws.step_threads(), 2, "the split step on two threads");
+    assert_eq!(ws.step_threads(), threads);
     for _ in 0..10 {
         step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
     }
@@ -110,6 +105,6 @@ fn two_thread_steps_do_not_allocate() {
         step(&model, &mut state, &mut ws, &[1.0, -1.0]).unwrap();
     }
     let n = ALLOCATIONS.load(Ordering::SeqCst) - before;
-    assert_eq!(n, 0, "two threads: {n} allocations");
     assert!(state.contacts.iter().all(|c| c.force > 0.0));
+    n
 }

@@ -108,6 +108,17 @@ def test_step_by_step_equals_run(short_result: dpcs.SimulationResult) -> None:
     assert sim.result().metrics == short_result.metrics
 
 
+def test_two_step_threads_give_the_same_run_to_the_bit(short_result: dpcs.SimulationResult) -> None:
+    sim = dpcs.Simulation(short_scenario(integrator=dpcs.Integrator(step_threads=2)))
+    sim.run()
+    r = sim.result()
+    np.testing.assert_array_equal(r.contact_force, short_result.contact_force)
+    np.testing.assert_array_equal(r.displacement, short_result.displacement)
+    assert r.metrics == short_result.metrics
+    with pytest.raises(dpcs.OutOfRangeError, match="integrator.step_threads"):
+        dpcs.Simulation(short_scenario(integrator=dpcs.Integrator(step_threads=3)))
+
+
 def test_actuator_forces_step_by_step() -> None:
     sim = dpcs.Simulation(short_scenario())
     sim.step(100, actuator_forces=[20.0, -10.0])

@@ -31,6 +31,7 @@ use crate::fma_kernel::{each_slot, Fused, MulAdd};
 use crate::band::{half_bandwidth, BandError, BandLdl, BandSym, MAX_HALF_BANDWIDTH};
 use crate::influence::TRUNCATION;
 use crate::sparse_cholesky::SymPattern;
+use std::ops::Range;
 
 /// Blocks solved side by side (one 256-bit vector of `f64`).
 pub const LANES: usize = 4;
@@ -243,10 +244,16 @@ impl SplitLdl {
 
     /// Interface values per group: `(group 0, group 1)`.
     pub(crate) fn interface_counts(&self) -> (usize, usize) {
-        (
-            self.interface_split,
-            self.interface.len() - self.interface_split,
-        )
+        (self.group_interface(0).len(), self.group_interface(1).len())
+    }
+
+    /// Positions in the interface list of group `g`'s interface indices.
+    fn group_interface(&self, g: usize) -> Range<usize> {
+        if g == 0 {
+            0..self.interface_split
+        } else {
+            self.interface_split..self.interface.len()
+        }
     }
 
     /// First half of the two-thread solve, for group `g` on its rows `x` (`x[..2m]` for group 0,
@@ -292,22 +299,8 @@ impl SplitLdl {
             *b = [xa[i], if i < tail { xb[i] } else { 0.0 }];
         }
         let pf = &self.pairs[g];
-        macro_rules! go {
-            ($w:literal) => {
-                sweep::<M, $w, 2>(&pf.l, &pf.dinv, buf)
-            };
-        }
-        match self.w {
-            4 => go!(4),
-            8 => go!(8),
-            12 => go!(12),
-            _ => go!(16),
-        }
-        let range = if g == 0 {
-            0..self.interface_split
-        } else {
-            self.interface_split..self.interface.len()
-        };
+        sweep_width::<M, 2>(self.w, &pf.l, &pf.dinv, buf);
+        let range = self.group_interface(g);
         assert!(g_i.len() == range.len());
         for (gv, &i) in g_i.iter_mut().zip(&self.interface[range]) {
             let r = i - base;
@@ -325,34 +318,10 @@ impl SplitLdl {
     /// group's interface rows (`g_i` all of `g_I`, group 0's values first) and the corrections
     /// `x −= D⁻¹ E_I t` of its blocks, in the order of [`SplitLdl::solve_in_place`].
     pub(crate) fn pair_correct(&self, g: usize, x: &mut [f64], g_i: &[f64]) {
-        let (m, ni) = (self.m, self.interface.len());
-        let base = 2 * m * g;
-        assert!(g < 2 && x.len() == (self.n - base).min(2 * m) && g_i.len() == ni);
-        let range = if g == 0 {
-            0..self.interface_split
-        } else {
-            self.interface_split..ni
-        };
-        let mut t = [0.0; MAX_INTERFACE];
-        let t = &mut t[range.clone()];
-        for (&gv, h_col) in g_i.iter().zip(self.h.chunks_exact(ni)) {
-            for (ta, &h) in t.iter_mut().zip(&h_col[range.clone()]) {
-                *ta += h * gv;
-            }
-        }
-        for side in self.sides.iter().filter(|s| range.contains(&s.first)) {
-            let rows = side.rows();
-            if rows == 0 {
-                continue;
-            }
-            let window = &mut x[side.lo - base..side.lo - base + rows];
-            let tc = &t[side.first - range.start..];
-            for (col, &tc) in side.vals.chunks_exact(rows).zip(tc) {
-                for (xi, &v) in window.iter_mut().zip(col) {
-                    *xi -= v * tc;
-                }
-            }
-        }
+        let base = 2 * self.m * g;
+        assert!(g < 2 && x.len() == (self.n - base).min(2 * self.m));
+        assert!(g_i.len() == self.interface.len());
+        self.correct(x, base, self.group_interface(g), g_i);
     }
 
     /// Overwrites `x` (length `n`) with `A⁻¹ x`, using `buf` ([`SplitLdl::block_rows`] long) for
@@ -405,26 +374,11 @@ impl SplitLdl {
                 *b = [a0, a1, a2, 0.0];
             }
         }
-        macro_rules! go {
-            ($w:literal) => {
-                sweep::<M, $w, LANES>(&self.l, &self.dinv, buf)
-            };
-        }
-        match self.w {
-            4 => go!(4),
-            8 => go!(8),
-            12 => go!(12),
-            _ => go!(16),
-        }
-        // t = H g_I, by columns of H (independent lanes of t, no reduction chain).
+        sweep_width::<M, LANES>(self.w, &self.l, &self.dinv, buf);
         let ni = self.interface.len();
-        let mut t = [0.0; MAX_INTERFACE];
-        let t = &mut t[..ni];
-        for (&i, h_col) in self.interface.iter().zip(self.h.chunks_exact(ni)) {
-            let g = buf[i % m][i / m];
-            for (ta, &h) in t.iter_mut().zip(h_col) {
-                *ta += h * g;
-            }
+        let mut g_i = [0.0; MAX_INTERFACE];
+        for (gv, &i) in g_i.iter_mut().zip(&self.interface) {
+            *gv = buf[i % m][i / m];
         }
         {
             let (x0, r) = x.split_at_mut(m);
@@ -446,16 +400,51 @@ impl SplitLdl {
                 [*a0, *a1, *a2] = [b[0], b[1], b[2]];
             }
         }
-        // x −= D⁻¹ E_I t on the kept windows, column by column (contiguous axpys).
-        for side in &self.sides {
+        self.correct(x, 0, 0..ni, &g_i[..ni]);
+    }
+
+    /// `t = H g_I` on the interface rows `range` and the corrections `x −= D⁻¹ E_I t` of the
+    /// sides whose interface indices lie in `range`; `x` holds rows `base..` of the system.
+    fn correct(&self, x: &mut [f64], base: usize, range: Range<usize>, g_i: &[f64]) {
+        let ni = self.interface.len();
+        // By columns of H (independent lanes of t, no reduction chain).
+        let mut t = [0.0; MAX_INTERFACE];
+        let t = &mut t[range.clone()];
+        for (&gv, h_col) in g_i.iter().zip(self.h.chunks_exact(ni)) {
+            for (ta, &h) in t.iter_mut().zip(&h_col[range.clone()]) {
+                *ta += h * gv;
+            }
+        }
+        // On the kept windows, column by column (contiguous axpys).
+        for side in self.sides.iter().filter(|s| range.contains(&s.first)) {
             let rows = side.rows();
-            let window = &mut x[side.lo..side.lo + rows];
-            for (col, &tc) in side.vals.chunks_exact(rows.max(1)).zip(&t[side.first..]) {
+            if rows == 0 {
+                continue;
+            }
+            let window = &mut x[side.lo - base..side.lo - base + rows];
+            let tc = &t[side.first - range.start..];
+            for (col, &tc) in side.vals.chunks_exact(rows).zip(tc) {
                 for (xi, &v) in window.iter_mut().zip(col) {
                     *xi -= v * tc;
                 }
             }
         }
+    }
+}
+
+/// [`sweep`] with the kernel width `w` of the factor (4, 8, 12 or 16).
+#[inline(always)]
+fn sweep_width<M: MulAdd, const G: usize>(
+    w: usize,
+    l: &[[f64; G]],
+    dinv: &[[f64; G]],
+    x: &mut [[f64; G]],
+) {
+    match w {
+        4 => sweep::<M, 4, G>(l, dinv, x),
+        8 => sweep::<M, 8, G>(l, dinv, x),
+        12 => sweep::<M, 12, G>(l, dinv, x),
+        _ => sweep::<M, 16, G>(l, dinv, x),
     }
 }
 

@@ -358,9 +358,7 @@ impl Workspace {
             full_factor,
         }
     }
-}
 
-impl Workspace {
     /// Threads a step with this workspace runs on: 2 with a helper thread
     /// ([`crate::SimConfig::step_threads`] = 2 on the banded split step), else 1.
     pub fn step_threads(&self) -> usize {

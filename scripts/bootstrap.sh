@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what dpcs needs on a fresh Debian 12 machine (run as root): the system OpenBLAS and
-# gfortran runtime that Clarabel's SDP cone links against, and, unless the argument is `build`,
+# gfortran runtime that Clarabel's SDP cone links against, libzstd for the MCAP logs' chunks, and, unless the argument is `build`,
 # the Python build and test tools of requirements-dev.txt (maturin, pytest, numpy, pandas,
 # pyarrow, dask, ray, …: 80 s to download and install into an empty environment, measured, and
 # neither the Rust build nor the paper example needs them).
@@ -15,7 +15,7 @@ case "$what" in
 esac
 if command -v apt-get >/dev/null 2>&1; then
   need=""
-  for p in libopenblas-dev libgfortran-12-dev pkg-config; do
+  for p in libopenblas-dev libgfortran-12-dev libzstd-dev pkg-config; do
     dpkg -s "$p" >/dev/null 2>&1 || need="$need $p"
   done
   if [ -n "$need" ]; then

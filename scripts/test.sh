@@ -7,6 +7,9 @@ export OPENBLAS_NUM_THREADS=1
 cargo fmt --all -- --check
 python3 scripts/module_graph.py
 cargo clippy --workspace --all-targets --release -- -D warnings
+# The public docs build without a broken intra-doc link (a unit in brackets is written `\[m\]`
+# in doc comments, or rustdoc reads it as a link to an item `m`).
+RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 cargo test --workspace --release
 if [ -d python/tests ]; then
   # The run-log read-back tests drive target/release/dpcs, which `cargo test --release` has just

@@ -50,7 +50,7 @@ pub struct AssessFile {
     pub base: Option<PathBuf>,
     /// Speeds to run [km/h], at least one.
     pub speeds_kmh: Vec<f64>,
-    /// Offsets of pantograph 1 behind pantograph 0 [m]; empty: the base scenario's.
+    /// Offsets of pantograph 1 behind pantograph 0 \[m\]; empty: the base scenario's.
     #[serde(default)]
     pub spacings_m: Vec<f64>,
     /// Threads; default: the machine's cores; ≥ 1.
@@ -63,18 +63,18 @@ pub struct AssessFile {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Criteria {
-    /// Lower limit of the mean force, `c0 + c1·v + c2·v² + …` [N] with `v` in km/h.
+    /// Lower limit of the mean force, `c0 + c1·v + c2·v² + …` \[N\] with `v` in km/h.
     pub mean_force_lower_n: Option<Vec<f64>>,
     /// Upper limit of the mean force, same form.
     pub mean_force_upper_n: Option<Vec<f64>>,
     /// Largest σ / F_m.
     pub std_ratio_max: Option<f64>,
-    /// F_m − 3σ must exceed this [N].
+    /// F_m − 3σ must exceed this \[N\].
     pub stat_min_above_n: Option<f64>,
-    /// Largest actual (filtered) maximum force [N].
+    /// Largest actual (filtered) maximum force \[N\].
     pub max_force_n: Option<f64>,
     /// Largest uplift at the supports of the analysed section while the pantograph is over it
-    /// [mm].
+    /// \[mm\].
     pub uplift_max_mm: Option<f64>,
     /// Largest contact loss [% of samples with F ≤ 0, unfiltered].
     pub loss_pct_max: Option<f64>,
@@ -133,7 +133,7 @@ impl Criterion {
 pub struct Check {
     /// Train speed [km/h].
     pub speed_kmh: f64,
-    /// Pantograph 1's offset [m], when the file lists spacings.
+    /// Pantograph 1's offset \[m\], when the file lists spacings.
     pub spacing_m: Option<f64>,
     /// Pantograph index (0 leads).
     pub pantograph: usize,
@@ -154,7 +154,7 @@ pub struct Check {
 pub struct AssessPoint {
     /// Train speed [km/h].
     pub speed_kmh: f64,
-    /// Pantograph 1's offset [m], when the file lists spacings.
+    /// Pantograph 1's offset \[m\], when the file lists spacings.
     pub spacing_m: Option<f64>,
     /// Whether the run finished.
     pub ok: bool,

@@ -40,7 +40,7 @@ pub enum CaseError {
     Metrics(#[from] MetricsError),
 }
 
-/// Contact-force statistics of one pantograph over its window (20 Hz low-passed) [N]: the
+/// Contact-force statistics of one pantograph over its window (20 Hz low-passed) \[N\]: the
 /// EN 50318 statistics of [`ContactForceStats`] plus the quartiles of the seed's boxplots.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ForceStats {
@@ -73,7 +73,7 @@ pub struct PassageControl {
     pub settings: LoopSettings,
 }
 
-/// The seed's train: the leading pantograph and the trailing one 150 m behind it [m].
+/// The seed's train: the leading pantograph and the trailing one 150 m behind it \[m\].
 pub const SEED_OFFSETS_M: [f64; 2] = [0.0, 150.0];
 
 /// One passage to run.
@@ -87,7 +87,7 @@ pub struct Passage {
     pub nominal: PantographParams,
     /// Spans analysed (middle of the catenary).
     pub analysed_spans: usize,
-    /// Offset of each pantograph behind the leader [m], leader first at 0 (the seed's:
+    /// Offset of each pantograph behind the leader \[m\], leader first at 0 (the seed's:
     /// [`SEED_OFFSETS_M`]).
     pub offsets_m: Vec<f64>,
     /// Closed loop, or passive.
@@ -139,17 +139,17 @@ impl CollectorRedraw {
 pub struct PassageOutcome {
     /// Per pantograph (LP, TP).
     pub force: Vec<ForceStats>,
-    /// Largest |u| commanded (after saturation) per pantograph [N]; 0 for passive.
+    /// Largest |u| commanded (after saturation) per pantograph \[N\]; 0 for passive.
     pub u_max_abs: Vec<f64>,
-    /// Largest |applied actuator force| in the recorded trace per pantograph [N].
+    /// Largest |applied actuator force| in the recorded trace per pantograph \[N\].
     pub u_applied_max_abs: Vec<f64>,
     /// Estimation RMSE per pantograph over its window (empty for passive).
     pub estimation: Vec<EstimationErrorStats>,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_s: f64,
-    /// Wall time of the stepping loop [s].
+    /// Wall time of the stepping loop \[s\].
     pub wall_s: f64,
-    /// Wall time inside the closed loop (sensing, estimation, control) [s].
+    /// Wall time inside the closed loop (sensing, estimation, control) \[s\].
     pub control_s: f64,
     /// Loop warnings (delays outside the design range).
     pub warnings: Vec<String>,

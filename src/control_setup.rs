@@ -131,7 +131,7 @@ pub struct ScenarioLoop {
     pub designs: Vec<PantographDesign>,
     /// The loop settings (SI).
     pub settings: LoopSettings,
-    /// Reference contact force per pantograph, `F_l + F_aero(v)` [N].
+    /// Reference contact force per pantograph, `F_l + F_aero(v)` \[N\].
     pub reference_force: Vec<f64>,
 }
 

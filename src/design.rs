@@ -103,7 +103,7 @@ pub enum DesignError {
     NoGain {
         /// Controller label.
         controller: &'static str,
-        /// Design delay range [ms].
+        /// Design delay range \[ms\].
         delay_ms: [f64; 2],
         /// Synthesis outcome.
         status: SynthesisStatus,
@@ -115,7 +115,7 @@ pub enum DesignError {
 pub struct DesignSettings {
     /// Output weights (qF, qξ, qu).
     pub weights: OutputWeights,
-    /// Actuator force bound [N]; > 0.
+    /// Actuator force bound \[N\]; > 0.
     pub u_max: f64,
     /// ρ of the energy-to-peak force constraint (scaled units); > 0.
     pub rho: f64,
@@ -170,7 +170,7 @@ pub struct Design {
     pub gamma: f64,
     /// Descriptor scalar ε of the design (II, III).
     pub eps: Option<f64>,
-    /// Synthesis wall time [s].
+    /// Synthesis wall time \[s\].
     pub solve_s: f64,
 }
 

@@ -1,6 +1,6 @@
 //! A measured contact-wire height profile (`[catenary] height_profile = "profile.csv"`): the
 //! deviation of the contact wire from its design height along the line, columns `x_m` (station
-//! from the line's first support [m], strictly increasing) and `z_m` (deviation [m], up
+//! from the line's first support \[m\], strictly increasing) and `z_m` (deviation \[m\], up
 //! positive). It is interpolated linearly to every dropper's station and added to the
 //! dropper's design height offset — after a line file's `height_offset_m`, before the random
 //! `height_errors` (all three add). The profile must cover every dropper: nothing is
@@ -19,9 +19,9 @@ pub const PROFILE_FIELD: &str = "catenary.height_profile";
 /// A height profile: stations and deviations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightProfile {
-    /// Stations [m], strictly increasing.
+    /// Stations \[m\], strictly increasing.
     pub x: Vec<f64>,
-    /// Height deviation at each station [m].
+    /// Height deviation at each station \[m\].
     pub z: Vec<f64>,
 }
 

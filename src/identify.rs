@@ -106,7 +106,7 @@ impl Biquad {
 }
 
 impl ProbeNoise {
-    /// Noise band `[f_lo, f_hi]` [Hz] at sample rate `fs` [Hz], RMS `rms` [N], seeded.
+    /// Noise band `[f_lo, f_hi]` \[Hz\] at sample rate `fs` \[Hz\], RMS `rms` \[N\], seeded.
     /// Errors: non-positive values, `f_hi ≤ f_lo` or `f_hi ≥ fs/2` (`probe.*`).
     pub fn new(f_lo: f64, f_hi: f64, fs: f64, rms: f64, seed: u64) -> Result<Self, ConfigError> {
         require_positive("probe.f_lo_hz", f_lo)?;
@@ -158,7 +158,7 @@ impl ProbeNoise {
         r * (2.0 * PI * u2).cos()
     }
 
-    /// The next sample [N].
+    /// The next sample \[N\].
     pub fn next_sample(&mut self) -> f64 {
         let w = self.gaussian();
         self.gain * self.lp.step(self.hp.step(w))
@@ -189,7 +189,7 @@ impl Actuation for ProbeActuation {
 /// An estimated frequency response with its coherence.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Frf {
-    /// Frequencies [Hz].
+    /// Frequencies \[Hz\].
     pub frequency_hz: Vec<f64>,
     /// H = S_uy/S_uu (re, im).
     pub h: Vec<[f64; 2]>,
@@ -204,9 +204,9 @@ impl Frf {
     }
 }
 
-/// Welch estimate of the response of `y` to `u` (both sampled at `fs` [Hz]): Hann segments of
+/// Welch estimate of the response of `y` to `u` (both sampled at `fs` \[Hz\]): Hann segments of
 /// `segment` samples, 50 % overlap, `H = S_uy/S_uu`, `γ² = |S_uy|²/(S_uu S_yy)`, at the bins in
-/// `[f_lo, f_hi]` [Hz]. Errors: unequal lengths (`u`), fewer than two segments (`segment`).
+/// `[f_lo, f_hi]` \[Hz\]. Errors: unequal lengths (`u`), fewer than two segments (`segment`).
 pub fn welch_frf(
     u: &[f64],
     y: &[f64],
@@ -363,29 +363,29 @@ pub struct ContactFit {
 /// One frequency of a [`ContactFit`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FitPoint {
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
     /// Coherence of the FEM estimate.
     pub coherence: f64,
     /// |dF/du| of the FEM [N/N].
     pub fem_gain: f64,
-    /// arg dF/du of the FEM [deg].
+    /// arg dF/du of the FEM \[deg\].
     pub fem_phase_deg: f64,
     /// |dF/du| of the spring-only model [N/N].
     pub spring_gain: f64,
-    /// Phase of the spring-only model [deg].
+    /// Phase of the spring-only model \[deg\].
     pub spring_phase_deg: f64,
     /// |dF/du| of the spring+dashpot fit [N/N].
     pub fit_gain: f64,
-    /// Phase of the spring+dashpot fit [deg].
+    /// Phase of the spring+dashpot fit \[deg\].
     pub fit_phase_deg: f64,
     /// Gain error of the spring-only model, model/FEM − 1 [%].
     pub spring_gain_error_pct: f64,
-    /// Phase error of the spring-only model, arg(model/FEM) [deg].
+    /// Phase error of the spring-only model, arg(model/FEM) \[deg\].
     pub spring_phase_error_deg: f64,
     /// Gain error of the fit [%].
     pub fit_gain_error_pct: f64,
-    /// Phase error of the fit [deg].
+    /// Phase error of the fit \[deg\].
     pub fit_phase_error_deg: f64,
 }
 
@@ -492,11 +492,11 @@ pub fn fit_spring_dashpot(
 /// Settings of a probe passage.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProbeSettings {
-    /// RMS of the probe force [N]; default 20.
+    /// RMS of the probe force \[N\]; default 20.
     pub rms_n: f64,
-    /// Probe band [Hz]; default [1, 20].
+    /// Probe band \[Hz\]; default [1, 20].
     pub band_hz: [f64; 2],
-    /// Welch segment length [s]; default 2 (0.5 Hz bins).
+    /// Welch segment length \[s\]; default 2 (0.5 Hz bins).
     pub segment_s: f64,
     /// Seed of the probe noise (pantograph p uses seed + p); default 7.
     pub seed: u64,

@@ -6,9 +6,9 @@
 //! | column | meaning |
 //! |---|---|
 //! | `span` | span number, 1-based; rows of a span are together and spans follow 1, 2, 3, … |
-//! | `span_length_m` | the span's length [m], > 0, the same on every row of the span |
-//! | `dropper_x_m` | the dropper's distance from the span's first support [m], inside (0, span length), strictly increasing inside the span |
-//! | `height_offset_m` | optional: the design contact-wire height deviation at the dropper [m] (up positive, added to the pre-sag design height), \|offset\| < encumbrance; default 0 |
+//! | `span_length_m` | the span's length \[m\], > 0, the same on every row of the span |
+//! | `dropper_x_m` | the dropper's distance from the span's first support \[m\], inside (0, span length), strictly increasing inside the span |
+//! | `height_offset_m` | optional: the design contact-wire height deviation at the dropper \[m\] (up positive, added to the pre-sag design height), \|offset\| < encumbrance; default 0 |
 //!
 //! The table replaces the parameters' layout: `n_spans`, `span_length` (the first span's),
 //! `span_lengths` (only when the spans differ), `droppers.positions` (the first span's list, the
@@ -28,17 +28,17 @@ pub const LINE_FIELD: &str = "catenary.line";
 /// optional column) their height offsets.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineTable {
-    /// Length of each span [m].
+    /// Length of each span \[m\].
     pub span_lengths: Vec<f64>,
-    /// Dropper positions of each span from its first support [m].
+    /// Dropper positions of each span from its first support \[m\].
     pub droppers: Vec<Vec<f64>>,
-    /// Design height offsets at the droppers [m], when the file has `height_offset_m`.
+    /// Design height offsets at the droppers \[m\], when the file has `height_offset_m`.
     pub height_offsets: Option<Vec<Vec<f64>>>,
 }
 
 impl LineTable {
-    /// Reads and checks a line file. `stitch_half` (half the stitch-wire length [m], if the
-    /// catenary has one) and `encumbrance` [m] bound the droppers and the offsets; every error
+    /// Reads and checks a line file. `stitch_half` (half the stitch-wire length \[m\], if the
+    /// catenary has one) and `encumbrance` \[m\] bound the droppers and the offsets; every error
     /// names the file, the row and the column.
     pub fn read(
         path: &Path,

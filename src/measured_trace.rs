@@ -26,9 +26,9 @@ pub const TRACE_FIELD: &str = "trace";
 /// A measured contact-force trace.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeasuredTrace {
-    /// Stations along the line [m], strictly increasing.
+    /// Stations along the line \[m\], strictly increasing.
     pub position_m: Vec<f64>,
-    /// Contact force at each station [N].
+    /// Contact force at each station \[N\].
     pub force_n: Vec<f64>,
 }
 
@@ -50,11 +50,11 @@ pub struct StatComparison {
 pub struct TraceComparison {
     /// Mean, σ, max, min, F_m ± 3σ and contact loss, simulated against measured.
     pub statistics: Vec<StatComparison>,
-    /// The pantograph's positions over its passage of the section [m].
+    /// The pantograph's positions over its passage of the section \[m\].
     pub position_m: Vec<f64>,
-    /// The filtered simulated force there [N].
+    /// The filtered simulated force there \[N\].
     pub simulated_n: Vec<f64>,
-    /// The filtered measured force there [N].
+    /// The filtered measured force there \[N\].
     pub measured_n: Vec<f64>,
 }
 

@@ -48,7 +48,7 @@ pub struct Progress {
     pub step: u64,
     /// Steps of the whole run.
     pub n_steps: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub time_s: f64,
 }
 
@@ -295,7 +295,7 @@ impl Run {
         }
     }
 
-    /// Takes up to `n` steps with the actuator forces `forces` [N] (one per pantograph) held on
+    /// Takes up to `n` steps with the actuator forces `forces` \[N\] (one per pantograph) held on
     /// each, instead of the closed loop's (which does not see these steps) — a caller's own
     /// controller. Failures as for [`advance`](Self::advance).
     pub fn advance_with_forces(&mut self, n: u64, forces: &[f64]) -> Result<Progress, RunError> {
@@ -429,7 +429,7 @@ pub struct LoopDesign {
     pub designs: Vec<PantographDesign>,
     /// The loop settings (SI).
     pub settings: LoopSettings,
-    /// Reference contact force per pantograph, `F_l + F_aero(v)` [N].
+    /// Reference contact force per pantograph, `F_l + F_aero(v)` \[N\].
     pub reference_force: Vec<f64>,
 }
 
@@ -456,9 +456,9 @@ pub struct PantographControlReport {
     pub label: String,
     /// The gain and what it was designed for (γ null for an explicit gain).
     pub design: Design,
-    /// Reference contact force `F_r = F_l + F_aero(v)` the loop regulates to [N].
+    /// Reference contact force `F_r = F_l + F_aero(v)` the loop regulates to \[N\].
     pub reference_force_n: f64,
-    /// Largest |command| after saturation [N].
+    /// Largest |command| after saturation \[N\].
     pub u_max_abs_n: f64,
     /// Commands that hit the force bound.
     pub saturated_commands: u64,
@@ -477,7 +477,7 @@ pub struct PantographControlReport {
 pub struct ControlReport {
     /// Per pantograph, leading first.
     pub pantographs: Vec<PantographControlReport>,
-    /// Wall time inside the loop (sensing, estimation, control) [s].
+    /// Wall time inside the loop (sensing, estimation, control) \[s\].
     pub loop_wall_s: f64,
     /// Warnings (actuator delay outside a design range).
     pub warnings: Vec<String>,
@@ -519,7 +519,7 @@ pub struct RunReport {
     pub catenary: String,
     /// Train speed [km/h].
     pub speed_kmh: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_s: f64,
     /// Steps taken.
     pub steps: u64,
@@ -527,7 +527,7 @@ pub struct RunReport {
     pub unsettled_steps: u64,
     /// Model DOFs.
     pub dofs: usize,
-    /// Wall-clock time of the stepping loop [s] (recording included).
+    /// Wall-clock time of the stepping loop \[s\] (recording included).
     pub wall_s: f64,
     /// Per pantograph, leading first.
     pub pantographs: Vec<PantographReport>,
@@ -542,10 +542,10 @@ pub struct RunReport {
     /// The in-memory signals (not serialised).
     #[serde(skip)]
     pub result: SimResult,
-    /// The analysed section `[x_a, x_b]` [m] (not serialised).
+    /// The analysed section `[x_a, x_b]` \[m\] (not serialised).
     #[serde(skip)]
     pub section_m: (f64, f64),
-    /// Per pantograph, the time window `[t_a, t_b]` [s] it spends over the section (not
+    /// Per pantograph, the time window `[t_a, t_b]` \[s\] it spends over the section (not
     /// serialised).
     #[serde(skip)]
     pub windows_s: Vec<(f64, f64)>,

@@ -53,7 +53,7 @@ pub enum RunError {
     Interrupted {
         /// Steps taken.
         step: u64,
-        /// Simulated time [s].
+        /// Simulated time \[s\].
         time: f64,
         /// The readable partial MCAP file.
         log: Option<PathBuf>,

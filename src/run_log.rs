@@ -113,7 +113,7 @@ impl RunLog {
     }
 
     /// Registers the closed-loop topics of every pantograph; `reference_force[p]` is pantograph
-    /// `p`'s `F_r` [N] (the loop measures `F − F_r`; the log stores `F`).
+    /// `p`'s `F_r` \[N\] (the loop measures `F − F_r`; the log stores `F`).
     pub fn add_loop_channels(&mut self, reference_force: &[f64]) -> Result<(), RecordError> {
         for (p, fr) in reference_force.iter().enumerate() {
             let prefix = pantograph_prefix(p);

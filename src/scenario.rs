@@ -79,9 +79,9 @@ pub struct PantographSection {
     /// Explicit lumped parameters instead of the preset (`name`, `stages = [{mass, stiffness,
     /// damping}, …]` head first, `static_lift`, `aero = {a, b, c}`, `aero_stage`).
     pub params: Option<PantographParams>,
-    /// Distance behind the leading pantograph [m]; default 0 (the leader); ≥ 0.
+    /// Distance behind the leading pantograph \[m\]; default 0 (the leader); ≥ 0.
     pub offset_m: f64,
-    /// Static lift override [N]; default: the preset's (70 / 70 / 120); ≥ 0.
+    /// Static lift override \[N\]; default: the preset's (70 / 70 / 120); ≥ 0.
     pub static_lift_n: Option<f64>,
 }
 
@@ -103,12 +103,12 @@ pub struct PassageSection {
     /// Spans in the middle of the catenary over which each pantograph's statistics are taken;
     /// default 8; in [1, n_spans].
     pub analysed_spans: usize,
-    /// Distance of the rearmost pantograph's start from the wire's start [m]; default: half
+    /// Distance of the rearmost pantograph's start from the wire's start \[m\]; default: half
     /// the first span; ≥ 0.
     pub start_margin_m: Option<f64>,
-    /// Distance the rearmost pantograph runs past the analysed section [m]; default 5; ≥ 0.
+    /// Distance the rearmost pantograph runs past the analysed section \[m\]; default 5; ≥ 0.
     pub end_margin_m: f64,
-    /// Simulated time [s]; default: until the rearmost pantograph is `end_margin_m` past the
+    /// Simulated time \[s\]; default: until the rearmost pantograph is `end_margin_m` past the
     /// section; > 0. A shorter run truncates the analysed windows.
     pub duration_s: Option<f64>,
 }
@@ -138,7 +138,7 @@ pub enum Scheme {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct IntegratorSection {
-    /// Time step [s]; default 1e-3; > 0.
+    /// Time step \[s\]; default 1e-3; > 0.
     pub dt_s: f64,
     /// `hht` (default) or `newmark`.
     pub scheme: Scheme,
@@ -150,7 +150,7 @@ pub struct IntegratorSection {
     pub solver: ActiveSetSolver,
     /// `static_equilibrium` (default) or `undeformed`.
     pub initial: InitialCondition,
-    /// A displacement beyond this [m] stops the run as diverged; default 5; > 0.
+    /// A displacement beyond this \[m\] stops the run as diverged; default 5; > 0.
     pub divergence_limit_m: f64,
     /// Active-set iterations per step before a step is accepted as is; default 20; ≥ 1.
     pub max_active_set_iterations: usize,
@@ -243,7 +243,7 @@ impl Default for Scenario {
 }
 
 /// Lowest admissible output and recording rate: twice the 20 Hz EN 50318 cutoff (the filter's
-/// Nyquist condition) [Hz].
+/// Nyquist condition) \[Hz\].
 pub const MIN_OUTPUT_RATE_HZ: f64 = 2.0 * EN50318_CUTOFF_HZ;
 
 /// A scenario that could not be read or built.

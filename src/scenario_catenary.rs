@@ -48,17 +48,17 @@ pub struct CatenarySection {
     pub file: Option<PathBuf>,
     /// Number of spans; default: the preset's (20 / 10 / 10); ≥ 1.
     pub n_spans: Option<usize>,
-    /// Largest finite-element length [m]; default: the preset's (0.5); in (0, span length].
+    /// Largest finite-element length \[m\]; default: the preset's (0.5); in (0, span length].
     pub element_length_m: Option<f64>,
-    /// Contact-wire tension [N]; default: the preset's (30 000 / 20 000 / 22 000); > 0.
+    /// Contact-wire tension \[N\]; default: the preset's (30 000 / 20 000 / 22 000); > 0.
     pub contact_tension_n: Option<f64>,
-    /// Messenger-wire tension [N]; default: the preset's (21 000 / 16 000 / 16 000); > 0.
+    /// Messenger-wire tension \[N\]; default: the preset's (21 000 / 16 000 / 16 000); > 0.
     pub messenger_tension_n: Option<f64>,
-    /// Contact-wire pre-sag at mid-span [m]; default: the preset's; ≥ 0, < encumbrance.
+    /// Contact-wire pre-sag at mid-span \[m\]; default: the preset's; ≥ 0, < encumbrance.
     pub presag_m: Option<f64>,
     /// Rayleigh mass coefficient α [1/s]; default: the preset's (0.0125); ≥ 0.
     pub rayleigh_alpha: Option<f64>,
-    /// Rayleigh stiffness coefficient β [s]; default: the preset's (1e-4); ≥ 0.
+    /// Rayleigh stiffness coefficient β \[s\]; default: the preset's (1e-4); ≥ 0.
     pub rayleigh_beta: Option<f64>,
     /// Random contact-wire height errors at the droppers, `{ std_m, seed }` (std in [0, 0.05] m);
     /// default none (the design heights).

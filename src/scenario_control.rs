@@ -1,5 +1,5 @@
 //! The `[control]` section of a scenario: the controller design it asks for (`dpcs design`) and
-//! the closed loop a controlled run uses ([`closed_loop_for`]): sensors, estimator, actuator
+//! the closed loop a controlled run uses ([`closed_loop_for`](crate::control_setup::closed_loop_for)): sensors, estimator, actuator
 //! delay, force bound, control rate, design weights and the collector uncertainty box.
 //!
 //! ```toml
@@ -74,12 +74,12 @@ pub enum DelayKind {
 pub struct DelaySection {
     /// `none`, `fixed` (default), `random` or `time_varying`.
     pub kind: DelayKind,
-    /// Fixed delay [ms]; default 30; ≥ 0; only with `kind = "fixed"`.
+    /// Fixed delay \[ms\]; default 30; ≥ 0; only with `kind = "fixed"`.
     pub ms: Option<f64>,
-    /// Smallest random delay [ms]; default 0; ≥ 0; only with `kind = "random"` or
+    /// Smallest random delay \[ms\]; default 0; ≥ 0; only with `kind = "random"` or
     /// `"time_varying"`.
     pub min_ms: Option<f64>,
-    /// Largest random delay [ms]; default 30; ≥ `min_ms`; only with `kind = "random"` or
+    /// Largest random delay \[ms\]; default 30; ≥ `min_ms`; only with `kind = "random"` or
     /// `"time_varying"`.
     pub max_ms: Option<f64>,
 }
@@ -154,13 +154,13 @@ impl DelaySection {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSection {
-    /// Noise standard deviation of the stage displacements, head first [m]; default 0.5 mm
+    /// Noise standard deviation of the stage displacements, head first \[m\]; default 0.5 mm
     /// each; > 0.
     pub displacement_noise_m: [f64; 3],
     /// Noise standard deviation of the stage velocities, head first [m/s]; default 0.02 each;
     /// > 0.
     pub velocity_noise_m_s: [f64; 3],
-    /// Noise standard deviation of the contact-force reading [N]; default 2; > 0.
+    /// Noise standard deviation of the contact-force reading \[N\]; default 2; > 0.
     pub force_noise_n: f64,
     /// Probability γ̄ that a packet reaches the estimator; default 0.9; in (0, 1].
     pub arrival_probability: f64,
@@ -206,7 +206,7 @@ pub struct EstimatorSection {
     /// the library's bare default of 4000 N/m is only a placeholder for it); > 0.
     pub model_stiffness_n_m: Option<f64>,
     /// Standard deviation of the unknown wire force in the estimator's process model, white per
-    /// control period [N]; default 20 (the library's; ≈ 160 is the white equivalent of the FEM's
+    /// control period \[N\]; default 20 (the library's; ≈ 160 is the white equivalent of the FEM's
     /// wire force, see `docs/learning-feedforward.md` §6); > 0.
     pub disturbance_std_n: Option<f64>,
 }
@@ -283,16 +283,16 @@ impl Default for UncertaintySection {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FeedforwardSection {
-    /// Highest adapted harmonic n·v/L [Hz]; default 12; in (0, 50].
+    /// Highest adapted harmonic n·v/L \[Hz\]; default 12; in (0, 50].
     pub max_frequency_hz: f64,
     /// Largest learning rate μ [1/s]; default 1; in (0, 100]. The learner runs at the largest
     /// `learning_rate·2^(−k/2)` (k = 0…12) that keeps `min_modulus_margin`.
     pub learning_rate: f64,
     /// Modulus margin the learning loop keeps on its model path; default 0.7; in [0, 1).
     pub min_modulus_margin: f64,
-    /// Cap on each |cₙ| [N]; default 40; > 0.
+    /// Cap on each |cₙ| \[N\]; default 40; > 0.
     pub coefficient_cap_n: f64,
-    /// Harmonics whose loop-path model is off by more than this in phase are not adapted [deg];
+    /// Harmonics whose loop-path model is off by more than this in phase are not adapted \[deg\];
     /// default 60; in (0, 90]. Checked only against an identified reference (not in a scenario
     /// run, which has none: the model is then trusted).
     pub max_phase_error_deg: f64,
@@ -308,7 +308,7 @@ pub struct FeedforwardSection {
     /// tensioned-string value; the FEM identification at 360 km/h gives 356/401 N·s/m LP/TP on
     /// the Wuhan–Guangzhou preset against 402); ≥ 0.
     pub contact_damping_n_s_m: Option<f64>,
-    /// Delay of the loop-path model [ms]; default the mean age of the command that acts under the
+    /// Delay of the loop-path model \[ms\]; default the mean age of the command that acts under the
     /// actuator's delay model (`DelayModel::mean_age`); ≥ 0.
     pub nominal_delay_ms: Option<f64>,
 }
@@ -356,8 +356,8 @@ impl FeedforwardSection {
         Ok(s)
     }
 
-    /// The feedforward of a loop on a catenary of span `span_length` [m], contact-wire tension
-    /// `tension` [N] and density `density` [kg/m], COM mean stiffness `k_mean` [N/m].
+    /// The feedforward of a loop on a catenary of span `span_length` \[m\], contact-wire tension
+    /// `tension` \[N\] and density `density` [kg/m], COM mean stiffness `k_mean` [N/m].
     pub fn feedforward_loop(
         &self,
         span_length: f64,
@@ -386,15 +386,15 @@ impl FeedforwardSection {
 pub struct ControlSection {
     /// `"I"`, `"II"` or `"III"`; default `"III"`.
     pub controller: ControllerKind,
-    /// Design delay [ms]: the delay of II, the upper bound of III (ignored by I); default: the
+    /// Design delay \[ms\]: the delay of II, the upper bound of III (ignored by I); default: the
     /// actuator delay (`fixed`: `ms`; `random`: `max_ms`; `none`: 0); > 0 for II and III.
     pub design_delay_ms: Option<f64>,
-    /// Lower design-delay bound of III [ms]; default: `random`'s `min_ms`, else 0; in
+    /// Lower design-delay bound of III \[ms\]; default: `random`'s `min_ms`, else 0; in
     /// [0, design_delay_ms]; only with `controller = "III"`.
     pub design_delay_min_ms: Option<f64>,
-    /// Actuator force bound [N] (design and run); default 100; > 0.
+    /// Actuator force bound \[N\] (design and run); default 100; > 0.
     pub u_max_n: f64,
-    /// Control and estimator period [ms]; default 1; > 0. The command is held in between.
+    /// Control and estimator period \[ms\]; default 1; > 0. The command is held in between.
     pub control_period_ms: f64,
     /// A delay outside the design range: `warn` (default) or `reject`.
     pub delay_policy: DelayPolicySetting,
@@ -548,9 +548,9 @@ impl ControlSection {
     }
 
     /// Checks the section against the run it controls (`docs/input-bounds.md` §5): the plant
-    /// step `dt` [s] no longer than the control period (the loop acts at most once per plant
+    /// step `dt` \[s\] no longer than the control period (the loop acts at most once per plant
     /// step, and its estimator's model assumes one period between updates), and the run's and
-    /// the design's largest delay shorter than the run `duration` [s] (a command delayed past
+    /// the design's largest delay shorter than the run `duration` \[s\] (a command delayed past
     /// the end never acts) and at most [`MAX_DELAY_PERIODS`] control periods (the actuator's
     /// delay line holds that many commands). Errors name the `control.*` key.
     pub fn check_against_run(&self, dt: f64, duration: f64) -> Result<(), ConfigError> {

@@ -31,7 +31,7 @@ pub struct En50318Case {
     pub dofs: usize,
     /// Steps taken.
     pub steps: u64,
-    /// Wall-clock time of the stepping loop [s].
+    /// Wall-clock time of the stepping loop \[s\].
     pub wall_s: f64,
 }
 

@@ -11,7 +11,7 @@
 //! them) and one dependent operation on the critical path. Up to four right-hand sides run in the
 //! same pass. A solve can be restricted to an index window `[lo, hi)` for a right-hand side that
 //! vanishes outside it: the part of the solution outside the window, which decays
-//! geometrically away from the load, is then dropped (see [`crate::influence`]).
+//! geometrically away from the load, is then dropped (see the private module `influence`).
 //!
 //! ```
 //! use dpcs_core::band::BandLdl;

@@ -36,7 +36,7 @@ use crate::pantograph::PantographParams;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CollectorParams {
-    /// Head mass m1 [kg]; > 0.
+    /// Head mass m1 \[kg\]; > 0.
     pub mass: f64,
     /// Damping c1 between the head and stage 1 (the roof for a one-stage chain) [N·s/m]; ≥ 0.
     pub damping: f64,
@@ -77,7 +77,7 @@ impl CollectorParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CollectorBox {
-    /// Head mass bounds [kg]; 0 < lower ≤ upper.
+    /// Head mass bounds \[kg\]; 0 < lower ≤ upper.
     pub mass: [f64; 2],
     /// Damping bounds [N·s/m]; 0 ≤ lower ≤ upper.
     pub damping: [f64; 2],

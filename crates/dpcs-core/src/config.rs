@@ -80,7 +80,7 @@ impl LinearSolver {
 pub struct Rayleigh {
     /// Mass-proportional coefficient α [1/s]; default 0.0125; ≥ 0.
     pub alpha: f64,
-    /// Stiffness-proportional coefficient β [s]; default 1e-4; ≥ 0.
+    /// Stiffness-proportional coefficient β \[s\]; default 1e-4; ≥ 0.
     pub beta: f64,
 }
 
@@ -106,7 +106,7 @@ impl Default for Rayleigh {
 pub struct PantographSetup {
     /// Lumped parameters.
     pub params: PantographParams,
-    /// Position along the track at t = 0 [m]; the train runs towards +x, so the leading
+    /// Position along the track at t = 0 \[m\]; the train runs towards +x, so the leading
     /// pantograph has the largest `x0`. Must stay on the contact wire for the whole run.
     pub x0: f64,
 }
@@ -160,9 +160,9 @@ pub struct SimConfig {
     pub pantographs: Vec<PantographSetup>,
     /// Train speed [km/h]; ≥ 0 and below the contact-wire wave speed.
     pub speed_kmh: f64,
-    /// Time step [s]; default 1e-3; > 0.
+    /// Time step \[s\]; default 1e-3; > 0.
     pub dt: f64,
-    /// Simulated time [s]; > 0.
+    /// Simulated time \[s\]; > 0.
     pub duration: f64,
     /// Integrator; default HHT α = −0.05.
     pub integrator: Integrator,
@@ -176,7 +176,7 @@ pub struct SimConfig {
     pub output: OutputPlan,
     /// Initial condition; default static equilibrium.
     pub initial: InitialCondition,
-    /// A displacement larger than this [m] counts as divergence; default 5; > 0.
+    /// A displacement larger than this \[m\] counts as divergence; default 5; > 0.
     pub divergence_limit: f64,
     /// Active-set iterations per step before the step is accepted as is; default 20; ≥ 1.
     pub max_active_set_iterations: usize,

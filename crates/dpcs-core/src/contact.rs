@@ -20,7 +20,7 @@ pub struct ContactVector {
     pub dofs: [Option<usize>; 4],
     /// Shape-function weights `Nᵢ(s)`.
     pub weights: [f64; 4],
-    /// Geometric offset `c₀ = z_ref − z₀(x)` [m].
+    /// Geometric offset `c₀ = z_ref − z₀(x)` \[m\].
     pub offset: f64,
 }
 
@@ -75,14 +75,14 @@ impl ContactVector {
         n
     }
 
-    /// Penetration `δ = vᵀq + c₀` [m] (> 0 in contact).
+    /// Penetration `δ = vᵀq + c₀` \[m\] (> 0 in contact).
     #[inline]
     pub fn penetration(&self, q: &[f64]) -> f64 {
         self.dot(q) + self.offset
     }
 }
 
-/// Contact force [N] of a penalty spring `k_c` at penetration `delta` (unilateral).
+/// Contact force \[N\] of a penalty spring `k_c` at penetration `delta` (unilateral).
 #[inline]
 pub fn contact_force(k_c: f64, delta: f64) -> f64 {
     if delta > 0.0 {

@@ -28,7 +28,7 @@ pub const SPEED_RATIO_WARNING: f64 = 0.7;
 /// A wire's wave propagation figures.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WireWave {
-    /// Tension T [N].
+    /// Tension T \[N\].
     pub tension_n: f64,
     /// Linear density ρ [kg/m].
     pub density_kg_m: f64,
@@ -67,14 +67,14 @@ pub struct WaveFigures {
     pub reflection_coefficient: f64,
     /// Amplification coefficient γ = r/α.
     pub amplification_coefficient: f64,
-    /// Span length L [m] (the reference span `span_length` when the spans differ).
+    /// Span length L \[m\] (the reference span `span_length` when the spans differ).
     pub span_length_m: f64,
-    /// Mean distance between neighbouring droppers of a span [m] (the span length with one
+    /// Mean distance between neighbouring droppers of a span \[m\] (the span length with one
     /// dropper).
     pub dropper_spacing_m: f64,
-    /// Span-passing frequency v/L [Hz].
+    /// Span-passing frequency v/L \[Hz\].
     pub span_passing_hz: f64,
-    /// Dropper-passing frequency v/(dropper spacing) [Hz].
+    /// Dropper-passing frequency v/(dropper spacing) \[Hz\].
     pub dropper_passing_hz: f64,
     /// Design warnings (v/c above [`SPEED_RATIO_WARNING`]; unequal spans, whose passing
     /// frequencies differ from the reference span's).
@@ -143,7 +143,7 @@ impl WaveFigures {
     }
 }
 
-/// Mean distance between neighbouring droppers of a span, `(x_last − x_first)/(n − 1)` [m]; the
+/// Mean distance between neighbouring droppers of a span, `(x_last − x_first)/(n − 1)` \[m\]; the
 /// span length with a single dropper.
 pub fn mean_dropper_spacing(params: &CatenaryParams) -> f64 {
     let pos = &params.droppers.positions;
@@ -171,7 +171,7 @@ pub fn non_uniformity(elasticity: &[f64]) -> Result<f64, ConfigError> {
 /// span.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ElasticityProfile {
-    /// Sample positions [m].
+    /// Sample positions \[m\].
     pub x_m: Vec<f64>,
     /// Elasticity at each position [m/N].
     pub elasticity_m_per_n: Vec<f64>,

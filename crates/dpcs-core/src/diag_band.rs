@@ -7,7 +7,7 @@
 //! `y_i += d_k[i] s_{i−k} + d_k[i+k] s_{i+k}`: a contiguous loop over `i` with no dependence
 //! between rows, which the compiler vectorises (4 or 8 rows per instruction with AVX2/AVX-512
 //! and FMA, chosen at run time). Diagonals that vanish throughout are not stored (the consistent
-//! mass is narrower than the effective matrix). Rows are taken in blocks of [`BLOCK`] so that a
+//! mass is narrower than the effective matrix). Rows are taken in blocks of `BLOCK` so that a
 //! block's sources `s` (formed from `(u, v, a)` once) and outputs stay in the L1 cache.
 //!
 //! ```
@@ -138,7 +138,7 @@ impl DiagBand {
     }
 
     /// `y = M s` with `s_i = c₀ u_i + c₁ v_i + c₂ a_i` formed once per row (the step's folded
-    /// Newmark predictor, see [`crate::banded_step`]); `src = [u, v, a]`.
+    /// Newmark predictor, see the private module `banded_step`); `src = [u, v, a]`.
     pub fn combined_matvec(&self, c: [f64; 3], src: [&[f64]; 3], y: &mut [f64]) {
         self.combined_matvec_rows(c, src, 0..self.n, &mut y[..self.n]);
     }

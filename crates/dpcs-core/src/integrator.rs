@@ -38,7 +38,7 @@ use crate::step_error::StepError;
 use crate::two_thread_step;
 use faer::dyn_stack::MemStack;
 
-/// Advances `state` by one step of `model.dt()` with `actuator_forces[p]` [N] (upwards on the
+/// Advances `state` by one step of `model.dt()` with `actuator_forces[p]` \[N\] (upwards on the
 /// last stage of pantograph `p`) applied at the end of the step. Allocation-free.
 ///
 /// On error the state is left at the last completed step.

@@ -694,12 +694,12 @@ impl Model {
         self.speed
     }
 
-    /// Time step [s].
+    /// Time step \[s\].
     pub fn dt(&self) -> f64 {
         self.coef.dt
     }
 
-    /// Sample rate of the recorded signals, one sample every `output.decimation` steps [Hz].
+    /// Sample rate of the recorded signals, one sample every `output.decimation` steps \[Hz\].
     pub fn output_rate_hz(&self) -> f64 {
         1.0 / (self.coef.dt * self.config.output.decimation as f64)
     }
@@ -714,7 +714,7 @@ impl Model {
         &self.coef
     }
 
-    /// Position of pantograph `p` at time `t` [m].
+    /// Position of pantograph `p` at time `t` \[m\].
     pub fn pantograph_x(&self, p: usize, t: f64) -> f64 {
         self.config.pantographs[p].x0 + self.speed * t
     }
@@ -757,7 +757,7 @@ impl Model {
     }
 
     /// Energy `½ q̇ᵀ M q̇ + ½ qᵀ K q` of the linear part (droppers taut, no contact, configured
-    /// collectors) [J]; for conservation checks.
+    /// collectors) \[J\]; for conservation checks.
     pub fn linear_energy(&self, q: &[f64], qd: &[f64], scratch: &mut [f64]) -> f64 {
         self.pattern.sym_matvec(&self.mass, qd, scratch);
         let kin: f64 = qd.iter().zip(scratch.iter()).map(|(a, b)| a * b).sum();
@@ -772,7 +772,7 @@ impl Model {
         self.banded.as_ref().map(|b| b.factor.half_bandwidth())
     }
 
-    /// Half-window [DOFs] of the contact influence columns, measured from the decay of `A⁻¹`
+    /// Half-window \[DOFs\] of the contact influence columns, measured from the decay of `A⁻¹`
     /// (banded step only).
     pub fn influence_radius(&self) -> Option<usize> {
         self.banded.as_ref().map(|b| b.radius)

@@ -1,5 +1,5 @@
 //! The Newmark/HHT constants of the fixed step, and the Rayleigh-damping folding of the banded
-//! step (derivation in [`crate::banded_step`]).
+//! step (derivation in the private module `banded_step`).
 
 use crate::config::Integrator;
 
@@ -12,7 +12,7 @@ pub struct StepCoefficients {
     pub beta: f64,
     /// Newmark γ.
     pub gamma: f64,
-    /// Step [s].
+    /// Step \[s\].
     pub dt: f64,
     /// `1/(β dt²)`.
     pub a0: f64,

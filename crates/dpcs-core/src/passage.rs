@@ -18,19 +18,19 @@ use crate::simulation::SimResult;
 /// Start positions, duration and analysed time windows of a passage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassagePlan {
-    /// Start position of each pantograph [m] (index 0 leads).
+    /// Start position of each pantograph \[m\] (index 0 leads).
     pub x0: Vec<f64>,
-    /// Run duration [s]: until the last pantograph is `end_margin` past the analysed section.
+    /// Run duration \[s\]: until the last pantograph is `end_margin` past the analysed section.
     pub duration: f64,
-    /// Analysed section `[x_a, x_b]` [m].
+    /// Analysed section `[x_a, x_b]` \[m\].
     pub section: (f64, f64),
-    /// Per pantograph, the time window `[t_a, t_b]` [s] in which it is over the section.
+    /// Per pantograph, the time window `[t_a, t_b]` \[s\] in which it is over the section.
     pub windows: Vec<(f64, f64)>,
 }
 
 impl PassagePlan {
     /// Plans a passage over the contact wire `wire = (a, b)`: `offsets[p]` is pantograph `p`'s
-    /// distance behind the leading one (offsets[0] = 0), the rearmost starts `start_margin`
+    /// distance behind the leading one (`offsets[0] = 0`), the rearmost starts `start_margin`
     /// after `a`, the run ends `end_margin` after the rearmost leaves `section`.
     pub fn new(
         wire: (f64, f64),

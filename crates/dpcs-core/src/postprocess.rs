@@ -25,7 +25,7 @@ use crate::simulation::SimResult;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PostprocessOptions {
-    /// Low-pass cut-off of the statistics [Hz]; default 20 (EN 50318); in (0, f_s/2) with f_s
+    /// Low-pass cut-off of the statistics \[Hz\]; default 20 (EN 50318); in (0, f_s/2) with f_s
     /// the output rate.
     pub filter_cutoff_hz: f64,
     /// Single-pass Butterworth order (the filter runs forward and backward); default 4 (the
@@ -34,7 +34,7 @@ pub struct PostprocessOptions {
     /// Frequency bands `{ low_hz, high_hz }` for σ per band of the unfiltered force; default
     /// none (not computed); 0 ≤ low_hz < high_hz ≤ f_s/2.
     pub bands: Vec<FrequencyBand>,
-    /// Welch PSD segment length [s]; default none (no PSD); at least 4 samples and at most the
+    /// Welch PSD segment length \[s\]; default none (no PSD); at least 4 samples and at most the
     /// shortest analysed window.
     pub psd_segment_s: Option<f64>,
 }
@@ -109,16 +109,16 @@ pub struct PassagePsd {
     pub frequency: Psd,
     /// Against wavelength λ = v/f [N²·m].
     pub wavelength: SpatialPsd,
-    /// Span-passing frequency v/L [Hz].
+    /// Span-passing frequency v/L \[Hz\].
     pub span_passing_hz: f64,
-    /// Dropper-passing frequency v/(mean dropper spacing) [Hz].
+    /// Dropper-passing frequency v/(mean dropper spacing) \[Hz\].
     pub dropper_passing_hz: f64,
 }
 
 /// One pantograph's post-processing over its analysed window.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PantographPostprocess {
-    /// Low-pass cut-off used for the statistics and the per-span figures [Hz].
+    /// Low-pass cut-off used for the statistics and the per-span figures \[Hz\].
     pub filter_cutoff_hz: f64,
     /// Its single-pass order.
     pub filter_order: usize,
@@ -135,9 +135,9 @@ pub struct PantographPostprocess {
 /// The catenary's layout the passing lines come from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpanLayout {
-    /// Span length [m].
+    /// Span length \[m\].
     pub span_length_m: f64,
-    /// Mean dropper spacing within a span [m].
+    /// Mean dropper spacing within a span \[m\].
     pub dropper_spacing_m: f64,
 }
 

@@ -22,7 +22,7 @@ use crate::step_error::StepError;
 
 /// Source of the actuator forces (a controller plugs in here).
 pub trait Actuation {
-    /// Writes into `forces[p]` the actuator force [N] (upwards on the last stage) of pantograph
+    /// Writes into `forces[p]` the actuator force \[N\] (upwards on the last stage) of pantograph
     /// `p` for the step from `state.time` to `state.time + model.dt()`. Called before every
     /// step; a controller with a slower rate holds its output between updates.
     fn actuate(&mut self, model: &Model, state: &State, forces: &mut [f64]);
@@ -64,13 +64,13 @@ impl Observer for NoObserver {
 /// Recorded signals of one pantograph (sampled every `output.decimation` steps).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PantographTrace {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: Vec<f64>,
-    /// Contact force [N].
+    /// Contact force \[N\].
     pub contact_force: Vec<f64>,
-    /// Actuator force applied [N].
+    /// Actuator force applied \[N\].
     pub actuator: Vec<f64>,
-    /// Stage displacements [m]: `displacement[stage][sample]`.
+    /// Stage displacements \[m\]: `displacement[stage][sample]`.
     pub displacement: Vec<Vec<f64>>,
     /// Stage velocities [m/s]: `velocity[stage][sample]`.
     pub velocity: Vec<Vec<f64>>,
@@ -79,24 +79,24 @@ pub struct PantographTrace {
 /// The outputs of a run.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SimResult {
-    /// Sample times of the pantograph signals [s].
+    /// Sample times of the pantograph signals \[s\].
     pub time: Vec<f64>,
     /// One trace per pantograph.
     pub pantographs: Vec<PantographTrace>,
-    /// Sample times of the field signals (supports, droppers) [s].
+    /// Sample times of the field signals (supports, droppers) \[s\].
     pub field_time: Vec<f64>,
-    /// Support positions [m].
+    /// Support positions \[m\].
     pub support_x: Vec<f64>,
-    /// Contact-wire uplift at each support [m]: `support_uplift[support][sample]` (empty if not
+    /// Contact-wire uplift at each support \[m\]: `support_uplift[support][sample]` (empty if not
     /// recorded).
     pub support_uplift: Vec<Vec<f64>>,
-    /// Dropper forces [N]: `dropper_force[dropper][sample]` (empty if not recorded).
+    /// Dropper forces \[N\]: `dropper_force[dropper][sample]` (empty if not recorded).
     pub dropper_force: Vec<Vec<f64>>,
     /// Steps taken.
     pub steps: u64,
     /// Steps whose active set did not settle (accepted as is).
     pub unsettled_steps: u64,
-    /// Wall-clock time of the stepping loop [s].
+    /// Wall-clock time of the stepping loop \[s\].
     pub wall_s: f64,
 }
 
@@ -240,7 +240,7 @@ pub fn simulate_from_observed(
 pub trait Driver {
     /// Why [`actuate`](Self::actuate) can fail.
     type Error;
-    /// Writes into `forces[p]` the actuator force [N] of pantograph `p` for the step from
+    /// Writes into `forces[p]` the actuator force \[N\] of pantograph `p` for the step from
     /// `state.time` to `state.time + model.dt()`; an error stops the run before that step.
     fn actuate(
         &mut self,

@@ -16,7 +16,7 @@
 //! `x = g − D⁻¹ R x` with `g = D⁻¹ f`. Restricted to `I`, `(𝟙 + S R_II) x_I = g_I` with
 //! `S = (D⁻¹)_II`; so `t = R_II x_I = H g_I` with the precomputed `H = R_II (𝟙 + S R_II)⁻¹`, and
 //! `x = g − D⁻¹ E_I t`. The columns `D⁻¹ eᵢ` (`i ∈ I`) decay away from their cut like those of
-//! `A⁻¹` ([`crate::influence`]) and are stored where they exceed [`TRUNCATION`] of their peak, so
+//! `A⁻¹` (the private module `influence`) and are stored where they exceed `TRUNCATION` of their peak, so
 //! the correction touches only a few hundred rows next to each cut.
 //!
 //! Per solve: gather `f` into the lane layout, the lane sweeps (`g`), `H g_I` (a `|I| × |I|`

@@ -21,15 +21,15 @@ use serde::{Deserialize, Serialize};
 /// The contact point of one pantograph at the state's time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactPoint {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: f64,
-    /// Contact-wire element index and local coordinate in it [m].
+    /// Contact-wire element index and local coordinate in it \[m\].
     pub element: usize,
-    /// Local coordinate in the element [m].
+    /// Local coordinate in the element \[m\].
     pub s: f64,
-    /// Penetration head − wire [m] (> 0 in contact).
+    /// Penetration head − wire \[m\] (> 0 in contact).
     pub penetration: f64,
-    /// Contact force [N] (≥ 0).
+    /// Contact force \[N\] (≥ 0).
     pub force: f64,
 }
 
@@ -37,7 +37,7 @@ pub struct ContactPoint {
 /// its configuration, the [`Workspace`] holds no information carried between steps).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct State {
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// Steps taken.
     pub step: u64,
@@ -48,12 +48,12 @@ pub struct State {
     pub qd: Vec<f64>,
     /// Accelerations; length `n_dof`.
     pub qdd: Vec<f64>,
-    /// Actuator force applied in the last step, per pantograph [N] (upwards on the last stage);
+    /// Actuator force applied in the last step, per pantograph \[N\] (upwards on the last stage);
     /// length `n_pantographs`.
     pub actuator: Vec<f64>,
     /// Contact point per pantograph; length `n_pantographs`.
     pub contacts: Vec<ContactPoint>,
-    /// Dropper tension [N] (0 when slack); length `n_droppers`.
+    /// Dropper tension \[N\] (0 when slack); length `n_droppers`.
     pub dropper_tension: Vec<f64>,
     /// Whether each dropper is slack; length `n_droppers`.
     pub dropper_slack: Vec<bool>,
@@ -225,7 +225,7 @@ impl State {
         }
     }
 
-    /// Displacement of stage `stage` of pantograph `p` [m].
+    /// Displacement of stage `stage` of pantograph `p` \[m\].
     pub fn stage_displacement(&self, model: &Model, p: usize, stage: usize) -> f64 {
         self.q[model.pantograph_dof(p, stage)]
     }

@@ -9,7 +9,7 @@ pub enum Place {
     Catenary {
         /// Global DOF index.
         dof: usize,
-        /// Node position along the track [m].
+        /// Node position along the track \[m\].
         x: f64,
         /// Which wire.
         wire: WireKind,
@@ -58,13 +58,13 @@ pub enum StepError {
     Diverged {
         /// Step index (1-based: the step being computed).
         step: u64,
-        /// Time at the end of that step [s].
+        /// Time at the end of that step \[s\].
         time: f64,
         /// Where the largest (or first non-finite) value is.
         place: Place,
         /// The offending value.
         value: f64,
-        /// The divergence limit in force [m].
+        /// The divergence limit in force \[m\].
         limit: f64,
     },
     /// `actuator_forces` does not have one entry per pantograph.
@@ -88,9 +88,9 @@ pub enum StepError {
     OffTheWire {
         /// Pantograph index.
         pantograph: usize,
-        /// Its position [m].
+        /// Its position \[m\].
         x: f64,
-        /// Time [s].
+        /// Time \[s\].
         time: f64,
     },
     /// A [`crate::collector::CollectorSchedule::Sequence`] has no entry for this step (stepping
@@ -107,7 +107,7 @@ pub enum StepError {
     NotPositiveDefinite {
         /// Step index.
         step: u64,
-        /// Time [s].
+        /// Time \[s\].
         time: f64,
     },
 }

@@ -43,7 +43,7 @@ pub enum StiffnessError {
 /// Static contact-wire stiffness sampled along the line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StiffnessProfile {
-    /// Sample positions [m].
+    /// Sample positions \[m\].
     pub x: Vec<f64>,
     /// Stiffness at each position [N/m].
     pub k: Vec<f64>,
@@ -140,7 +140,7 @@ pub fn contact_stiffness(
 /// A cosine/sine series in the span coordinate, fitted by least squares.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CosineFit {
-    /// Period [m] (the span length).
+    /// Period \[m\] (the span length).
     pub period: f64,
     /// Constant term `c₀` [N/m].
     pub mean: f64,

@@ -23,7 +23,7 @@ pub struct SolveSettings {
     pub tol_gap_rel: f64,
     /// Primal/dual feasibility tolerance; default 1e-10; > 0.
     pub tol_feas: f64,
-    /// Wall-clock limit per solve [s]; default ∞.
+    /// Wall-clock limit per solve \[s\]; default ∞.
     pub time_limit: f64,
     /// Print Clarabel's iteration log; default false.
     pub verbose: bool,
@@ -105,7 +105,7 @@ impl SolveStatus {
 pub struct SolveStats {
     /// Interior-point iterations.
     pub iterations: u32,
-    /// Clarabel's own solve time (setup included) [s].
+    /// Clarabel's own solve time (setup included) \[s\].
     pub solve_time_s: f64,
     /// Primal residual at exit.
     pub r_prim: f64,

@@ -21,7 +21,7 @@ use super::shape_finding::{find_shape, Equilibrium};
 use super::verify;
 use crate::error::ConfigError;
 
-/// Shape-finding may leave at most this contact-wire height error at a dropper [m].
+/// Shape-finding may leave at most this contact-wire height error at a dropper \[m\].
 pub const MAX_HEIGHT_ERROR: f64 = 1e-3;
 
 /// The 2D truss check starts with the contact wire this far from the found equilibrium [m], so
@@ -31,7 +31,7 @@ const CHECK_START_OFFSET: f64 = -0.01;
 /// One dropper at equilibrium.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DropperStatics {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: f64,
     /// Span index (0-based).
     pub span: usize,
@@ -39,13 +39,13 @@ pub struct DropperStatics {
     pub index_in_span: usize,
     /// Whether it hangs from a stitch wire (else from the messenger).
     pub on_stitch: bool,
-    /// Unstretched length to cut [m].
+    /// Unstretched length to cut \[m\].
     pub length: f64,
-    /// Tension at equilibrium [N].
+    /// Tension at equilibrium \[N\].
     pub pretension: f64,
-    /// Height of the upper clamp [m].
+    /// Height of the upper clamp \[m\].
     pub upper_z: f64,
-    /// Height of the contact-wire clamp [m].
+    /// Height of the contact-wire clamp \[m\].
     pub lower_z: f64,
 }
 
@@ -54,21 +54,21 @@ pub struct DropperStatics {
 pub struct StaticReport {
     /// Every dropper, sorted by `x`.
     pub droppers: Vec<DropperStatics>,
-    /// Largest |contact-wire height − design height| at a dropper [m], measured on the
+    /// Largest |contact-wire height − design height| at a dropper \[m\], measured on the
     /// independent 2D truss equilibrium with the found lengths (solved from a start with the
     /// contact wire 10 mm off).
     pub max_height_error: f64,
-    /// Largest horizontal shift of a node from its design station in that truss [m].
+    /// Largest horizontal shift of a node from its design station in that truss \[m\].
     pub max_station_shift: f64,
     /// Newton iterations of the shape-finding.
     pub shape_finding_iterations: usize,
-    /// Largest out-of-balance force left by the shape-finding [N].
+    /// Largest out-of-balance force left by the shape-finding \[N\].
     pub shape_finding_residual: f64,
     /// Newton iterations of the 2D truss check.
     pub check_iterations: usize,
-    /// Largest out-of-balance force left by the 2D truss check [N].
+    /// Largest out-of-balance force left by the 2D truss check \[N\].
     pub check_residual: f64,
-    /// Contact-wire height at every support (the steady arms) [m]; not imposed, it follows from
+    /// Contact-wire height at every support (the steady arms) \[m\]; not imposed, it follows from
     /// the statics.
     pub support_contact_heights: Vec<f64>,
 }

@@ -11,7 +11,7 @@
 /// A 4×4 element matrix, row-major.
 pub type Mat4 = [[f64; 4]; 4];
 
-/// Stiffness of a beam of bending stiffness `ei` [N·m²] under tension `tension` [N], length `l` [m].
+/// Stiffness of a beam of bending stiffness `ei` [N·m²] under tension `tension` \[N\], length `l` \[m\].
 pub fn beam_stiffness(ei: f64, tension: f64, l: f64) -> Mat4 {
     let b = ei / (l * l * l);
     let g = tension / (30.0 * l);
@@ -44,7 +44,7 @@ pub fn beam_stiffness(ei: f64, tension: f64, l: f64) -> Mat4 {
     ]
 }
 
-/// Consistent mass of a beam of linear density `rho` [kg/m] and length `l` [m].
+/// Consistent mass of a beam of linear density `rho` [kg/m] and length `l` \[m\].
 pub fn beam_mass(rho: f64, l: f64) -> Mat4 {
     let c = rho * l / 420.0;
     let l2 = l * l;

@@ -1,7 +1,7 @@
 //! The assembled catenary handed to the dynamic model: plain data, linearised about the static
 //! equilibrium found by shape-finding.
 //!
-//! Coordinates: `x` along the track [m], `z` vertical (up positive) [m]. The dynamic unknowns are
+//! Coordinates: `x` along the track \[m\], `z` vertical (up positive) \[m\]. The dynamic unknowns are
 //! displacements from the equilibrium; gravity is balanced there by the wire tensions and the
 //! dropper pre-tensions, so it does not appear again in the dynamics.
 //!
@@ -29,9 +29,9 @@ pub enum WireKind {
 /// A mesh node.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Node {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: f64,
-    /// Equilibrium height [m] above the rail-level datum.
+    /// Equilibrium height \[m\] above the rail-level datum.
     pub z: f64,
     /// Which wire.
     pub wire: WireKind,
@@ -45,9 +45,9 @@ pub struct Node {
 /// A beam element of a wire (its matrices are already in the assembled mass and stiffness).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WireElement {
-    /// Left end position [m].
+    /// Left end position \[m\].
     pub x0: f64,
-    /// Length [m].
+    /// Length \[m\].
     pub length: f64,
     /// Global DOFs of `[w0, θ0, w1, θ1]`; `None` where constrained.
     pub dofs: [Option<usize>; 4],
@@ -56,7 +56,7 @@ pub struct WireElement {
 /// A tension-only dropper (truss) between an upper clamp and a contact-wire clamp.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Dropper {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: f64,
     /// Span index (0-based) and dropper index within the span.
     pub span: usize,
@@ -68,16 +68,16 @@ pub struct Dropper {
     pub dof_lower: Option<usize>,
     /// Axial stiffness when taut [N/m].
     pub stiffness: f64,
-    /// Tension at equilibrium [N] (> 0 for a hanging dropper).
+    /// Tension at equilibrium \[N\] (> 0 for a hanging dropper).
     pub pretension: f64,
-    /// Unstretched length found by shape-finding [m].
+    /// Unstretched length found by shape-finding \[m\].
     pub length: f64,
 }
 
 /// A support (registration point) where uplift is reported.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Support {
-    /// Position along the track [m].
+    /// Position along the track \[m\].
     pub x: f64,
     /// Contact-wire vertical DOF at the steady arm (its uplift).
     pub dof_contact: Option<usize>,
@@ -105,11 +105,11 @@ pub struct CatenaryMesh {
     pub droppers: Vec<Dropper>,
     /// Supports, sorted by `x`.
     pub supports: Vec<Support>,
-    /// Contact-wire tension [N] and linear density [kg/m] (for the wave speed).
+    /// Contact-wire tension \[N\] and linear density [kg/m] (for the wave speed).
     pub contact_tension: f64,
     /// Contact-wire linear density [kg/m].
     pub contact_density: f64,
-    /// Span length [m] (for reports and the control-oriented model).
+    /// Span length \[m\] (for reports and the control-oriented model).
     pub span_length: f64,
 }
 
@@ -119,7 +119,7 @@ impl CatenaryMesh {
         (self.contact_tension / self.contact_density).sqrt()
     }
 
-    /// Range of `x` the contact wire covers [m].
+    /// Range of `x` the contact wire covers \[m\].
     pub fn contact_range(&self) -> (f64, f64) {
         match (self.contact_wire.first(), self.contact_wire.last()) {
             (Some(a), Some(b)) => (a.x0, b.x0 + b.length),

@@ -1,5 +1,5 @@
 //! Catenary parameters: layout, wires, droppers, supports, damping and mesh settings, with their
-//! validation. The presets live in [`super::presets`].
+//! validation. The presets live in `catenary::presets`.
 //!
 //! Every length is in metres measured along the track (`x`) or vertically (`z`, up positive);
 //! forces in newtons, masses in kilograms, linear densities in kg/m (per unstretched length).
@@ -17,9 +17,9 @@ pub const GRAVITY: f64 = 9.81;
 pub struct WireParams {
     /// Linear density per unstretched length [kg/m]; > 0.
     pub density: f64,
-    /// Tension set by the balance weights (the horizontal tension at equilibrium) [N]; > 0.
+    /// Tension set by the balance weights (the horizontal tension at equilibrium) \[N\]; > 0.
     pub tension: f64,
-    /// Axial stiffness EA [N]; > 0.
+    /// Axial stiffness EA \[N\]; > 0.
     pub ea: f64,
     /// Bending stiffness EI [N·m²]; ≥ 0.
     pub ei: f64,
@@ -32,7 +32,7 @@ pub struct StitchParams {
     /// Section and tension; the tension must stay below the messenger's (the messenger between
     /// the stitch clamps carries the difference).
     pub wire: WireParams,
-    /// Total length along the track, centred on the support [m]; in (0, span length).
+    /// Total length along the track, centred on the support \[m\]; in (0, span length).
     pub length: f64,
 }
 
@@ -42,7 +42,7 @@ pub struct StitchParams {
 pub enum DropperStiffness {
     /// The same spring for every dropper [N/m] (the EN 50318 convention).
     Spring(f64),
-    /// Axial stiffness EA [N]: each dropper's spring is EA / (its unstretched length).
+    /// Axial stiffness EA \[N\]: each dropper's spring is EA / (its unstretched length).
     Axial(f64),
 }
 
@@ -62,16 +62,16 @@ impl DropperStiffness {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DropperParams {
-    /// Positions from the span's left support [m], strictly increasing, inside (0, span length).
+    /// Positions from the span's left support \[m\], strictly increasing, inside (0, span length).
     /// Droppers within half a stitch length of an interior support hang from its stitch wire.
     pub positions: Vec<f64>,
     /// Linear density [kg/m]; ≥ 0. Half of each dropper's mass is lumped at each clamp.
     pub density: f64,
     /// Stiffness when taut; a dropper carries no compression.
     pub stiffness: DropperStiffness,
-    /// Clamp mass on the messenger (or stitch) wire [kg]; ≥ 0.
+    /// Clamp mass on the messenger (or stitch) wire \[kg\]; ≥ 0.
     pub clamp_mass_upper: f64,
-    /// Clamp mass on the contact wire [kg]; ≥ 0.
+    /// Clamp mass on the contact wire \[kg\]; ≥ 0.
     pub clamp_mass_lower: f64,
 }
 
@@ -79,7 +79,7 @@ pub struct DropperParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SteadyArmParams {
-    /// Mass lumped at the contact wire [kg]; ≥ 0.
+    /// Mass lumped at the contact wire \[kg\]; ≥ 0.
     pub mass: f64,
     /// Optional vertical spring to ground [N/m]; > 0 when present. It is installed at the
     /// equilibrium height, so it carries no static load and acts only in the dynamics.
@@ -92,7 +92,7 @@ pub struct SteadyArmParams {
 pub struct RayleighParams {
     /// Mass-proportional coefficient α [1/s]; ≥ 0.
     pub alpha: f64,
-    /// Stiffness-proportional coefficient β [s]; ≥ 0.
+    /// Stiffness-proportional coefficient β \[s\]; ≥ 0.
     pub beta: f64,
 }
 
@@ -100,7 +100,7 @@ pub struct RayleighParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshParams {
-    /// Largest element length [m]; in (0, span length]. Each interval between layout points
+    /// Largest element length \[m\]; in (0, span length]. Each interval between layout points
     /// (supports, droppers, stitch clamps) is divided into the fewest equal elements no longer
     /// than this.
     pub element_length: f64,
@@ -114,7 +114,7 @@ impl Default for MeshParams {
     }
 }
 
-/// Largest standard deviation of the dropper height errors [m] (a line this irregular is far
+/// Largest standard deviation of the dropper height errors \[m\] (a line this irregular is far
 /// outside any installation tolerance; beyond it shape-finding is not meaningful).
 pub const MAX_HEIGHT_ERROR_STD: f64 = 0.05;
 
@@ -126,7 +126,7 @@ pub const MAX_HEIGHT_ERROR_STD: f64 = 0.05;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeightErrors {
-    /// Standard deviation [m]; in [0, 0.05]; 0 gives the design heights exactly.
+    /// Standard deviation \[m\]; in [0, 0.05]; 0 gives the design heights exactly.
     pub std_m: f64,
     /// Seed of the draws (the same seed, the same line).
     pub seed: u64,
@@ -139,26 +139,26 @@ pub struct HeightErrors {
 pub struct CatenaryParams {
     /// Preset or user name, for reports.
     pub name: String,
-    /// Span length (distance between supports) [m]; > 0.
+    /// Span length (distance between supports) \[m\]; > 0.
     pub span_length: f64,
     /// Number of spans; ≥ 1. Supports sit at `x = k · span_length`, `k = 0..=n_spans` (at the
     /// running sums of `span_lengths` when given).
     pub n_spans: usize,
-    /// Length of each span, first span first [m]: `n_spans` values, each > 0; `None` (the
+    /// Length of each span, first span first \[m\]: `n_spans` values, each > 0; `None` (the
     /// default, absent from the JSON) is `n_spans` spans of `span_length`. With unequal spans,
     /// `span_length` is the reference span: the dropper layout (`droppers.positions`) is written
     /// for it and span `k` has its droppers at `positions · span_lengths[k] / span_length`; the
     /// pre-sag `presag` at mid-span and the stitch-wire length are the same in every span.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub span_lengths: Option<Vec<f64>>,
-    /// Height of the messenger above the contact wire at the supports [m]; > 0.
+    /// Height of the messenger above the contact wire at the supports \[m\]; > 0.
     pub encumbrance: f64,
-    /// Contact-wire design height at the droppers (before pre-sag) [m]; > 0. It sets the datum
+    /// Contact-wire design height at the droppers (before pre-sag) \[m\]; > 0. It sets the datum
     /// only: the dynamics do not depend on it. The height at the steady arms is not imposed: it
     /// follows from the statics (a few millimetres below the neighbouring droppers' for the
     /// presets) and is reported in [`super::StaticReport::support_contact_heights`].
     pub contact_height: f64,
-    /// Contact-wire pre-sag at mid-span [m]; ≥ 0 and < encumbrance. The design height at a
+    /// Contact-wire pre-sag at mid-span \[m\]; ≥ 0 and < encumbrance. The design height at a
     /// dropper at `ξ` from the support of a span of length `L` is
     /// `contact_height − 4·presag·ξ(L − ξ)/L²`.
     pub presag: f64,
@@ -184,14 +184,14 @@ pub struct CatenaryParams {
     /// heights.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub height_errors: Option<HeightErrors>,
-    /// Each span's own dropper positions, first span first [m]: `n_spans` lists, each from its
+    /// Each span's own dropper positions, first span first \[m\]: `n_spans` lists, each from its
     /// span's left support, strictly increasing and inside (0, that span's length) (a catenary
     /// engineer's line table, e.g. a surveyed line). `None` (the default, absent from the JSON):
     /// every span has the layout `droppers.positions`, scaled to its length. The droppers'
     /// properties (`density`, `stiffness`, clamp masses) stay those of `droppers`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub span_droppers: Option<Vec<Vec<f64>>>,
-    /// Design contact-wire height deviation at each dropper [m], span by span, one list per span
+    /// Design contact-wire height deviation at each dropper \[m\], span by span, one list per span
     /// with one entry per dropper of that span (up positive, added to the pre-sag design height
     /// and to any `height_errors` draw; shape-finding cuts the dropper lengths that hold it).
     /// Each |offset| < `encumbrance`. `None` (the default, absent from the JSON): no offset.
@@ -211,7 +211,7 @@ fn require_wire(path: &str, w: &WireParams) -> Result<(), ConfigError> {
 pub const MAX_WIRE_ELEMENTS: f64 = 5.0e4;
 
 impl CatenaryParams {
-    /// The middle `spans` spans `[x_a, x_b]` [m] (the first of them is span `(n_spans − spans)/2`,
+    /// The middle `spans` spans `[x_a, x_b]` \[m\] (the first of them is span `(n_spans − spans)/2`,
     /// rounded down): the analysed section of a passage, the sampled stretch of a stiffness
     /// model. Errors name `field` when `spans` is not in `[1, n_spans]`.
     pub fn central_spans(&self, field: &str, spans: usize) -> Result<(f64, f64), ConfigError> {
@@ -246,7 +246,7 @@ impl CatenaryParams {
             .is_none_or(|ls| ls.iter().all(|&l| l == self.span_length))
     }
 
-    /// Length of span `k` [m] (`k < n_spans`).
+    /// Length of span `k` \[m\] (`k < n_spans`).
     pub fn span_length_of(&self, k: usize) -> f64 {
         match &self.span_lengths {
             Some(ls) => ls[k],
@@ -254,7 +254,7 @@ impl CatenaryParams {
         }
     }
 
-    /// Stations of the `n_spans + 1` supports [m]: `k · span_length`, or the running sums of
+    /// Stations of the `n_spans + 1` supports \[m\]: `k · span_length`, or the running sums of
     /// `span_lengths`.
     pub fn support_positions(&self) -> Vec<f64> {
         match &self.span_lengths {
@@ -270,7 +270,7 @@ impl CatenaryParams {
         }
     }
 
-    /// Dropper positions from the left support of span `k` [m]: `span_droppers[k]` when given,
+    /// Dropper positions from the left support of span `k` \[m\]: `span_droppers[k]` when given,
     /// else `droppers.positions` scaled by `span_lengths[k] / span_length` (unchanged for a
     /// span of the reference length).
     pub fn dropper_positions_in(&self, k: usize) -> Vec<f64> {
@@ -307,7 +307,7 @@ impl CatenaryParams {
         self.has_equal_spans() && self.span_droppers.is_none()
     }
 
-    /// The shortest span [m].
+    /// The shortest span \[m\].
     pub fn shortest_span(&self) -> f64 {
         match &self.span_lengths {
             Some(ls) => ls.iter().copied().fold(f64::INFINITY, f64::min),
@@ -395,7 +395,7 @@ impl CatenaryParams {
         self.validate_mesh_size()
     }
 
-    /// Length of the shortest contact-wire element the mesh of these parameters has [m] (the
+    /// Length of the shortest contact-wire element the mesh of these parameters has \[m\] (the
     /// bound of the step size: [`crate::Model::build`] refuses `speed · dt` beyond it). Meaningful
     /// for parameters that pass [`validate`](Self::validate).
     pub fn shortest_element(&self) -> f64 {
@@ -639,18 +639,18 @@ impl CatenaryParams {
     }
 
     /// Design height of the contact wire at `xi` from the left support of a span of the
-    /// reference length `span_length` [m] (parabolic pre-sag).
+    /// reference length `span_length` \[m\] (parabolic pre-sag).
     pub fn design_height(&self, xi: f64) -> f64 {
         self.design_height_in_span(self.span_length, xi)
     }
 
     /// Design height of the contact wire at `xi` from the left support of a span of length `l`
-    /// [m].
+    /// \[m\].
     pub fn design_height_in_span(&self, l: f64, xi: f64) -> f64 {
         self.contact_height - 4.0 * self.presag * xi * (l - xi) / (l * l)
     }
 
-    /// The height error of every dropper [m], span by span in layout order (all 0 without
+    /// The height error of every dropper \[m\], span by span in layout order (all 0 without
     /// `height_errors` or with `std_m = 0`).
     pub fn dropper_height_errors(&self) -> Vec<f64> {
         let n = self.dropper_count();
@@ -666,12 +666,12 @@ impl CatenaryParams {
         }
     }
 
-    /// The design height offset of dropper `i` of span `k` [m] (0 without `height_offsets`).
+    /// The design height offset of dropper `i` of span `k` \[m\] (0 without `height_offsets`).
     pub fn height_offset(&self, k: usize, i: usize) -> f64 {
         self.height_offsets.as_ref().map_or(0.0, |o| o[k][i])
     }
 
-    /// Total model length [m].
+    /// Total model length \[m\].
     pub fn total_length(&self) -> f64 {
         match &self.span_lengths {
             Some(ls) => ls.iter().sum(),

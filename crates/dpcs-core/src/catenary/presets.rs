@@ -51,15 +51,15 @@ const CONTACT_HEIGHT: f64 = 5.3;
 
 impl CatenaryParams {
     /// Wuhan–Guangzhou high-speed line, stitched catenary for 350 km/h (mostly typical values, tag
-    /// [M]: the line's own table is not available). 20 spans of 50 m [C seed: pantograph interval
+    /// \[M\]: the line's own table is not available). 20 spans of 50 m [C seed: pantograph interval
     /// 150 m = three spans; ≥ 20 spans modelled]; encumbrance 1.6 m [M, 1.4–1.6 m recommended C];
-    /// contact wire CTMH150 1.35 kg/m at 30 kN, EI 195 N·m² [M], EA 1.8e7 N [D]; messenger JTMH120
-    /// 1.07 kg/m at 21 kN, EI 131.7 N·m², EA 1.2e7 N [M]; stitch wire JTMH35 0.31 kg/m at 3.5 kN,
-    /// 18 m (±9 m), EA 3.5e6 N [M], EI 11 N·m² [D]; 7 droppers per span evenly from 4.5 m to
+    /// contact wire CTMH150 1.35 kg/m at 30 kN, EI 195 N·m² \[M\], EA 1.8e7 N \[D\]; messenger JTMH120
+    /// 1.07 kg/m at 21 kN, EI 131.7 N·m², EA 1.2e7 N \[M\]; stitch wire JTMH35 0.31 kg/m at 3.5 kN,
+    /// 18 m (±9 m), EA 3.5e6 N \[M\], EI 11 N·m² \[D\]; 7 droppers per span evenly from 4.5 m to
     /// 45.5 m [X; first ≈ 4.5 m C], the first and last on the stitch wire; droppers 0.14 kg/m [C,
     /// SWJTU Beijing–Yizhuang], 1e5 N/m when taut [M, EN 50318 convention]; clamps 0.195 kg
-    /// (messenger) / 0.165 kg (contact) [R]; steady arm 1.0 kg, no spring [M]; messenger fixed at
-    /// the supports [M]; no pre-sag [C recommendation]; Rayleigh α = 0.0125 s⁻¹, β = 1e-4 s [M];
+    /// (messenger) / 0.165 kg (contact) \[R\]; steady arm 1.0 kg, no spring \[M\]; messenger fixed at
+    /// the supports \[M\]; no pre-sag [C recommendation]; Rayleigh α = 0.0125 s⁻¹, β = 1e-4 s \[M\];
     /// design height 5.3 m [X, datum only]; elements ≤ 0.5 m.
     pub fn wuhan_guangzhou() -> Self {
         Self {
@@ -98,11 +98,11 @@ impl CatenaryParams {
         }
     }
 
-    /// EN 50318:2002 reference catenary (inputs recalled, not confirmed: tag [M] throughout). 10
+    /// EN 50318:2002 reference catenary (inputs recalled, not confirmed: tag \[M\] throughout). 10
     /// spans of 60 m; contact wire 1.35 kg/m at 20 kN, EI 195 N·m²; messenger 1.07 kg/m at 16 kN,
-    /// EI 131.7 N·m²; wire EA as the Wuhan–Guangzhou set (not given by the reference) [M];
+    /// EI 131.7 N·m²; wire EA as the Wuhan–Guangzhou set (not given by the reference) \[M\];
     /// encumbrance 1.2 m; no pre-sag; no stitch wire; 9 droppers per span evenly from 4.5 m to
-    /// 55.5 m, 1e5 N/m when taut, 0.14 kg/m; clamps 0.195 / 0.165 kg [R], steady arm 1.0 kg without
+    /// 55.5 m, 1e5 N/m when taut, 0.14 kg/m; clamps 0.195 / 0.165 kg \[R\], steady arm 1.0 kg without
     /// spring, messenger fixed at the supports and Rayleigh α = 0.0125 s⁻¹, β = 1e-4 s as §2 of
     /// the parameter file; design height 5.3 m [X, datum only]. The EN 50318 acceptance ranges
     /// make a match plausibility, not proof.
@@ -135,12 +135,12 @@ impl CatenaryParams {
         }
     }
 
-    /// Benchmark-style catenary after the 2015 pantograph–catenary interaction benchmark (tag [R]
+    /// Benchmark-style catenary after the 2015 pantograph–catenary interaction benchmark (tag \[R\]
     /// where the parameter file reproduces it, recalled). Span 55 m, encumbrance 1.2 m, 9 droppers
     /// at 4.5, 10.25, …, 50.5 m, pre-sag 55 mm at mid-span, contact wire 1.35 kg/m at 22 kN, EI
     /// 195 N·m², messenger 1.08 kg/m at 16 kN, EI 131.7 N·m², droppers 0.117 kg/m with EA 200 kN,
     /// clamps 0.195 / 0.165 kg, steady-arm spring 2673.58 N/m, messenger support spring 5e5 N/m
-    /// [R]. Not in that set and taken from §2 of the parameter file [M]: 10 spans, wire EA, steady
+    /// \[R\]. Not in that set and taken from §2 of the parameter file \[M\]: 10 spans, wire EA, steady
     /// arm mass 1.0 kg, Rayleigh α = 0.0125 s⁻¹, β = 1e-4 s; design height 5.3 m [X, datum only].
     pub fn benchmark_55m() -> Self {
         Self {

@@ -8,13 +8,13 @@ use crate::error::{require_non_negative, require_positive, ConfigError};
 /// A pinned–pinned tensioned beam of `n_elements` equal elements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SingleWire {
-    /// Length [m]; > 0.
+    /// Length \[m\]; > 0.
     pub length: f64,
     /// Number of elements; ≥ 1.
     pub n_elements: usize,
     /// Bending stiffness [N·m²]; ≥ 0.
     pub ei: f64,
-    /// Axial tension [N]; > 0.
+    /// Axial tension \[N\]; > 0.
     pub tension: f64,
     /// Linear density [kg/m]; > 0.
     pub density: f64,

@@ -39,26 +39,26 @@ use crate::error::{require_non_negative, require_positive, ConfigError};
 pub enum DelayModel {
     /// No delay.
     None,
-    /// A constant delay `tau` [s], ≥ 0.
+    /// A constant delay `tau` \[s\], ≥ 0.
     Constant {
-        /// Delay [s].
+        /// Delay \[s\].
         tau: f64,
     },
-    /// Networked packets, newest arrived: a delay drawn uniformly in `[min, max]` [s] for every
+    /// Networked packets, newest arrived: a delay drawn uniformly in `[min, max]` \[s\] for every
     /// command (seeded); the newest-issued command that has arrived acts (module doc).
     Interval {
-        /// Smallest delay [s], ≥ 0.
+        /// Smallest delay \[s\], ≥ 0.
         min: f64,
-        /// Largest delay [s], ≥ `min`.
+        /// Largest delay \[s\], ≥ `min`.
         max: f64,
     },
-    /// Time-varying transport delay `u(t − τ(t))`: `τ` drawn uniformly in `[min, max]` [s] at
+    /// Time-varying transport delay `u(t − τ(t))`: `τ` drawn uniformly in `[min, max]` \[s\] at
     /// every control step (seeded) and held until the next; the seed's and Controller III's
     /// model (module doc).
     TimeVarying {
-        /// Smallest delay [s], ≥ 0.
+        /// Smallest delay \[s\], ≥ 0.
         min: f64,
-        /// Largest delay [s], ≥ `min`.
+        /// Largest delay \[s\], ≥ `min`.
         max: f64,
     },
 }
@@ -84,7 +84,7 @@ impl DelayModel {
         }
     }
 
-    /// Mean age [s] of the command that acts, for commands issued every `period` [s]: `τ` for a
+    /// Mean age \[s\] of the command that acts, for commands issued every `period` \[s\]: `τ` for a
     /// constant delay, the middle of `[min, max]` for the time-varying one, and for newest-arrived
     /// packets `E[A] = period · Σ_{k≥0} Π_{i=0..k} (1 − F(i·period))` (F the uniform delay CDF:
     /// the command issued `k` periods ago acts only if none of the `k` newer ones has arrived),
@@ -113,7 +113,7 @@ impl DelayModel {
         }
     }
 
-    /// The delay range `[lo, hi]` [s].
+    /// The delay range `[lo, hi]` \[s\].
     pub fn range(&self) -> (f64, f64) {
         match *self {
             DelayModel::None => (0.0, 0.0),
@@ -220,8 +220,8 @@ impl Actuator {
         Ok(())
     }
 
-    /// A new actuator with `|u| ≤ u_max` [N] (> 0), commands at intervals of at least
-    /// `control_period` [s] (> 0, sizes the delay line), applied force `initial` [N] until the
+    /// A new actuator with `|u| ≤ u_max` \[N\] (> 0), commands at intervals of at least
+    /// `control_period` \[s\] (> 0, sizes the delay line), applied force `initial` \[N\] until the
     /// first command arrives, and the random delays seeded by `seed`.
     pub fn new(
         delay: DelayModel,
@@ -258,7 +258,7 @@ impl Actuator {
         })
     }
 
-    /// Issues a command `u` [N] at time `t` [s]; it is saturated to `±u_max` and queued with its
+    /// Issues a command `u` \[N\] at time `t` \[s\]; it is saturated to `±u_max` and queued with its
     /// delay. Returns the saturated value.
     pub fn command(&mut self, t: f64, u: f64) -> f64 {
         let sat = u.clamp(-self.u_max, self.u_max);
@@ -298,7 +298,7 @@ impl Actuator {
         sat
     }
 
-    /// The force applied at time `t` [s] (non-decreasing `t` across calls, not before the latest
+    /// The force applied at time `t` \[s\] (non-decreasing `t` across calls, not before the latest
     /// command).
     pub fn applied(&mut self, t: f64) -> f64 {
         if let DelayModel::TimeVarying { .. } = self.delay {
@@ -343,12 +343,12 @@ impl Actuator {
         value
     }
 
-    /// Delay drawn for the latest command [s].
+    /// Delay drawn for the latest command \[s\].
     pub fn last_delay(&self) -> f64 {
         self.last_delay
     }
 
-    /// Issue time of the command being applied [s] (−∞ before the first arrives). With the
+    /// Issue time of the command being applied \[s\] (−∞ before the first arrives). With the
     /// time-varying delay it may move back in time between calls.
     pub fn applied_issue_time(&self) -> f64 {
         self.applied_issued
@@ -359,7 +359,7 @@ impl Actuator {
         (self.saturated, self.commands)
     }
 
-    /// The force limit [N].
+    /// The force limit \[N\].
     pub fn u_max(&self) -> f64 {
         self.u_max
     }

@@ -65,7 +65,7 @@ pub enum LoopError {
     Estimation {
         /// Pantograph index.
         pantograph: usize,
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// The failure.
         source: EstimationError,
@@ -78,7 +78,7 @@ pub enum LoopError {
     NonFiniteMeasurement {
         /// Pantograph index.
         pantograph: usize,
-        /// Simulation time [s].
+        /// Simulation time \[s\].
         time: f64,
         /// Which channel (`y1`, `y1'`, …, `contact force`).
         channel: &'static str,
@@ -93,13 +93,13 @@ pub enum LoopError {
         pantograph: usize,
         /// Controller label.
         controller: &'static str,
-        /// Actual delay range [ms].
+        /// Actual delay range \[ms\].
         lo_ms: f64,
-        /// Actual delay range [ms].
+        /// Actual delay range \[ms\].
         hi_ms: f64,
-        /// Design delay range [ms].
+        /// Design delay range \[ms\].
         design_lo_ms: f64,
-        /// Design delay range [ms].
+        /// Design delay range \[ms\].
         design_hi_ms: f64,
     },
 }
@@ -130,24 +130,24 @@ pub enum DelayPolicy {
 /// Settings shared by every pantograph loop.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoopSettings {
-    /// Control (and estimator) period [s]; default 1e-3; > 0.
+    /// Control (and estimator) period \[s\]; default 1e-3; > 0.
     pub control_period: f64,
     /// Actuator delay; default constant 30 ms.
     pub delay: DelayModel,
-    /// Actuator force bound [N]; default 100; > 0.
+    /// Actuator force bound \[N\]; default 100; > 0.
     pub u_max: f64,
     /// Estimator; default robust, λ = 1.
     pub estimator: EstimatorKind,
     /// Noise of the six state channels [m, m/s, …]; default 0.5 mm and 0.02 m/s.
     pub state_noise_std: [f64; 6],
-    /// Noise of the force channel [N]; default 2 N.
+    /// Noise of the force channel \[N\]; default 2 N.
     pub force_noise_std: f64,
     /// Arrival probability γ̄ of each measurement packet; default 0.9; in (0, 1].
     pub arrival_probability: f64,
     /// Catenary stiffness the estimator assumes [N/m]; default 4000 (set it to the COM mean).
     pub model_stiffness: f64,
     /// Standard deviation of the unknown wire force d in the estimator's process model, white and
-    /// held over each control period [N]; default 20 (the estimator library's). A slow
+    /// held over each control period \[N\]; default 20 (the estimator library's). A slow
     /// disturbance of RMS σ_d and correlation time τ_c has the low-frequency power of a white
     /// one of σ_d·√(2τ_c/T_c) per sample: ≈ 160 N for σ_d ≈ 40 N and a 20 Hz band
     /// (`docs/learning-feedforward.md` §6); > 0.
@@ -165,14 +165,14 @@ pub struct LoopSettings {
 pub struct FeedforwardLoop {
     /// Learning settings.
     pub settings: FeedforwardSettings,
-    /// Span length L of the phase φ = 2π·x/L [m] (x the contact point's absolute position).
+    /// Span length L of the phase φ = 2π·x/L \[m\] (x the contact point's absolute position).
     pub span_length: f64,
     /// The catenary model the loop path T̂ₙ is computed on (spring+dashpot).
     pub model: PathModel,
     /// Per pantograph, the impedance the phase check runs against (the FEM's, identified at that
     /// pantograph); a pantograph without an entry is not checked.
     pub reference: Vec<PathModel>,
-    /// Delay of the loop-path model [s]; default `None` = the mean age of the command that acts
+    /// Delay of the loop-path model \[s\]; default `None` = the mean age of the command that acts
     /// under the actuator's delay model ([`DelayModel::mean_age`]: τ, the middle of a
     /// time-varying range, near the lower bound for newest-arrived packets); one control period
     /// (the hold) is added either way.
@@ -224,13 +224,13 @@ impl LoopSettings {
 }
 
 /// What a gain was designed for, as far as the loop needs to know: a label for messages and the
-/// actuator delay range `[h1, h2]` [s] the design certifies (`[0, 0]` for a delay-free design,
+/// actuator delay range `[h1, h2]` \[s\] the design certifies (`[0, 0]` for a delay-free design,
 /// `[h, h]` for a known constant delay).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct GainDesign {
     /// Controller label (`"I"`, `"II"`, `"III"`, or the user's own).
     pub label: &'static str,
-    /// Delay range the design covers [s], `h1 ≤ h2`.
+    /// Delay range the design covers \[s\], `h1 ≤ h2`.
     pub delay_range: [f64; 2],
 }
 
@@ -244,7 +244,7 @@ pub struct PantographLoopSpec {
     pub gain: [f64; 7],
     /// What the gain was designed for (for the delay-range check).
     pub design: GainDesign,
-    /// Reference force `F_r` [N] (normally `F_l + F_aero(v)`).
+    /// Reference force `F_r` \[N\] (normally `F_l + F_aero(v)`).
     pub reference_force: f64,
 }
 
@@ -269,14 +269,14 @@ impl EstimationErrorStats {
 /// ([`ClosedLoop::snapshot`]); deviation coordinates about the static start, SI units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LoopSnapshot {
-    /// The control instant [s] (NaN before the first).
+    /// The control instant \[s\] (NaN before the first).
     pub time: f64,
     /// Measured stage states `[y1, y1', y2, y2', y3, y3']`: `η·x + v` (a lost channel carries
     /// its noise only).
     pub y: [f64; 6],
     /// Whether each state channel reached the estimator.
     pub arrived: [bool; 6],
-    /// Measured contact-force deviation `η·(F − F_r) + v` [N] (noise only when lost).
+    /// Measured contact-force deviation `η·(F − F_r) + v` \[N\] (noise only when lost).
     pub force_y: f64,
     /// Whether the force reading reached the controller.
     pub force_arrived: bool,
@@ -284,15 +284,15 @@ pub struct LoopSnapshot {
     pub estimate: [f64; 6],
     /// Integral state ξ [N·s].
     pub xi: f64,
-    /// Controller output `K [x̂; ξ]` (+ the feedforward) before saturation [N].
+    /// Controller output `K [x̂; ξ]` (+ the feedforward) before saturation \[N\].
     pub command: f64,
-    /// The command after saturation `|u| ≤ u_max` [N].
+    /// The command after saturation `|u| ≤ u_max` \[N\].
     pub command_saturated: f64,
-    /// Feedforward part of the command `v = Σ Re(cₙ e^{jnφ})` [N] (0 without feedforward).
+    /// Feedforward part of the command `v = Σ Re(cₙ e^{jnφ})` \[N\] (0 without feedforward).
     pub feedforward: f64,
-    /// Delay drawn for this command [s].
+    /// Delay drawn for this command \[s\].
     pub delay: f64,
-    /// Actuator force acting over the latest plant step [N] (a delayed, saturated command).
+    /// Actuator force acting over the latest plant step \[N\] (a delayed, saturated command).
     pub applied: f64,
 }
 
@@ -478,7 +478,7 @@ impl ClosedLoop {
         }
     }
 
-    /// Largest |commanded force after saturation| per pantograph [N].
+    /// Largest |commanded force after saturation| per pantograph \[N\].
     pub fn u_max_abs(&self) -> Vec<f64> {
         self.loops.iter().map(|l| l.vars.u_max_abs).collect()
     }
@@ -491,12 +491,12 @@ impl ClosedLoop {
             .collect()
     }
 
-    /// Wall time spent in sensing, estimation and control [s].
+    /// Wall time spent in sensing, estimation and control \[s\].
     pub fn busy_s(&self) -> f64 {
         self.busy_s
     }
 
-    /// Sets the window `[t_a, t_b]` [s] over which pantograph `p`'s estimation error is summed.
+    /// Sets the window `[t_a, t_b]` \[s\] over which pantograph `p`'s estimation error is summed.
     pub fn set_error_window(&mut self, p: usize, window: (f64, f64)) {
         if let Some(l) = self.loops.get_mut(p) {
             l.window = window;
@@ -858,7 +858,7 @@ impl ClosedLoop {
     /// The loop's part of one plant step: at a control instant, sense, estimate and command
     /// (every pantograph); then the force each actuator applies over the step from `state.time`
     /// into `forces`. An estimator failure stops here with the pantograph and time, before the
-    /// step ([`crate::run::Run`] ends the run there).
+    /// step (`dpcs::run::Run` ends the run there).
     pub fn try_actuate(
         &mut self,
         model: &Model,

@@ -14,7 +14,7 @@
 //! `T̂ₙ` is the model of the loop path from `v` to the contact force at `ωₙ = 2π·n·v/L`
 //! ([`loop_path`]): the delayed closed loop with `K` on the pantograph pressed against a point
 //! impedance `Z(jω)` — `k + jω·c_w` for the spring+dashpot model, or the impedance identified from
-//! the FEM ([`crate::identify`]). Averaged over a span, the harmonic error follows
+//! the FEM (`dpcs::identify`). Averaged over a span, the harmonic error follows
 //! `Eₙ' = −μ·(Tₙ/T̂ₙ)·Eₙ`: the learning converges iff the phase error `arg(Tₙ/T̂ₙ)` is below 90°.
 //! The rate μ is the largest (up to [`FeedforwardSettings::learning_rate`]) whose learning loop,
 //! the learner seen as a bank of resonators ([`learner_compensator`]), keeps
@@ -52,7 +52,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FeedforwardSettings {
-    /// Highest adapted harmonic frequency `n·v/L` [Hz]; default 12; (0, 50].
+    /// Highest adapted harmonic frequency `n·v/L` \[Hz\]; default 12; (0, 50].
     pub max_frequency_hz: f64,
     /// Largest learning rate μ [1/s] (about 1/μ seconds of travel per e-fold of a harmonic error
     /// at zero phase error); default 1; (0, 100]. The learner runs at the largest
@@ -60,10 +60,10 @@ pub struct FeedforwardSettings {
     /// resonators interact through the delayed loop (on the linear-plant test — 2 Hz spans, six
     /// harmonics, 31 ms delay — the loop reaches −1 at μ = 3.4/s).
     pub learning_rate: f64,
-    /// Cap on each |cₙ| [N]; default 40; > 0.
+    /// Cap on each |cₙ| \[N\]; default 40; > 0.
     pub coefficient_cap_n: f64,
     /// A harmonic is adapted only if the model's phase error against the reference impedance is
-    /// below this [deg]; default 60; (0, 90].
+    /// below this \[deg\]; default 60; (0, 90].
     pub max_phase_error_deg: f64,
     /// A harmonic whose error amplitude over a span exceeds this factor times its first full
     /// span's is declared diverged, zeroed and stopped; default 3; > 1.
@@ -144,7 +144,7 @@ impl FeedforwardSettings {
 /// One point of a measured point impedance `Z(jω) = F/y` at the contact point [N/m].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ImpedancePoint {
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
     /// Real part [N/m].
     pub re: f64,
@@ -229,7 +229,7 @@ impl PathModel {
 
 /// Loop path `T(jω)` from the feedforward `v` to the contact force, for the three-stage
 /// pantograph `p` on the point impedance `z` (= `Z(jω)`), state feedback `gain`
-/// (`u = K [ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', ξ] + v`, ξ' = F − F_r) and input delay `delay` [s]:
+/// (`u = K [ỹ1, ỹ1', ỹ2, ỹ2', ỹ3, ỹ3', ξ] + v`, ξ' = F − F_r) and input delay `delay` \[s\]:
 ///
 /// `T = C_F (jωI − A(Z) − e^{−jωτ} B_u K)⁻¹ B_u e^{−jωτ}`, `C_F = Z·e1'`.
 ///
@@ -298,7 +298,7 @@ pub fn learner_compensator(mu: f64, harmonics: &[(f64, Complex<f64>)], omega: f6
 pub struct LoopMargin {
     /// Smallest distance of the Nyquist curve `T·C` from −1 (1/‖S‖∞).
     pub modulus_margin: f64,
-    /// Frequency of that point [Hz].
+    /// Frequency of that point \[Hz\].
     pub at_hz: f64,
 }
 
@@ -312,7 +312,7 @@ fn margin_grid(f_hi: f64) -> impl Iterator<Item = f64> {
     (0..=n).map(move |i| 0.1 + (i as f64 + 0.25) * step)
 }
 
-/// `T(jω)` of `model` on [`margin_grid`] up to `f_hi` [Hz]: `(f, T)` pairs for
+/// `T(jω)` of `model` on `margin_grid` up to `f_hi` \[Hz\]: `(f, T)` pairs for
 /// [`learning_loop_margin`] (arguments as [`loop_path`]).
 pub fn path_on_grid(
     p: &PantographParams,
@@ -360,16 +360,16 @@ pub enum HarmonicStatus {
     Learning,
     /// Not adapted: the model's phase error against the reference impedance is too large.
     Dropped {
-        /// Phase error [deg].
+        /// Phase error \[deg\].
         phase_error_deg: f64,
     },
     /// Stopped during the run: its error grew past the divergence threshold; coefficient zeroed.
     Diverged {
-        /// When [s].
+        /// When \[s\].
         time: f64,
-        /// Error amplitude over the last span [N].
+        /// Error amplitude over the last span \[N\].
         amplitude: f64,
-        /// Error amplitude over the first full span [N].
+        /// Error amplitude over the first full span \[N\].
         reference: f64,
     },
 }
@@ -379,19 +379,19 @@ pub enum HarmonicStatus {
 pub struct HarmonicReport {
     /// Harmonic number n (frequency n·v/L).
     pub n: usize,
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
     /// Model loop path |T̂ₙ| [N/N].
     pub model_gain: f64,
-    /// Model loop path phase arg T̂ₙ [deg].
+    /// Model loop path phase arg T̂ₙ \[deg\].
     pub model_phase_deg: f64,
-    /// Phase error arg(Tₙ/T̂ₙ) against the reference impedance [deg] (0 without a reference).
+    /// Phase error arg(Tₙ/T̂ₙ) against the reference impedance \[deg\] (0 without a reference).
     pub phase_error_deg: f64,
-    /// Margin to the convergence bound, 90° − |phase error| [deg].
+    /// Margin to the convergence bound, 90° − |phase error| \[deg\].
     pub phase_margin_deg: f64,
-    /// Current coefficient cₙ (re, im) [N].
+    /// Current coefficient cₙ (re, im) \[N\].
     pub coefficient: [f64; 2],
-    /// Error amplitude over the latest full span [N] (NaN before one).
+    /// Error amplitude over the latest full span \[N\] (NaN before one).
     pub last_amplitude: f64,
     /// Status.
     pub status: HarmonicStatus,
@@ -509,10 +509,10 @@ impl HarmonicLearner {
 
 impl HarmonicLearner {
     /// Harmonics `n = 1, 2, …` with `n·speed/span_length ≤ settings.max_frequency_hz`, their loop
-    /// paths on `model` with `gain` at `delay` [s] (the nominal delay plus one control period),
-    /// `control_period` [s]; `reference` (if given) is the impedance the phase check runs against
+    /// paths on `model` with `gain` at `delay` \[s\] (the nominal delay plus one control period),
+    /// `control_period` \[s\]; `reference` (if given) is the impedance the phase check runs against
     /// (the FEM's, identified): harmonics whose phase error exceeds
-    /// `settings.max_phase_error_deg` are [`HarmonicStatus::Dropped`]. `u_max` [N] is the actuator
+    /// `settings.max_phase_error_deg` are [`HarmonicStatus::Dropped`]. `u_max` \[N\] is the actuator
     /// bound the budget is a fraction of.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
@@ -605,12 +605,12 @@ impl HarmonicLearner {
         self.enforce_budget();
     }
 
-    /// The phase `φ = 2π·x/L` of position `x` [m] (reduced to [0, 2π)).
+    /// The phase `φ = 2π·x/L` of position `x` \[m\] (reduced to [0, 2π)).
     pub fn phase(&self, x: f64) -> f64 {
         (2.0 * PI * x / self.span_length).rem_euclid(2.0 * PI)
     }
 
-    /// The feedforward `v = Σ Re(cₙ e^{jnφ})` [N] at contact position `x` [m].
+    /// The feedforward `v = Σ Re(cₙ e^{jnφ})` \[N\] at contact position `x` \[m\].
     pub fn output(&self, x: f64) -> f64 {
         let phi = self.phase(x);
         self.harmonics
@@ -619,8 +619,8 @@ impl HarmonicLearner {
             .sum()
     }
 
-    /// One control instant at contact position `x` [m], time `time` [s]: `error` is the force
-    /// error `F_m − F_r` [N] of a reading that arrived (`None`: nothing arrived, no update);
+    /// One control instant at contact position `x` \[m\], time `time` \[s\]: `error` is the force
+    /// error `F_m − F_r` \[N\] of a reading that arrived (`None`: nothing arrived, no update);
     /// `saturated`: the command is at its bound (no update: anti-windup).
     pub fn update(&mut self, x: f64, time: f64, error: Option<f64>, saturated: bool) {
         let span = (x / self.span_length).floor() as i64;

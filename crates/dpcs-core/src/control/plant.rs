@@ -95,20 +95,20 @@ pub struct AugmentedPlant {
 /// Equilibrium of the pantograph pressed with a reference force, and the feedforward that holds it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Equilibrium {
-    /// Reference contact force Fr [N].
+    /// Reference contact force Fr \[N\].
     pub reference_force: f64,
     /// Nominal catenary stiffness k0 used [N/m].
     pub stiffness: f64,
-    /// Equilibrium displacements y1*, y2*, y3* [m] (upwards; wire at rest at 0).
+    /// Equilibrium displacements y1*, y2*, y3* \[m\] (upwards; wire at rest at 0).
     pub y: [f64; 3],
-    /// Feedforward actuator force u0 [N] (upwards on m3).
+    /// Feedforward actuator force u0 \[N\] (upwards on m3).
     pub u0: f64,
 }
 
 /// The collector parameters the robust designs treat as uncertain, plus the catenary stiffness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum UncertainParameter {
-    /// Head mass m1 [kg].
+    /// Head mass m1 \[kg\].
     HeadMass,
     /// Head damping c1 [N·s/m].
     HeadDamping,
@@ -336,8 +336,8 @@ pub fn stiffness_direction(p: &PantographParams) -> Result<DMatrix<f64>, ConfigE
     Ok(h)
 }
 
-/// Equilibrium of §A.3 for reference force `fr` [N] at nominal stiffness `k0` [N/m], with an extra
-/// upward force `uplift` [N] on stage `p.aero_stage` (the aerodynamic uplift, e.g.
+/// Equilibrium of §A.3 for reference force `fr` \[N\] at nominal stiffness `k0` [N/m], with an extra
+/// upward force `uplift` \[N\] on stage `p.aero_stage` (the aerodynamic uplift, e.g.
 /// `p.aero.force(speed_kmh)`; pass 0 for §A.3 as written).
 ///
 /// `y1* = Fr/k0`, and each spring above the uplift carries `Fr`, each below carries `Fr − uplift`;

@@ -12,19 +12,19 @@ use crate::error::ConfigError;
 /// Inclusive `[lo, hi]` range for each EN 50318 statistic (units as in [`En50318Metrics`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct AcceptanceRanges {
-    /// Mean contact force [N].
+    /// Mean contact force \[N\].
     pub mean: [f64; 2],
-    /// Standard deviation [N].
+    /// Standard deviation \[N\].
     pub std: [f64; 2],
-    /// Statistical maximum F_m + 3σ [N].
+    /// Statistical maximum F_m + 3σ \[N\].
     pub stat_max: [f64; 2],
-    /// Statistical minimum F_m − 3σ [N].
+    /// Statistical minimum F_m − 3σ \[N\].
     pub stat_min: [f64; 2],
-    /// Actual maximum [N].
+    /// Actual maximum \[N\].
     pub max: [f64; 2],
-    /// Actual minimum [N].
+    /// Actual minimum \[N\].
     pub min: [f64; 2],
-    /// Maximum uplift at the supports [mm].
+    /// Maximum uplift at the supports \[mm\].
     pub uplift_max_mm: [f64; 2],
     /// Loss of contact [%].
     pub loss_pct: [f64; 2],

@@ -19,18 +19,18 @@ pub struct ContactLossEvent {
     pub first_sample: usize,
     /// Number of lost samples.
     pub samples: usize,
-    /// Start: time of the first lost sample [s].
+    /// Start: time of the first lost sample \[s\].
     pub start_s: f64,
     /// End: time of the first sample back in contact (one sample period after the last lost
-    /// sample if the series ends without contact) [s].
+    /// sample if the series ends without contact) \[s\].
     pub end_s: f64,
-    /// `end_s − start_s` [s].
+    /// `end_s − start_s` \[s\].
     pub duration_s: f64,
-    /// Position of the pantograph at `start_s` [m].
+    /// Position of the pantograph at `start_s` \[m\].
     pub start_x_m: f64,
-    /// Position at `end_s` [m] (extrapolated by one sample step at the series' end).
+    /// Position at `end_s` \[m\] (extrapolated by one sample step at the series' end).
     pub end_x_m: f64,
-    /// `end_x_m − start_x_m` [m].
+    /// `end_x_m − start_x_m` \[m\].
     pub length_m: f64,
 }
 
@@ -41,9 +41,9 @@ pub struct ContactLoss {
     pub events: Vec<ContactLossEvent>,
     /// Number of events.
     pub count: usize,
-    /// Summed duration of the events [s].
+    /// Summed duration of the events \[s\].
     pub total_duration_s: f64,
-    /// Longest event [s] (0 without an event).
+    /// Longest event \[s\] (0 without an event).
     pub longest_duration_s: f64,
     /// Share of the series' time without contact [%].
     pub time_share_pct: f64,
@@ -52,8 +52,8 @@ pub struct ContactLoss {
 }
 
 impl ContactLoss {
-    /// The events of `force` [N] sampled at `time_s` [s] (strictly increasing) with the
-    /// pantograph at `x_m` [m] (non-decreasing: the train does not reverse), all of the same
+    /// The events of `force` \[N\] sampled at `time_s` \[s\] (strictly increasing) with the
+    /// pantograph at `x_m` \[m\] (non-decreasing: the train does not reverse), all of the same
     /// length.
     ///
     /// Errors: fewer than 2 samples, a non-finite sample, lengths that differ, time not strictly

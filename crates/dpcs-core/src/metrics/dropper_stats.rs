@@ -11,7 +11,7 @@ use super::error::{require_samples, MetricsError};
 use super::rainflow::{rainflow, RangeHistogram};
 use crate::error::ConfigError;
 
-/// Width of the range bins of [`DropperForceStats::range_histogram`] [N].
+/// Width of the range bins of [`DropperForceStats::range_histogram`] \[N\].
 pub const RANGE_BIN_N: f64 = 10.0;
 
 /// One dropper's extremes, slack counts and rainflow cycles over the samples given.
@@ -19,11 +19,11 @@ pub const RANGE_BIN_N: f64 = 10.0;
 pub struct DropperForceStats {
     /// Index of the dropper (into the mesh's droppers, sorted by `x`).
     pub dropper: usize,
-    /// Its position along the track [m].
+    /// Its position along the track \[m\].
     pub x_m: f64,
-    /// Smallest force [N] (0 if it went slack).
+    /// Smallest force \[N\] (0 if it went slack).
     pub min_n: f64,
-    /// Largest force [N].
+    /// Largest force \[N\].
     pub max_n: f64,
     /// Samples with the force ≤ 0.
     pub slack_samples: usize,
@@ -31,14 +31,14 @@ pub struct DropperForceStats {
     pub slack_events: usize,
     /// Rainflow cycles of the force (ASTM E1049; full cycles 1, half cycles ½).
     pub rainflow_cycles: f64,
-    /// Largest rainflow range [N] (0 without a cycle).
+    /// Largest rainflow range \[N\] (0 without a cycle).
     pub max_range_n: f64,
     /// Rainflow counts per force range, [`RANGE_BIN_N`]-wide bins from 0 N.
     pub range_histogram: RangeHistogram,
 }
 
-/// The figures of every dropper: `force[d]` is dropper `d`'s force series [N], `x_m[d]` its
-/// position [m].
+/// The figures of every dropper: `force[d]` is dropper `d`'s force series \[N\], `x_m[d]` its
+/// position \[m\].
 ///
 /// Errors: `x_m` not one position per series; a series empty or non-finite (`force[d]`).
 pub fn dropper_force_stats(

@@ -20,7 +20,7 @@ use nalgebra::Complex;
 use super::error::{require_samples, MetricsError};
 use crate::error::{require_positive, ConfigError};
 
-/// Cutoff of the EN 50318 contact-force filter [Hz].
+/// Cutoff of the EN 50318 contact-force filter \[Hz\].
 pub const EN50318_CUTOFF_HZ: f64 = 20.0;
 /// Order of the single pass of the project's EN 50318 filter (forward-backward doubles it).
 pub const EN50318_ORDER: usize = 4;
@@ -156,12 +156,12 @@ impl LowPass {
         self.order
     }
 
-    /// Single-pass −3 dB cutoff [Hz].
+    /// Single-pass −3 dB cutoff \[Hz\].
     pub fn cutoff_hz(&self) -> f64 {
         self.cutoff_hz
     }
 
-    /// Sample rate the filter was designed for [Hz].
+    /// Sample rate the filter was designed for \[Hz\].
     pub fn sample_rate_hz(&self) -> f64 {
         self.sample_rate_hz
     }

@@ -12,24 +12,24 @@ use crate::error::{require_positive, ConfigError};
 pub struct SpanStats {
     /// Span index within the section (0 = the first span of the section).
     pub span: usize,
-    /// Span start [m].
+    /// Span start \[m\].
     pub x_start_m: f64,
-    /// Span end [m].
+    /// Span end \[m\].
     pub x_end_m: f64,
     /// Samples over the span.
     pub samples: usize,
-    /// Mean [N].
+    /// Mean \[N\].
     pub mean: f64,
-    /// σ with the N − 1 normaliser [N].
+    /// σ with the N − 1 normaliser \[N\].
     pub std: f64,
-    /// Maximum [N].
+    /// Maximum \[N\].
     pub max: f64,
-    /// Minimum [N].
+    /// Minimum \[N\].
     pub min: f64,
 }
 
-/// Statistics of `force` [N] per span of `section = (x_a, x_b)` [m] cut into spans of
-/// `span_length_m`, the samples assigned by the pantograph position `x_m` [m]: a sample at `x`
+/// Statistics of `force` \[N\] per span of `section = (x_a, x_b)` \[m\] cut into spans of
+/// `span_length_m`, the samples assigned by the pantograph position `x_m` \[m\]: a sample at `x`
 /// belongs to the span `[x_a + kL, x_a + (k+1)L)` (the last span also holds `x_b`); samples
 /// outside the section (by more than 1e-9 m) are ignored.
 ///

@@ -20,13 +20,13 @@ use serde::{Deserialize, Serialize};
 use super::error::{require_samples, MetricsError};
 use crate::error::{require_positive, ConfigError};
 
-/// A frequency band `[low_hz, high_hz)` [Hz].
+/// A frequency band `[low_hz, high_hz)` \[Hz\].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrequencyBand {
-    /// Lower edge [Hz]; ≥ 0.
+    /// Lower edge \[Hz\]; ≥ 0.
     pub low_hz: f64,
-    /// Upper edge [Hz]; > `low_hz` and ≤ the Nyquist frequency.
+    /// Upper edge \[Hz\]; > `low_hz` and ≤ the Nyquist frequency.
     pub high_hz: f64,
 }
 
@@ -128,11 +128,11 @@ pub fn band_std(
 /// A one-sided power spectral density against frequency.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Psd {
-    /// Bin frequencies k·f_s/N_seg, k = 0..=N_seg/2 [Hz].
+    /// Bin frequencies k·f_s/N_seg, k = 0..=N_seg/2 \[Hz\].
     pub freq_hz: Vec<f64>,
     /// Density at each bin [unit²/Hz, N²/Hz for a force].
     pub density: Vec<f64>,
-    /// Bin spacing f_s/N_seg [Hz].
+    /// Bin spacing f_s/N_seg \[Hz\].
     pub resolution_hz: f64,
     /// Samples per segment.
     pub segment_len: usize,
@@ -142,12 +142,12 @@ pub struct Psd {
 
 impl Psd {
     /// ∫ PSD df by the bin sum (equal to the mean over segments of the window-weighted
-    /// variance; ≈ the variance of the series) [unit²].
+    /// variance; ≈ the variance of the series) \[unit²\].
     pub fn integral(&self) -> f64 {
         self.density.iter().sum::<f64>() * self.resolution_hz
     }
 
-    /// Frequency of the largest density above DC [Hz] (`None` with only the DC bin).
+    /// Frequency of the largest density above DC \[Hz\] (`None` with only the DC bin).
     pub fn peak_hz(&self) -> Option<f64> {
         (1..self.density.len())
             .max_by(|&a, &b| self.density[a].total_cmp(&self.density[b]))
@@ -172,7 +172,7 @@ impl Psd {
 /// A power spectral density against wavelength (from [`Psd::against_wavelength`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SpatialPsd {
-    /// Wavelengths v/f [m], longest first.
+    /// Wavelengths v/f \[m\], longest first.
     pub wavelength_m: Vec<f64>,
     /// Density per unit wavenumber (1/λ) [unit²·m].
     pub density: Vec<f64>,

@@ -11,17 +11,17 @@ use crate::error::ConfigError;
 /// Statistics of a contact-force series over the analysed window [N, except `loss_pct` in %].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactForceStats {
-    /// Mean F_m [N].
+    /// Mean F_m \[N\].
     pub mean: f64,
-    /// Standard deviation σ with the N − 1 normaliser [N].
+    /// Standard deviation σ with the N − 1 normaliser \[N\].
     pub std: f64,
-    /// Statistical maximum F_m + 3σ [N].
+    /// Statistical maximum F_m + 3σ \[N\].
     pub stat_max: f64,
-    /// Statistical minimum F_m − 3σ [N].
+    /// Statistical minimum F_m − 3σ \[N\].
     pub stat_min: f64,
-    /// Actual maximum [N].
+    /// Actual maximum \[N\].
     pub max: f64,
-    /// Actual minimum [N].
+    /// Actual minimum \[N\].
     pub min: f64,
     /// Share of samples with F ≤ 0 [%] (of the series given to [`ContactForceStats::loss_pct_of`]).
     pub loss_pct: f64,
@@ -117,7 +117,7 @@ pub fn contact_stats_filtered(
 /// Maximum uplift over the supports: the largest upward displacement from the static position.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MaxUplift {
-    /// Largest uplift over all supports and samples [mm].
+    /// Largest uplift over all supports and samples \[mm\].
     pub uplift_max_mm: f64,
     /// Index of the support (into the slice given) where it occurs.
     pub support: usize,
@@ -162,19 +162,19 @@ impl MaxUplift {
 /// The EN 50318 result for one pantograph, with the JSON names the examples print.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct En50318Metrics {
-    /// Mean contact force F_m [N].
+    /// Mean contact force F_m \[N\].
     pub mean: f64,
-    /// Standard deviation σ (N − 1) [N].
+    /// Standard deviation σ (N − 1) \[N\].
     pub std: f64,
-    /// Statistical maximum F_m + 3σ [N].
+    /// Statistical maximum F_m + 3σ \[N\].
     pub stat_max: f64,
-    /// Statistical minimum F_m − 3σ [N].
+    /// Statistical minimum F_m − 3σ \[N\].
     pub stat_min: f64,
-    /// Actual maximum [N].
+    /// Actual maximum \[N\].
     pub max: f64,
-    /// Actual minimum [N].
+    /// Actual minimum \[N\].
     pub min: f64,
-    /// Maximum uplift at the supports [mm]; `None` (JSON `null`) when no uplift was recorded.
+    /// Maximum uplift at the supports \[mm\]; `None` (JSON `null`) when no uplift was recorded.
     pub uplift_max_mm: Option<f64>,
     /// Loss of contact [% of samples with F ≤ 0].
     pub loss_pct: f64,

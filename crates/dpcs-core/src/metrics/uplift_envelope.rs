@@ -13,16 +13,16 @@ fn invalid(field: String, reason: String) -> MetricsError {
 /// Extremes of the contact-wire uplift at each support of a section, support order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UpliftEnvelope {
-    /// Support positions along the track [m].
+    /// Support positions along the track \[m\].
     pub x_m: Vec<f64>,
-    /// Largest uplift at each support [mm].
+    /// Largest uplift at each support \[mm\].
     pub max_mm: Vec<f64>,
-    /// Smallest uplift (largest downward displacement when negative) at each support [mm].
+    /// Smallest uplift (largest downward displacement when negative) at each support \[mm\].
     pub min_mm: Vec<f64>,
 }
 
 impl UpliftEnvelope {
-    /// The envelope of `uplift[s][k]` (support `s` at `x[s]` [m], sample `k`, in metres) over the
+    /// The envelope of `uplift[s][k]` (support `s` at `x[s]` \[m\], sample `k`, in metres) over the
     /// supports with `x` in `[section.0, section.1]` (to 1 nm) and the samples in `samples`.
     ///
     /// Errors: `x` and `uplift` of different lengths, no support in the section, a sample range

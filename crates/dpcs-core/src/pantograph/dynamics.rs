@@ -55,7 +55,7 @@ pub fn damping_triplets(
     chain_triplets(p.n_stages(), first_dof, |i| p.stages[i].damping, out);
 }
 
-/// Constant external force on each stage [N] at `speed_kmh`: static lift on the last stage and
+/// Constant external force on each stage \[N\] at `speed_kmh`: static lift on the last stage and
 /// aerodynamic uplift on `aero_stage` (the actuator force is added per step).
 pub fn constant_forces(p: &PantographParams, speed_kmh: f64) -> Vec<f64> {
     let mut f = vec![0.0; p.n_stages()];

@@ -19,7 +19,7 @@ use crate::error::{require_finite, require_non_negative, require_positive, Confi
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Stage {
-    /// Mass [kg]; > 0.
+    /// Mass \[kg\]; > 0.
     pub mass: f64,
     /// Stiffness to the stage below (or the roof for the last stage) [N/m]; ≥ 0.
     pub stiffness: f64,
@@ -35,7 +35,7 @@ pub struct AeroUplift {
     pub a: f64,
     /// Linear coefficient [N/(km/h)].
     pub b: f64,
-    /// Constant term [N].
+    /// Constant term \[N\].
     pub c: f64,
 }
 
@@ -47,7 +47,7 @@ impl AeroUplift {
         c: 0.0,
     };
 
-    /// Uplift force [N] at `speed_kmh` [km/h] (the only place km/h enters: the published fit uses it).
+    /// Uplift force \[N\] at `speed_kmh` [km/h] (the only place km/h enters: the published fit uses it).
     pub fn force(&self, speed_kmh: f64) -> f64 {
         self.a * speed_kmh * speed_kmh + self.b * speed_kmh + self.c
     }
@@ -61,7 +61,7 @@ pub struct PantographParams {
     pub name: String,
     /// Stages, head first; at least one.
     pub stages: Vec<Stage>,
-    /// Static lift force on the last stage [N], upwards; ≥ 0.
+    /// Static lift force on the last stage \[N\], upwards; ≥ 0.
     pub static_lift: f64,
     /// Aerodynamic uplift law.
     pub aero: AeroUplift,
@@ -70,11 +70,11 @@ pub struct PantographParams {
 }
 
 impl PantographParams {
-    /// SSS400+ (reconstructed, tag [X]): collector stage m1 = 6.0 kg, k1 = 10 000 N/m, c1 = 10 N·s/m,
+    /// SSS400+ (reconstructed, tag \[X\]): collector stage m1 = 6.0 kg, k1 = 10 000 N/m, c1 = 10 N·s/m,
     /// centred on the seed paper's robustness examples (m1 5.80/6.25 kg, c1 9.81/10.27 N·s/m,
     /// k1 10 368/9 898 N/m); frame stages m2 = 6.0 kg, k2 = 14 100 N/m, c2 = 0, m3 = 5.8 kg,
-    /// k3 = 0.1 N/m, c3 = 70 N·s/m from the DSA380 [C]; static lift 70 N; DSA380 aerodynamic
-    /// uplift on m2 [C]. The real SSS400+ table is not available.
+    /// k3 = 0.1 N/m, c3 = 70 N·s/m from the DSA380 \[C\]; static lift 70 N; DSA380 aerodynamic
+    /// uplift on m2 \[C\]. The real SSS400+ table is not available.
     pub fn sss400plus() -> Self {
         Self {
             name: "sss400plus".into(),
@@ -101,7 +101,7 @@ impl PantographParams {
         }
     }
 
-    /// DSA380 (confirmed, tag [C]: Wang, Liu et al., SWJTU, EMTP pantograph-arcing paper, Table II):
+    /// DSA380 (confirmed, tag \[C\]: Wang, Liu et al., SWJTU, EMTP pantograph-arcing paper, Table II):
     /// 7.12 / 6.0 / 5.8 kg, 9 430 / 14 100 / 0.1 N/m, 0 / 0 / 70 N·s/m, static lift 70 N,
     /// aerodynamic uplift 0.00095 v² + 0.0017 v − 0.2 N (v in km/h) on m2.
     pub fn dsa380() -> Self {
@@ -130,9 +130,9 @@ impl PantographParams {
         }
     }
 
-    /// EN 50318:2002 reference pantograph, two-mass (reproduced, tag [R]): head 7.2 kg, frame 15 kg,
+    /// EN 50318:2002 reference pantograph, two-mass (reproduced, tag \[R\]): head 7.2 kg, frame 15 kg,
     /// k1 = 4 200 N/m, k2 = 50 N/m, c1 = 10 N·s/m, c2 = 90 N·s/m. Its static force is not confirmed
-    /// (tag [M]: about 120 N); no aerodynamic term (the reference case specifies a constant force).
+    /// (tag \[M\]: about 120 N); no aerodynamic term (the reference case specifies a constant force).
     pub fn en50318() -> Self {
         Self {
             name: "en50318".into(),
@@ -154,7 +154,7 @@ impl PantographParams {
         }
     }
 
-    /// DSA380 aerodynamic uplift fit [C].
+    /// DSA380 aerodynamic uplift fit \[C\].
     pub const DSA380_AERO: AeroUplift = AeroUplift {
         a: 0.00095,
         b: 0.0017,

@@ -83,7 +83,7 @@ pub enum RecordError {
     InvalidTime {
         /// Topic of the message.
         topic: String,
-        /// The time given [s].
+        /// The time given \[s\].
         time_s: f64,
     },
     /// A channel id that this recorder did not hand out.

@@ -49,9 +49,9 @@ fn object(title: &str, properties: Value) -> Value {
 /// `/<pantograph>/contact_force`: contact force at the moving contact point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactForce {
-    /// Contact force (compression positive; 0 when separated) [N].
+    /// Contact force (compression positive; 0 when separated) \[N\].
     pub force_n: f64,
-    /// Position of the contact point along the line [m].
+    /// Position of the contact point along the line \[m\].
     pub x_m: f64,
 }
 
@@ -71,7 +71,7 @@ impl RecordMessage for ContactForce {
 /// `/<pantograph>/state`: the true pantograph state, head first.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PantographState {
-    /// Stage displacements from the static position, upwards, head first [m].
+    /// Stage displacements from the static position, upwards, head first \[m\].
     pub displacement_m: Vec<f64>,
     /// Stage velocities, upwards, head first [m/s].
     pub velocity_m_s: Vec<f64>,
@@ -117,7 +117,7 @@ pub struct Measurement {
     pub y: Vec<f64>,
     /// Whether each state channel reached the estimator (η_k = 1).
     pub arrived: Vec<bool>,
-    /// Measured contact force `F_r + η·(F − F_r) + v` [N] (`F_r` + noise when lost).
+    /// Measured contact force `F_r + η·(F − F_r) + v` \[N\] (`F_r` + noise when lost).
     pub force_n: f64,
     /// Whether the force reading reached the controller.
     pub force_arrived: bool,
@@ -143,15 +143,15 @@ impl RecordMessage for Measurement {
 /// `/<pantograph>/control`: the controller's command, the actuator's force and the delay.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Control {
-    /// Controller output before saturation [N].
+    /// Controller output before saturation \[N\].
     pub command_n: f64,
-    /// The command after saturation `|u| ≤ u_max` [N].
+    /// The command after saturation `|u| ≤ u_max` \[N\].
     pub saturated_n: f64,
-    /// Actuator force acting over the step from this time (a delayed, saturated command) [N].
+    /// Actuator force acting over the step from this time (a delayed, saturated command) \[N\].
     pub applied_n: f64,
-    /// Delay drawn for the latest command [s].
+    /// Delay drawn for the latest command \[s\].
     pub delay_s: f64,
-    /// Learning-feedforward part of the command [N] (0 without one).
+    /// Learning-feedforward part of the command \[N\] (0 without one).
     pub feedforward_n: f64,
 }
 
@@ -174,7 +174,7 @@ impl RecordMessage for Control {
 /// `/catenary/uplift`: vertical displacement of the contact wire at each support.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CatenaryUplift {
-    /// Uplift at each support, upwards from the static position, in support order [m].
+    /// Uplift at each support, upwards from the static position, in support order \[m\].
     pub uplift_m: Vec<f64>,
 }
 
@@ -200,9 +200,9 @@ pub struct PantographMetrics {
 /// `/run/metrics`: one message at the end of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunMetrics {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub sim_s: f64,
-    /// Wall-clock time of the run [s].
+    /// Wall-clock time of the run \[s\].
     pub wall_s: f64,
     /// Time steps taken.
     pub steps: u64,

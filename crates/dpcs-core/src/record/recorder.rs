@@ -29,7 +29,7 @@ static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 /// Writer settings; the defaults suit a simulator recording at about 1 kHz.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RecorderOptions {
-    /// Target uncompressed chunk size [bytes]; default 1 MiB; > 0. A chunk is the unit that is
+    /// Target uncompressed chunk size \[bytes\]; default 1 MiB; > 0. A chunk is the unit that is
     /// compressed and the granularity a crashed run can lose at most.
     pub chunk_size_bytes: u64,
     /// zstd level; default 1; 0 means zstd's own default (3); up to 22 trades speed for size.

@@ -14,7 +14,7 @@ pub enum GammaPath {
     /// Direct minimisation whose γ failed certification at `1 + rel_tol` but passed at a wider
     /// margin; bisection between the two.
     DirectThenBisection,
-    /// The bisection search ([`GammaMethod::Bisection`], or the fallback of the direct one).
+    /// The bisection search ([`GammaMethod::Bisection`](super::GammaMethod::Bisection), or the fallback of the direct one).
     Bisection,
 }
 
@@ -53,14 +53,14 @@ pub struct SearchStats {
     pub discarded: usize,
     /// Interior-point iterations, summed.
     pub iterations: u64,
-    /// Clarabel time, summed over every solve [s]; with ε trials on several threads it can
+    /// Clarabel time, summed over every solve \[s\]; with ε trials on several threads it can
     /// exceed `wall_time_s`.
     pub solver_time_s: f64,
-    /// Wall time of the whole synthesis (modelling + solves + checks) [s].
+    /// Wall time of the whole synthesis (modelling + solves + checks) \[s\].
     pub wall_time_s: f64,
 }
 
-/// Result of [`synthesise`]. `gain` and `gamma` are present only when `status == Feasible`.
+/// Result of [`synthesise`](super::synthesise). `gain` and `gamma` are present only when `status == Feasible`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Synthesis {
     /// Outcome.

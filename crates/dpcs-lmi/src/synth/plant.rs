@@ -200,7 +200,7 @@ pub struct Scaling {
     pub input: f64,
     /// Disturbance unit `sw`; default 1; > 0.
     pub disturbance: f64,
-    /// Time unit `T0` [s]; default 1; > 0.
+    /// Time unit `T0` \[s\]; default 1; > 0.
     pub time: f64,
 }
 

@@ -10,16 +10,16 @@ use crate::solve::SolveSettings;
 pub enum Controller {
     /// Controller I: no input delay (§B.2).
     NoDelay,
-    /// Controller II: known constant input delay `h` [s] (§C.2); h > 0.
+    /// Controller II: known constant input delay `h` \[s\] (§C.2); h > 0.
     ConstantDelay {
-        /// Delay [s].
+        /// Delay \[s\].
         h: f64,
     },
-    /// Controller III: unknown, non-differentiable delay `τ(t) ∈ [h1, h2]` [s] (§D.3/§D.4).
+    /// Controller III: unknown, non-differentiable delay `τ(t) ∈ [h1, h2]` \[s\] (§D.3/§D.4).
     IntervalDelay {
-        /// Lower bound [s]; ≥ 0 (0 uses Fridman's [0, h] form).
+        /// Lower bound \[s\]; ≥ 0 (0 uses Fridman's [0, h] form).
         h1: f64,
-        /// Upper bound [s]; ≥ h1 and > 0.
+        /// Upper bound \[s\]; ≥ h1 and > 0.
         h2: f64,
     },
 }
@@ -34,7 +34,7 @@ impl Controller {
         }
     }
 
-    /// The delay range `[h1, h2]` covered by the design [s].
+    /// The delay range `[h1, h2]` covered by the design \[s\].
     pub fn delay_range(&self) -> [f64; 2] {
         match *self {
             Controller::NoDelay => [0.0, 0.0],
@@ -75,7 +75,7 @@ pub struct ForceLimit {
     /// Bound per input, physical units (e.g. N); each > 0; one entry per input.
     pub u_max: Vec<f64>,
     /// ρ, the bound on the Lyapunov function `V ≤ ρ` in the LMI's (scaled) units; > 0.
-    /// The guaranteed disturbance energy is reported as [`Synthesis::energy_bound`].
+    /// The guaranteed disturbance energy is reported as [`Synthesis::energy_bound`](super::Synthesis::energy_bound).
     pub rho: f64,
 }
 
@@ -127,7 +127,7 @@ pub enum GammaMethod {
     /// linearly (w and z blocks `−γ I`, every variable scaled by γ; docs/control-estimation.md
     /// §B.2); the ε search ranks ε by it, and the best γ is certified by one fixed-γ
     /// margin-maximisation solve at `γ(1 + rel_tol)`, with [`GammaMethod::Bisection`]'s search as
-    /// the fallback when that certification fails ([`Synthesis::path`] says which ran). The
+    /// the fallback when that certification fails ([`Synthesis::path`](super::Synthesis::path) says which ran). The
     /// reported γ always carries a fixed-γ certificate. On the pantograph plants of dpcs the
     /// direct solve of Controller I is `Solved` (2 solves in all), those of II and III end in
     /// `NumericalError` a few per cent below the optimum (their duals on `Q, R ⪰ δ I` grow
@@ -153,7 +153,7 @@ impl GammaMethod {
     }
 }
 
-/// Settings of [`synthesise`].
+/// Settings of [`synthesise`](super::synthesise).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SynthesisSettings {
@@ -167,7 +167,7 @@ pub struct SynthesisSettings {
     /// Threads for the ε trials: the direct solves of the ε grid ([`GammaMethod::Direct`]) and
     /// the ε trials of the bisection path, where the next trials of the sequential schedule run
     /// at once and those after the first improvement are discarded and tried again
-    /// ([`SearchStats::discarded`]); 0 = the available cores; default 1. Results (γ, ε, gain,
+    /// ([`SearchStats::discarded`](super::SearchStats::discarded)); 0 = the available cores; default 1. Results (γ, ε, gain,
     /// ε trace, evaluations) do not depend on it; with 1 the bisection path's trials run one
     /// after another. The default is 1 because the concurrent trials share the cores with
     /// anything else running: measured on 2 cores, 2 threads saved 6–10 % of a II or III

@@ -40,7 +40,7 @@ impl Default for VerifySettings {
 pub struct FrequencyPeak {
     /// Vertex index.
     pub vertex: usize,
-    /// Constant delay [s].
+    /// Constant delay \[s\].
     pub delay_s: f64,
     /// Peak of σ_max over the grid.
     pub peak: f64,
@@ -127,7 +127,7 @@ fn frequency_peak(
 
 /// Runs the checks of §E.6 for gain `k` (physical units) on the physical `plant`.
 ///
-/// `gamma` is the certified L2 gain, `delay` the design range `[h1, h2]` [s], `w_max` the
+/// `gamma` is the certified L2 gain, `delay` the design range `[h1, h2]` \[s\], `w_max` the
 /// guaranteed disturbance energy and `u_max` the force bound per input.
 pub fn verify(
     plant: &PolytopicPlant,

@@ -112,7 +112,7 @@ fn split(
     }
 }
 
-/// ZOH discretisation with sample time `ts` [s] (> 0).
+/// ZOH discretisation with sample time `ts` \[s\] (> 0).
 pub fn discretize(model: &ContinuousModel, ts: f64) -> Result<DiscreteMatrices, ConfigError> {
     model.validate("model")?;
     require_positive("ts", ts)?;

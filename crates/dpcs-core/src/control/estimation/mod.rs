@@ -1,13 +1,13 @@
 //! State estimation for the pantograph under randomly missing measurements.
 //!
-//! * [`discretize`]: ZOH discretisation by Van Loan, its derivatives with respect to uncertain
+//! * [`discretize`](mod@discretize): ZOH discretisation by Van Loan, its derivatives with respect to uncertain
 //!   parameters (block exponential), and process-noise covariance (`control-estimation.md` §A.7).
 //! * [`IntermittentKalman`]: Kalman filter with intermittent observations, arrival known (§F.1).
 //! * [`RobustEstimator`]: sensitivity-penalised recursive estimator with inputs (§F.2/§F.3);
 //!   penalty λ = 0 gives the Kalman filter.
 //! * [`UnknownArrivalFilter`]: linear minimum-variance filter when the arrival is not known (§F.4).
 //! * [`Sensor`]: which pantograph signals are measured, Gaussian noise, Bernoulli arrival.
-//! * [`pantograph_model`]: the estimator model and sensitivities built from a [`PantographParams`](crate::pantograph::PantographParams).
+//! * [`pantograph_model`](mod@pantograph_model): the estimator model and sensitivities built from a [`PantographParams`](crate::pantograph::PantographParams).
 //!
 //! All estimators implement [`Estimator`]. After construction a step does not allocate (the
 //! workspaces are sized once); `tests/estimator_alloc.rs` checks that with a counting allocator.

@@ -23,13 +23,13 @@ use crate::pantograph::PantographParams;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PantographModelConfig {
-    /// Sample time [s]; default 1e-3; > 0.
+    /// Sample time \[s\]; default 1e-3; > 0.
     pub sample_time: f64,
     /// Catenary stiffness the model assumes [N/m]; default 4000; > 0.
     pub stiffness: f64,
     /// Keep the integral state ξ (n = 7) instead of the six mechanical states; default false.
     pub include_integral: bool,
-    /// Standard deviation of the wire disturbance d, held over each sample [N]; default 20; > 0.
+    /// Standard deviation of the wire disturbance d, held over each sample \[N\]; default 20; > 0.
     pub disturbance_std: f64,
     /// Parameters the robust estimator desensitises; default (m1, c1, k1); non-empty, no repeats.
     pub uncertain: Vec<UncertainParameter>,
@@ -92,7 +92,7 @@ pub struct PantographEstimationModel {
     pub sensitivity: ModelSensitivity,
     /// The continuous plant the model was discretised from.
     pub continuous: ContinuousModel,
-    /// Sample time of the discretisation [s].
+    /// Sample time of the discretisation \[s\].
     pub sample_time: f64,
 }
 

@@ -20,11 +20,11 @@ use crate::error::ConfigError;
 /// A measured pantograph signal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Signal {
-    /// Displacement deviation of stage `i` (0 = head) [m].
+    /// Displacement deviation of stage `i` (0 = head) \[m\].
     Displacement(usize),
     /// Velocity of stage `i` [m/s].
     Velocity(usize),
-    /// Contact-force deviation `Fpc − Fr` [N].
+    /// Contact-force deviation `Fpc − Fr` \[N\].
     ContactForce,
 }
 
@@ -195,7 +195,7 @@ impl Sensor {
     }
 
     /// Draws one measurement of the true `state` (≥ 2·n_stages entries) and contact-force
-    /// deviation `force_deviation` [N] into `y` and the arrival flags into `arrived` (both of
+    /// deviation `force_deviation` \[N\] into `y` and the arrival flags into `arrived` (both of
     /// length p). Allocation-free.
     pub fn measure(
         &mut self,

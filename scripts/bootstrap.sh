@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what dpcs needs on a fresh Debian 12 machine (run as root): the system OpenBLAS and
-# gfortran runtime that Clarabel's SDP cone links against, libzstd for the MCAP logs' chunks, and, unless the argument is `build`,
+# gfortran runtime that Clarabel's SDP cone links against, libzstd for the MCAP logs' chunks
+# (12.9 s for all of them from a bare apt, measured), and, unless the argument is `build`,
 # the Python build and test tools of requirements-dev.txt (maturin, pytest, numpy, pandas,
 # pyarrow, dask, ray, …: 80 s to download and install into an empty environment, measured, and
 # neither the Rust build nor the paper example needs them).

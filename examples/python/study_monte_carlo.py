@@ -35,20 +35,18 @@ baseline that failed so the row has no reduction — are counted and listed (exi
 dropped from the table. Writes the table as CSV (and Parquet next to it if pandas and pyarrow
 are installed) and the empirical distribution (ECDF per pantograph, median and 5th percentile
 marked) as a PNG. ``--quick`` is the smoke test: 4 draws on a 12-span catenary (4 analysed),
-Controller III only (a design takes 15–65 s on the shared machine, the runs seconds).
+Controller III only (a design takes 5–65 s on this machine, by its load; the runs seconds).
 
-Measured on the shared 2-core machine, 2026-12-18, with the dpcs 0.1.0 wheel installed at 00:23
-UTC (built after commit 43cef2a; the exact tree is not recorded) and other engineers' cargo
-builds running (load average 5.43 before, 5.26 after), in /tmp/mc with ``time
-python examples/python/study_monte_carlo.py --out /tmp/mc/study.csv --plot
-/tmp/mc/monte_carlo_sd_reduction.png`` (100 draws, 20 spans, III and II: 300 runs on 2 local
-processes): wall 17 min 16 s (designs 64 s, runs 967 s; user 13 min 3 s), no failed run; SD
-reduction median / 5th percentile / min [%]:
+Measured on the 2-core machine, 2026-12-25, nothing else running, with the wheel built from
+commit c09730d, in /tmp/mc with ``time python examples/python/study_monte_carlo.py --out
+/tmp/mc/study.csv --plot /tmp/mc/monte_carlo_sd_reduction.png`` (100 draws, 20 spans, III and II:
+300 runs on 2 local processes): wall 4 min 12 s (designs 11.2 s, runs 237.9 s; user 7 min 54 s),
+no failed run; SD reduction median / 5th percentile / min [%]:
 
-- III: LP 15.92 / 11.57 / 9.26 (CSV row 58: 300.1 km/h, seed 3360, LP collector m1 +3.95 %,
-  c1 −0.41 %, k1 −4.25 %), TP 14.32 / 8.03 / 4.12 (row 76: 312.8 km/h, seed 9156, TP collector
+- III: LP 15.89 / 11.57 / 9.27 (CSV row 58: 300.1 km/h, seed 3360, LP collector m1 +3.95 %,
+  c1 −0.41 %, k1 −4.25 %), TP 14.30 / 8.03 / 4.04 (row 76: 312.8 km/h, seed 9156, TP collector
   m1 +4.45 %, c1 −2.11 %, k1 +4.61 %);
-- II: LP 15.90 / 11.54 / 9.22 (row 158, the same draw as III's worst), TP 14.30 / 7.98 / 4.07
+- II: LP 15.94 / 11.63 / 9.33 (row 158, the same draw as III's worst), TP 14.32 / 8.12 / 4.14
   (row 176, likewise).
 
 docs/monte-carlo.md has the whole table and what it says.

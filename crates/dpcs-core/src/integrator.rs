@@ -106,10 +106,7 @@ pub fn step(
         // The helper is out of the workspace during the step (its passes borrow the workspace)
         // and back before any return.
         let mut helper = ws.helper.take();
-        let two = match (helper.as_mut(), &bd.split) {
-            (Some(h), Some(split)) => Some((h, split)),
-            _ => None,
-        };
+        let two = helper.as_mut().zip(bd.split.as_ref());
         let outcome = banded(model, bd, two, state, ws, actuator_forces, (t1, step_no));
         ws.helper = helper;
         let (iterations, settled) = outcome?;

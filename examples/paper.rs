@@ -18,9 +18,9 @@
 //!   use nominal designs.
 //! * Case 1: estimator RMSE (robust vs Kalman) at 380 km/h, Controller II (30 ms) in the loop.
 //! * Cases 3 and 5 use the seed's random delay: a time-varying transport delay `u(t − τ(t))`, τ
-//!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, JSON kind `random`).
+//!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, kind `time_varying`, as in scenario files).
 //!   Each is repeated with the networked newest-arrived delay of the same bounds
-//!   (`DelayModel::Interval`, JSON kind `random_newest`, milder: see `dpcs_core::control::actuator`).
+//!   (`DelayModel::Networked`, kind `networked`, milder: see `dpcs_core::control::actuator`).
 //! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
 //!   uniformly at every plant step in the ±5 % box around SSS400+ (the box
 //!   holding both fixed examples; the seed's own formula is not in its text), seeded,
@@ -407,11 +407,11 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         ..Default::default()
     };
     let fixed = |ms: f64| DelayModel::Constant { tau: ms * 1e-3 };
-    let random = |ms: f64| DelayModel::TimeVarying {
+    let time_varying = |ms: f64| DelayModel::TimeVarying {
         min: 0.0,
         max: ms * 1e-3,
     };
-    let newest = |ms: f64| DelayModel::Interval {
+    let networked = |ms: f64| DelayModel::Networked {
         min: 0.0,
         max: ms * 1e-3,
     };
@@ -447,7 +447,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         });
     }
     for v in [340.0, 360.0] {
-        for delay in [random(30.0), newest(30.0)] {
+        for delay in [time_varying(30.0), networked(30.0)] {
             cases.push(CaseDef {
                 case: 3,
                 speed: v,
@@ -484,7 +484,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             });
         }
         for ex in ["example I", "example II", "example III"] {
-            for delay in [random(40.0), newest(40.0)] {
+            for delay in [time_varying(40.0), networked(40.0)] {
                 cases.push(CaseDef {
                     case: 5,
                     speed: 300.0,
@@ -670,9 +670,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         };
         let (kind, ms) = match c.delay {
             DelayModel::Constant { tau } => ("fixed", [tau * 1e3, tau * 1e3]),
-            DelayModel::TimeVarying { min, max } => ("random", [min * 1e3, max * 1e3]),
-            DelayModel::Interval { min, max } => ("random_newest", [min * 1e3, max * 1e3]),
-            DelayModel::None => ("fixed", [0.0, 0.0]),
+            DelayModel::TimeVarying { min, max } => ("time_varying", [min * 1e3, max * 1e3]),
+            DelayModel::Networked { min, max } => ("networked", [min * 1e3, max * 1e3]),
+            DelayModel::None => ("none", [0.0, 0.0]),
         };
         let mut strategies = vec![json!({
             "name": "passive", "lp": stats_json(&passive.force[0]), "tp": stats_json(&passive.force[1]),
@@ -770,9 +770,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         // The seed reports case 5 for example I only.
         let seed = SEED
             .iter()
-            .find(|s| {
-                s.0 == *case && *kind != "random_newest" && (*case != 5 || *ex == "example I")
-            })
+            .find(|s| s.0 == *case && *kind != "networked" && (*case != 5 || *ex == "example I"))
             .map(|s| if *name == "I" { s.2 } else { s.3 });
         println!(
             "  case {case} {v:.0} km/h {ex:>11} {name:>6} {kind:>13}: {:5.1} / {:5.1}   {}",

@@ -10,7 +10,13 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 # The public docs build without a broken intra-doc link (a unit in brackets is written `\[m\]`
 # in doc comments, or rustdoc reads it as a link to an item `m`).
 RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
-cargo test --workspace --release
+# The full-disk tests mount a small tmpfs, which needs root: they are #[ignore]d (reported as
+# ignored elsewhere) and run here whenever this script runs as root, as CI does.
+if [ "$(id -u)" = 0 ]; then
+  cargo test --workspace --release -- --include-ignored
+else
+  cargo test --workspace --release
+fi
 if [ -d python/tests ]; then
   # The run-log read-back tests drive target/release/dpcs, which `cargo test --release` has just
   # built for the CLI tests (a separate `cargo build --bin dpcs` would resolve other features and

@@ -8,8 +8,8 @@
 //! u_max_n = 100.0               # actuator force bound
 //! control_period_ms = 1.0       # control and estimator rate
 //! [control.delay]               # the actuator's delay in the run
-//! kind = "random"               # none | fixed (`ms`) | random (`min_ms`..`max_ms` per command,
-//!                               # newest arrived) | time_varying (same bounds, u(t − τ(t)))
+//! kind = "time_varying"         # none | fixed (`ms`) | time_varying (`min_ms`..`max_ms`, the
+//!                               # seed's u(t − τ(t))) | networked (same bounds, newest arrived)
 //! min_ms = 0.0
 //! max_ms = 30.0
 //! [control.sensors]
@@ -52,35 +52,61 @@ pub enum ControllerKind {
 }
 
 /// Kind of the actuator delay in a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DelayKind {
     /// No delay.
     None,
     /// A constant delay `ms`.
     Fixed,
-    /// A delay drawn uniformly in `[min_ms, max_ms]` for every command (seeded by the sensors'
-    /// seed); the newest-issued command that has arrived acts ([`DelayModel::Interval`]).
-    Random,
     /// A time-varying delay `u(t − τ(t))`, `τ` drawn uniformly in `[min_ms, max_ms]` at every
-    /// control step (seeded alike): the seed's and Controller III's model
+    /// control step (seeded by the sensors' seed): the seed's and Controller III's model
     /// ([`DelayModel::TimeVarying`]).
     TimeVarying,
+    /// Networked packets: a delay drawn uniformly in `[min_ms, max_ms]` for every command
+    /// (seeded alike); the newest-issued command that has arrived acts, which is milder than
+    /// `time_varying` with the same bounds ([`DelayModel::Networked`]).
+    Networked,
+}
+
+impl DelayKind {
+    /// The spellings a scenario file accepts, in the order of the variants.
+    pub const NAMES: [&'static str; 4] = ["none", "fixed", "time_varying", "networked"];
+}
+
+impl<'de> Deserialize<'de> for DelayKind {
+    /// By name; the old spelling `random` is refused with a message that names the new one
+    /// (a reader of an old file may have meant the seed's `time_varying`).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let name = String::deserialize(d)?;
+        match name.as_str() {
+            "none" => Ok(DelayKind::None),
+            "fixed" => Ok(DelayKind::Fixed),
+            "time_varying" => Ok(DelayKind::TimeVarying),
+            "networked" => Ok(DelayKind::Networked),
+            "random" => Err(D::Error::custom(
+                "kind \"random\" is now \"networked\" (newest-arrived packets); the seed's delay \
+                 u(t − τ(t)), redrawn every control step, is \"time_varying\"",
+            )),
+            other => Err(D::Error::unknown_variant(other, &Self::NAMES)),
+        }
+    }
 }
 
 /// The actuator delay of a controlled run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DelaySection {
-    /// `none`, `fixed` (default), `random` or `time_varying`.
+    /// `none`, `fixed` (default), `time_varying` or `networked`.
     pub kind: DelayKind,
     /// Fixed delay \[ms\]; default 30; ≥ 0; only with `kind = "fixed"`.
     pub ms: Option<f64>,
-    /// Smallest random delay \[ms\]; default 0; ≥ 0; only with `kind = "random"` or
-    /// `"time_varying"`.
+    /// Smallest delay \[ms\]; default 0; ≥ 0; only with `kind = "time_varying"` or
+    /// `"networked"`.
     pub min_ms: Option<f64>,
-    /// Largest random delay \[ms\]; default 30; ≥ `min_ms`; only with `kind = "random"` or
-    /// `"time_varying"`.
+    /// Largest delay \[ms\]; default 30; ≥ `min_ms`; only with `kind = "time_varying"` or
+    /// `"networked"`.
     pub max_ms: Option<f64>,
 }
 
@@ -111,7 +137,7 @@ impl DelaySection {
             )),
             None => Ok(()),
         };
-        let random = "random\" or \"time_varying";
+        let random = "time_varying\" or \"networked";
         match self.kind {
             DelayKind::None => {
                 only("ms", self.ms, "fixed")?;
@@ -126,7 +152,7 @@ impl DelaySection {
                 require_non_negative("control.delay.ms", ms)?;
                 Ok(DelayModel::Constant { tau: ms * 1e-3 })
             }
-            DelayKind::Random | DelayKind::TimeVarying => {
+            DelayKind::TimeVarying | DelayKind::Networked => {
                 only("ms", self.ms, "fixed")?;
                 let lo = self.min_ms.unwrap_or(0.0);
                 let hi = self.max_ms.unwrap_or(DEFAULT_DELAY_MS);
@@ -142,7 +168,7 @@ impl DelaySection {
                 let (min, max) = (lo * 1e-3, hi * 1e-3);
                 Ok(match self.kind {
                     DelayKind::TimeVarying => DelayModel::TimeVarying { min, max },
-                    _ => DelayModel::Interval { min, max },
+                    _ => DelayModel::Networked { min, max },
                 })
             }
         }
@@ -494,7 +520,7 @@ impl ControlSection {
         let h2 = self.design_delay_ms.map_or(hi, |ms| ms * 1e-3);
         let h1 = match (self.design_delay_min_ms, self.delay.kind) {
             (Some(ms), _) => ms * 1e-3,
-            (None, DelayKind::Random | DelayKind::TimeVarying) => lo,
+            (None, DelayKind::TimeVarying | DelayKind::Networked) => lo,
             (None, _) => 0.0,
         };
         match self.controller {

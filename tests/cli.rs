@@ -179,47 +179,56 @@ fn controlled_run_reports_the_loop_and_bad_control_values_exit_2() {
 fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() {
     for (signal, code) in [("TERM", 143), ("INT", 130)] {
         let dir = temp_dir(&format!("sig{signal}"));
-        // The default run at 100 km/h: 3.6 times its stepping at 360 km/h (≈ 1.2 s wall on a
-        // fast machine), so it is still running when the signal arrives.
+        // The default run at 40 km/h: 239 chunks of 256 steps, one progress line (≈ 28 bytes)
+        // each. The child's stderr is a pipe shrunk to one page, so the child blocks after
+        // about 146 lines until this test reads on, which it does only after signalling: the
+        // run cannot reach its end before the signal, however fast the machine.
         let file = dir.join("slow.toml");
-        std::fs::write(&file, "speed_kmh = 100.0\n").unwrap();
+        std::fs::write(&file, "speed_kmh = 40.0\n").unwrap();
         let mcap = dir.join("run.mcap");
         let partial = dir.join("run.partial.mcap");
-        let child = dpcs()
+        let mut child = dpcs()
             .arg("run")
             .arg(&file)
             .arg("--mcap")
             .arg(&mcap)
+            .args(["--progress", "lines"])
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
-        // Signal once the run log is open (its temporary file exists) and a little has been
-        // stepped, not after a fixed time that a fast machine would outrun.
-        let logging = || {
-            std::fs::read_dir(&dir).unwrap().any(|e| {
-                let name = e.unwrap().file_name();
-                name.to_string_lossy().ends_with(".tmp")
-            })
-        };
-        let started = std::time::Instant::now();
-        while !logging() {
-            assert!(
-                started.elapsed() < std::time::Duration::from_secs(120),
-                "no run log opened after 120 s"
+        let stderr_pipe = child.stderr.take().unwrap();
+        {
+            use std::os::fd::AsRawFd;
+            // SAFETY: fcntl on a pipe descriptor this process owns; F_SETPIPE_SZ takes an int.
+            let set = unsafe { libc::fcntl(stderr_pipe.as_raw_fd(), libc::F_SETPIPE_SZ, 4096) };
+            assert_eq!(
+                set,
+                4096,
+                "F_SETPIPE_SZ: {}",
+                std::io::Error::last_os_error()
             );
-            std::thread::sleep(std::time::Duration::from_millis(20));
         }
-        std::thread::sleep(std::time::Duration::from_millis(300));
+        let mut stderr_lines = std::io::BufReader::new(stderr_pipe);
+        // Signal once the child reports its first chunk: the log is open and stepping runs.
+        let mut first = String::new();
+        std::io::BufRead::read_line(&mut stderr_lines, &mut first).unwrap();
+        assert!(first.starts_with("step 256/61200 "), "{first}");
         let sent = Command::new("kill")
             .arg(format!("-{signal}"))
             .arg(child.id().to_string())
             .status()
             .unwrap();
         assert!(sent.success());
-        let out = child.wait_with_output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(code), "SIG{signal}: {stderr}");
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut stderr_lines, &mut stderr).unwrap();
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "SIG{signal}: {stderr}");
+        let last = stderr.lines().rfind(|l| l.starts_with("step "));
+        assert!(
+            last.is_some_and(|l| !l.starts_with("step 61200/")),
+            "{stderr}"
+        );
         assert!(stderr.contains("interrupted at step"), "{stderr}");
         assert!(stderr.contains(&partial.display().to_string()), "{stderr}");
         assert!(
@@ -235,6 +244,7 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
 }
 
 #[test]
+#[ignore = "mounts a 16 KiB tmpfs, which needs root: scripts/test.sh runs it as root with --include-ignored"]
 fn a_full_disk_fails_the_run_with_exit_1_and_leaves_no_file() {
     let dir = temp_dir("full");
     let file = dir.join("small.toml");
@@ -247,11 +257,11 @@ fn a_full_disk_fails_the_run_with_exit_1_and_leaves_no_file() {
         .stderr(std::process::Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
-    if !mounted {
-        eprintln!("skipped: cannot mount a 16 KiB tmpfs here (needs root)");
-        std::fs::remove_dir_all(&dir).unwrap();
-        return;
-    }
+    assert!(
+        mounted,
+        "cannot mount a 16 KiB tmpfs on {} (this test needs root)",
+        mnt.display()
+    );
     let out = dpcs()
         .arg("run")
         .arg(&file)

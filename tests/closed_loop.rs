@@ -55,7 +55,7 @@ fn force_stays_bounded_and_the_mean_stays_under_control() {
     for (u_max, delay) in [
         (
             100.0,
-            DelayModel::Interval {
+            DelayModel::Networked {
                 min: 0.0,
                 max: 0.03,
             },
@@ -255,7 +255,7 @@ fn redrawn_collectors_reach_the_plant_and_keep_the_loop_bounded() {
         gain: i.gain,
         design: gain_design(i.controller),
         settings: LoopSettings {
-            delay: DelayModel::Interval {
+            delay: DelayModel::Networked {
                 min: 0.0,
                 max: 0.04,
             },

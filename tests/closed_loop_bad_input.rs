@@ -54,7 +54,7 @@ fn negative_delays_are_rejected() {
     let e = ClosedLoop::new(&model(), vec![spec(Controller::NoDelay)], &s).unwrap_err();
     assert_eq!(field(e), "loop.delay.tau");
     let s = LoopSettings {
-        delay: DelayModel::Interval {
+        delay: DelayModel::Networked {
             min: -0.01,
             max: 0.02,
         },
@@ -67,7 +67,7 @@ fn negative_delays_are_rejected() {
 #[test]
 fn delay_outside_the_design_range_warns_or_errors() {
     let c = Controller::IntervalDelay { h1: 0.0, h2: 0.03 };
-    let delay = DelayModel::Interval {
+    let delay = DelayModel::Networked {
         min: 0.0,
         max: 0.04,
     };
@@ -99,7 +99,7 @@ fn delay_outside_the_design_range_warns_or_errors() {
     }
     // Inside the range: no warning.
     let inside = LoopSettings {
-        delay: DelayModel::Interval {
+        delay: DelayModel::Networked {
             min: 0.0,
             max: 0.03,
         },

@@ -265,7 +265,7 @@ fn random_delays_are_logged_within_their_range() {
     // An explicit gain (Controller I's order of magnitude, scaled down) skips the minute-long
     // III design; the delay check still uses the III range it states.
     c.gain = Some([-900.0, -50.0, -800.0, -25.0, -850.0, -10.0, -15.0]);
-    c.delay.kind = DelayKind::Random;
+    c.delay.kind = DelayKind::Networked;
     c.delay.min_ms = Some(5.0);
     c.delay.max_ms = Some(25.0);
     let dir = temp_dir("random");

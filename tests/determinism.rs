@@ -18,7 +18,7 @@ fn noisy(seed: u64) -> Scenario {
         controller: ControllerKind::I,
         ..ControlSection::default()
     };
-    c.delay.kind = DelayKind::Random;
+    c.delay.kind = DelayKind::Networked;
     c.delay.max_ms = Some(10.0);
     c.sensors.arrival_probability = 0.8;
     c.sensors.seed = seed;

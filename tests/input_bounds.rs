@@ -241,7 +241,7 @@ fn control_bounds_against_the_run_are_refused() {
     controlled(|c| c.control_period_ms = 1.0).unwrap();
     // A delay as long as the run never acts; a huge one would size the delay line past memory.
     let e = controlled(|c| {
-        c.delay.kind = DelayKind::Random;
+        c.delay.kind = DelayKind::Networked;
         c.delay.max_ms = Some(1e300);
     })
     .unwrap_err();
@@ -385,26 +385,20 @@ fn a_non_regular_mcap_target_exits_2_and_is_left_alone() {
     assert!(err.contains("out.mcap is a directory"), "{err}");
     assert!(target.is_dir());
     let fifo = dir.join("pipe.mcap");
-    if Command::new("mkfifo")
-        .arg(&fifo)
-        .status()
-        .is_ok_and(|s| s.success())
-    {
-        let (code, err) = run_cli(
-            &dir,
-            "small.toml",
-            SMALL,
-            &["--mcap".as_ref(), fifo.as_os_str()],
-        );
-        assert_eq!(code, 2, "{err}");
-        assert!(err.contains("pipe.mcap is a FIFO"), "{err}");
-        use std::os::unix::fs::FileTypeExt;
-        assert!(std::fs::symlink_metadata(&fifo)
-            .unwrap()
-            .file_type()
-            .is_fifo());
-    } else {
-        eprintln!("FIFO case skipped: mkfifo is not available here");
-    }
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    assert!(made.is_ok_and(|s| s.success()), "mkfifo {}", fifo.display());
+    let (code, err) = run_cli(
+        &dir,
+        "small.toml",
+        SMALL,
+        &["--mcap".as_ref(), fifo.as_os_str()],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("pipe.mcap is a FIFO"), "{err}");
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
     std::fs::remove_dir_all(&dir).unwrap();
 }

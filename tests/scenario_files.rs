@@ -194,7 +194,7 @@ fn controlled_example_parses_its_control_section() {
     let s = Scenario::from_file(example("controlled.toml")).unwrap();
     let c = s.control.as_ref().unwrap();
     assert_eq!(c.controller, ControllerKind::III);
-    // The design range follows the actuator's random delay, [0, 30] ms.
+    // The design range follows the actuator's time-varying delay, [0, 30] ms.
     assert_eq!(
         c.controller().unwrap(),
         Controller::IntervalDelay { h1: 0.0, h2: 0.03 }
@@ -203,7 +203,7 @@ fn controlled_example_parses_its_control_section() {
     let l = c.loop_settings(5000.0).unwrap();
     assert_eq!(
         l.delay,
-        DelayModel::Interval {
+        DelayModel::TimeVarying {
             min: 0.0,
             max: 0.03
         }
@@ -249,7 +249,11 @@ fn control_keys_are_checked_with_their_line() {
             4,
             "lamda",
         ),
-        ("[control.delay]\nkind = \"random\"\nmax = 30\n", 3, "max"),
+        (
+            "[control.delay]\nkind = \"networked\"\nmax = 30\n",
+            3,
+            "max",
+        ),
         ("[control.uncertainty]\nm2 = 0.1\n", 2, "m2"),
     ] {
         let (l, _, k, m) = parse_error(Scenario::from_toml_str(text).unwrap_err());
@@ -259,7 +263,17 @@ fn control_keys_are_checked_with_their_line() {
     let (l, _, _, m) =
         parse_error(Scenario::from_toml_str("[control.delay]\nkind = \"uniform\"\n").unwrap_err());
     assert_eq!(l, 2);
-    assert!(m.contains("random"), "{m}");
+    for kind in ["none", "fixed", "time_varying", "networked"] {
+        assert!(m.contains(kind), "{m}");
+    }
+    // The old spelling of `networked` names the new one and the seed's delay.
+    let (l, _, _, m) =
+        parse_error(Scenario::from_toml_str("[control.delay]\nkind = \"random\"\n").unwrap_err());
+    assert_eq!(l, 2);
+    assert!(
+        m.contains("\"networked\"") && m.contains("\"time_varying\""),
+        "{m}"
+    );
 }
 
 #[test]
@@ -301,7 +315,7 @@ fn bad_control_values_name_the_key() {
     assert_eq!(err(&|c| c.delay.min_ms = Some(1.0)), "control.delay.min_ms");
     assert_eq!(
         err(&|c| {
-            c.delay.kind = DelayKind::Random;
+            c.delay.kind = DelayKind::Networked;
             c.delay.min_ms = Some(20.0);
             c.delay.max_ms = Some(10.0);
         }),

@@ -104,7 +104,7 @@ fn full_table() -> Result<toml::Table, String> {
         }),
         ..ControlSection::default()
     };
-    c.delay.kind = dpcs::scenario_control::DelayKind::Random;
+    c.delay.kind = dpcs::scenario_control::DelayKind::Networked;
     c.delay.min_ms = Some(0.0);
     c.delay.max_ms = Some(30.0);
     c.estimator.lambda = Some(1.0);
@@ -283,7 +283,7 @@ fn v_scaled(rng: &mut StdRng, v: i64) -> i64 {
 /// A random TOML value, typed like `old` most of the time.
 fn toml_value(rng: &mut StdRng, old: Option<&toml::Value>) -> toml::Value {
     use toml::Value;
-    const WORDS: [&str; 14] = [
+    const WORDS: [&str; 15] = [
         "",
         "x",
         "wuhan_guangzhou",
@@ -294,6 +294,7 @@ fn toml_value(rng: &mut StdRng, old: Option<&toml::Value>) -> toml::Value {
         "en50318",
         "III",
         "I",
+        "networked",
         "random",
         "time_varying",
         "kalman",

@@ -40,7 +40,7 @@ def main() -> None:
 
     passive_scenario = dpcs.Scenario(catenary=dpcs.Catenary(n_spans=args.spans), speed_kmh=360)
     if args.controller == "III":
-        control = dpcs.Control(controller="III", delay={"kind": "random", "min_ms": 0, "max_ms": 30})
+        control = dpcs.Control(controller="III", delay={"kind": "time_varying", "min_ms": 0, "max_ms": 30})
     elif args.controller == "II":
         control = dpcs.Control(controller="II", delay={"kind": "fixed", "ms": 30})
     else:

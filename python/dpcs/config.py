@@ -368,10 +368,31 @@ class Recording(_Section):
 
 
 class Control(_Section):
-    """The ``control`` section: the active pantograph's controller design (``controller``
-    ``"I"``/``"II"``/``"III"``, ``delay_s``, ``delay_min_s``, ``u_max_n``, weights ``q_force``,
-    ``q_integral``, ``q_input``, ``rho``, ``com_spans``, ``com_margin``, ``uncertainty``) — the
-    keys of the ``[control]`` table of a scenario file. Default: controller III for 0–30 ms."""
+    """The control section of a scenario: the active pantographs' controller design and closed loop — the
+    keys of the ``[control]`` table of a scenario file (``src/scenario_control.rs`` documents
+    each with its unit, default and range). ``Control()`` is Controller III designed for
+    [0, 30] ms under a fixed 30 ms actuator delay.
+
+    Design: ``controller`` (``"I"`` no delay, ``"II"`` known delay, ``"III"`` delay in a range),
+    ``design_delay_ms`` and ``design_delay_min_ms`` (default: the actuator delay's range),
+    ``delay_bound`` (``"jensen"`` or ``"wirtinger"``), weights ``q_force``, ``q_integral``,
+    ``q_input``, ``rho``, the control-oriented model's ``com_spans`` and ``com_margin``, the
+    collector box ``uncertainty``, the pantograph the design assumes ``nominal_preset`` or
+    ``nominal_params``, or an explicit ``gain`` instead of a design.
+    Loop: ``u_max_n`` (force bound [N]), ``control_period_ms``, ``delay_policy`` (``"warn"`` or
+    ``"reject"`` an actuator delay outside the design range), and the sub-tables
+    ``delay`` (``delay.kind``: ``"none"``, ``"fixed"`` with ``delay.ms``, ``"time_varying"`` —
+    the seed's u(t − τ(t)), τ redrawn every control step — or ``"networked"`` — newest-arrived
+    packets, milder — with ``delay.min_ms`` and ``delay.max_ms``),
+    ``sensors`` (``sensors.displacement_noise_m``, ``sensors.velocity_noise_m_s``,
+    ``sensors.force_noise_n``, ``sensors.arrival_probability``, ``sensors.seed``),
+    ``estimator`` (``estimator.kind``: ``"robust"`` or ``"kalman"``; ``estimator.lambda``,
+    ``estimator.disturbance_std_n``, ``estimator.model_stiffness_n_m``) and ``feedforward``
+    (absent: none; ``feedforward.max_frequency_hz``, ``feedforward.learning_rate``,
+    ``feedforward.min_modulus_margin``, ``feedforward.coefficient_cap_n``,
+    ``feedforward.max_phase_error_deg``, ``feedforward.divergence_factor``,
+    ``feedforward.budget_fraction``, ``feedforward.contact_stiffness_n_m``,
+    ``feedforward.contact_damping_n_s_m``, ``feedforward.nominal_delay_ms``)."""
 
     _kind = "control"
     __slots__ = ()

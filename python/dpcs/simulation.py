@@ -279,11 +279,17 @@ class Simulation:
 
 
 def run_many(
-    scenarios: Sequence[Scenario], *, threads: Optional[int] = None
+    scenarios: Sequence[Scenario],
+    *,
+    threads: Optional[int] = None,
+    progress: Optional[Callable[[int, int], object]] = None,
 ) -> List[SimulationResult]:
-    """Runs every scenario to the end on Rust threads (default: one per core) with the GIL
-    released; results in input order. Ctrl-C cancels the whole batch. A scenario whose
-    ``recording.mcap`` is set writes its run log there."""
+    """Runs every scenario to the end on Rust threads (default: one per core; ``threads`` ≥ 1)
+    with the GIL released; results in input order. ``progress(finished_runs, total_runs)`` is
+    called once at the start and whenever a run finishes. Ctrl-C (or a raising ``progress``)
+    cancels the whole batch: runs under way stop at their next chunk and leave their run logs
+    as ``*.partial.mcap``, the others never start. A scenario whose ``recording.mcap`` is set
+    writes its run log there."""
     with _sigterm_stops_runs():
-        sims = _dpcs.run_many([s.to_json() for s in scenarios], threads)
+        sims = _dpcs.run_many([s.to_json() for s in scenarios], threads, progress)
     return [_result(s, True) for s in sims]

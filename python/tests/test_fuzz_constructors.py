@@ -88,7 +88,7 @@ def test_control_probabilities_and_delays(p, max_ms, period) -> None:
     control = {
         "controller": "I",
         "control_period_ms": period,
-        "delay": {"kind": "random", "max_ms": max_ms},
+        "delay": {"kind": "time_varying", "max_ms": max_ms},
         "sensors": {"arrival_probability": p},
     }
     _outcome(

@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -82,25 +81,34 @@ def test_scenario_recording_path_is_used(tmp_path: Path) -> None:
 
 @pytest.mark.usefixtures("python_sigint")
 def test_interrupted_run_leaves_a_partial_log(tmp_path: Path) -> None:
+    """Ctrl-C at a known step (sent by the progress callback after the second chunk, so no
+    timer races the run): the log is left partial, holding every step up to there."""
     out = tmp_path / "run.mcap"
     sim = dpcs.Simulation(short_scenario())
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+    sent_at = []
+
+    def interrupt(done: int, total: int) -> None:
+        if done >= 400 and not sent_at:
+            sent_at.append(done)
+            os.kill(os.getpid(), signal.SIGINT)
+
     with pytest.raises(KeyboardInterrupt) as e:
-        sim.run(mcap=out)
-    timer.join()
+        sim.run(interrupt, mcap=out)
     partial = tmp_path / "run.partial.mcap"
     assert e.value.mcap == partial  # type: ignore[attr-defined]
+    assert sim.step_index == sent_at[0] == 400
     assert not out.exists() and _is_complete_mcap(partial)
     topics, metadata = _read(partial)
     assert metadata["dpcs.status"]["status"] == "aborted"
-    assert "stopped at step" in metadata["dpcs.status"]["reason"]
+    assert metadata["dpcs.status"]["reason"].startswith("stopped at step 400")
     assert len(topics["/lp/contact_force"]) == sim.step_index + 1
     assert "/run/metrics" not in topics
 
 
 # A child interpreter that runs the short passage, says when stepping has begun, and (with
 # "catch") reports how it stopped; SIGTERM comes from the parent, a real signal to a real process.
+# After saying so the child waits on its stdin, which the parent never writes: SIGTERM arrives
+# while the run is at a known step (200), whatever the speed of the machine.
 _SIGTERM_CHILD = """
 import sys
 import dpcs
@@ -111,7 +119,8 @@ told = []
 def progress(done, total):
     if not told:
         told.append(done)
-        print("stepping", flush=True)
+        print("stepping", done, flush=True)
+        sys.stdin.readline()
 if sys.argv[2] == "catch":
     try:
         sim.run(progress, mcap=sys.argv[1])
@@ -135,12 +144,13 @@ def test_sigterm_to_a_python_run_leaves_a_partial_log_and_exit_143(
     child = subprocess.Popen(
         [sys.executable, "-c", _SIGTERM_CHILD, str(out), mode],
         cwd=Path(__file__).parent,
+        stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     assert child.stdout is not None
-    assert child.stdout.readline().strip() == "stepping"
+    assert child.stdout.readline().split() == ["stepping", "200"]
     child.send_signal(signal.SIGTERM)
     stdout, stderr = child.communicate(timeout=120)
     assert child.returncode == 143, stderr
@@ -153,9 +163,9 @@ def test_sigterm_to_a_python_run_leaves_a_partial_log_and_exit_143(
     if mode == "catch":
         word, step, path, code = stdout.split()
         assert (word, path, code) == ("terminated", str(partial), "143")
-        # Every step up to where it stopped is in the log, and it stopped mid-run.
+        # Every step up to where it stopped is in the log, and it stopped where it waited.
         assert len(topics["/lp/contact_force"]) == int(step) + 1
-        assert 0 < int(step) < 3800
+        assert int(step) == 200
     assert not list(tmp_path.glob("*.tmp*")), list(tmp_path.iterdir())
 
 

@@ -194,3 +194,30 @@ def test_height_errors_from_python() -> None:
             )
         )
     assert e.value.field == "catenary.height_errors.std_m"
+
+
+def _documented_keys(doc: str) -> set:
+    """The ``key`` and ``section.key`` names a docstring quotes (quoted values excluded)."""
+    import re
+
+    return set(re.findall(r"``([a-z][a-z0-9_]*(?:\.[a-z][a-z0-9_]*)?)``", doc))
+
+
+def test_control_docstring_names_exactly_the_schema_keys() -> None:
+    """Every key of the ``[control]`` schema (and of its delay, sensors, estimator and
+    feedforward tables) is in ``dpcs.Control``'s docstring, and the docstring names no key the
+    schema does not have."""
+    defaults = dpcs.Control(feedforward={}).to_dict()
+    schema = set(defaults)
+    for section in ("delay", "sensors", "estimator", "feedforward"):
+        schema |= {f"{section}.{k}" for k in defaults[section]}
+    documented = _documented_keys(dpcs.Control.__doc__ or "")
+    assert documented - schema == set(), "documented but not in the schema"
+    assert schema - documented == set(), "in the schema but not documented"
+
+
+def test_old_delay_kind_names_the_new_one() -> None:
+    with pytest.raises(dpcs.InvalidError, match='"networked".*"time_varying"'):
+        dpcs.Control(delay={"kind": "random"})
+    for kind in ("none", "fixed", "time_varying", "networked"):
+        assert dpcs.Control(delay={"kind": kind}).delay["kind"] == kind

@@ -7,8 +7,8 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -160,35 +160,70 @@ def test_run_many_reports_errors() -> None:
         dpcs.run_many([short_scenario(analysed_spans=12)])
 
 
-def _interrupt_after(seconds: float) -> threading.Timer:
-    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
-    return timer
+def _interrupt_at(step: int, sent_at: list) -> object:
+    """A progress callback that sends this process SIGINT once the run has reached `step`:
+    Ctrl-C at a known point of the run, not after a time a fast machine would outrun."""
+
+    def progress(done: int, total: int) -> None:
+        if done >= step and not sent_at:
+            sent_at.append(done)
+            os.kill(os.getpid(), signal.SIGINT)
+
+    return progress
 
 
 @pytest.mark.usefixtures("python_sigint")
 def test_ctrl_c_interrupts_a_run_which_can_continue(short_result: dpcs.SimulationResult) -> None:
     sim = dpcs.Simulation(short_scenario())
-    timer = _interrupt_after(0.2)
+    sent_at: list = []
     with pytest.raises(KeyboardInterrupt):
-        sim.run()
-    timer.join()
-    assert 0 < sim.step_index < sim.n_steps
+        sim.run(_interrupt_at(1000, sent_at))
+    assert sim.step_index == sent_at[0] == 1000 < sim.n_steps
     sim.run()
     np.testing.assert_array_equal(sim.result().contact_force, short_result.contact_force)
 
 
 @pytest.mark.usefixtures("python_sigint")
-def test_ctrl_c_interrupts_run_many() -> None:
-    timer = _interrupt_after(0.5)
-    t0 = time.perf_counter()
+def test_ctrl_c_interrupts_run_many(tmp_path: Path) -> None:
+    """Ctrl-C from the batch's first progress report (no run finished yet) cancels the batch:
+    no run gets a finished log, the ones under way leave partial logs, the rest never start."""
+    logs = [tmp_path / f"run{i}.mcap" for i in range(4)]
+    batch = [short_scenario(recording=dpcs.Recording(mcap=str(p), decimation=50)) for p in logs]
+    reports: list = []
+    sent_at: list = []
+    interrupt = _interrupt_at(0, sent_at)
+
+    def progress(done: int, total: int) -> None:
+        reports.append((done, total))
+        interrupt(done, total)
+
     with pytest.raises(KeyboardInterrupt):
-        dpcs.run_many([short_scenario()] * 4, threads=2)
-    timer.join()
-    assert time.perf_counter() - t0 < 0.5 + 2.0  # cancelled, not four whole runs
+        dpcs.run_many(batch, threads=2, progress=progress)
+    assert reports == [(0, 4)]
+    assert not any(p.exists() for p in logs), "a cancelled run finished its log"
+    partial = sorted(tmp_path.glob("*.partial.mcap"))
+    assert len(partial) <= 2, partial  # at most the two runs under way
+    assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_run_many_reports_progress_and_refuses_zero_threads() -> None:
+    batch = [short_scenario(catenary=dpcs.Catenary(n_spans=10, element_length_m=1.0),
+                            analysed_spans=2)] * 3
+    reports: list = []
+    dpcs.run_many(batch, threads=2, progress=lambda done, total: reports.append((done, total)))
+    assert reports[0] == (0, 3) and reports[-1] == (3, 3)
+    assert [d for d, _ in reports] == sorted({d for d, _ in reports})  # each count once, rising
+    with pytest.raises(dpcs.OutOfRangeError, match="threads") as e:
+        dpcs.run_many(batch, threads=0)
+    assert e.value.field == "threads"  # type: ignore[attr-defined]
 
 
 def test_gil_released_during_run() -> None:
+    """Another Python thread runs while the Rust chunks step, and only then. With a switch
+    interval of 1000 s no thread ever takes the GIL from a holder, so the counting thread can
+    tick only while the GIL is released: between two progress reports (one chunk in Rust) its
+    count rises, and during Python work inside a report it cannot (the control: it would rise
+    there too if the measure could not tell a held GIL from a released one)."""
     sim = dpcs.Simulation(short_scenario())
     ticks = 0
     stop = threading.Event()
@@ -197,17 +232,31 @@ def test_gil_released_during_run() -> None:
         nonlocal ticks
         while not stop.is_set():
             ticks += 1
-            time.sleep(0.001)
+            stop.wait(1e-4)  # releases the GIL between ticks, so the main thread can take it
 
+    seen: list = []
+    held: list = []
+
+    def progress(done: int, total: int) -> None:
+        before = ticks
+        sum(i * i for i in range(20_000))  # Python work holding the GIL
+        held.append(ticks - before)
+        seen.append(ticks)
+
+    previous = sys.getswitchinterval()
     th = threading.Thread(target=count)
-    th.start()
-    t0 = time.perf_counter()
-    sim.run()
-    elapsed = time.perf_counter() - t0
-    stop.set()
-    th.join()
-    # A thread blocked on the GIL would tick about once per 200-step chunk at most.
-    assert ticks > 0.1 * elapsed / 0.0011, (ticks, elapsed)
+    sys.setswitchinterval(1000.0)
+    try:
+        th.start()
+        sim.run(progress)
+    finally:
+        stop.set()
+        th.join()
+        sys.setswitchinterval(previous)
+    assert len(seen) == sim.n_steps // 200 + (sim.n_steps % 200 > 0)
+    assert set(held) == {0}, held
+    rises = sum(b > a for a, b in zip(seen, seen[1:]))
+    assert rises > 0, seen
 
 
 def test_run_many_is_bit_identical_on_one_and_two_threads() -> None:

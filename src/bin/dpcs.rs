@@ -58,6 +58,11 @@ enum Command {
         /// and `positions.csv`; columns in `src/series_export.rs`.
         #[arg(long)]
         series: Option<PathBuf>,
+        /// Progress on stderr: `auto` a bar when stderr is a terminal and nothing otherwise,
+        /// `lines` one line per chunk of 256 steps (`step K/N t = T s`, for logs of batch jobs),
+        /// `none` nothing.
+        #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
+        progress: ProgressMode,
     },
     /// Run a validation case and print pass/fail per statistic.
     Validate {
@@ -154,12 +159,27 @@ const BAD_INPUT: u8 = 2;
 /// Exit code of a failed run.
 const RUN_FAILED: u8 = 1;
 
+/// How `dpcs run` shows its progress.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ProgressMode {
+    /// A bar when stderr is a terminal, nothing otherwise.
+    Auto,
+    /// One line per chunk on stderr.
+    Lines,
+    /// Nothing.
+    None,
+}
+
 /// A progress bar over the steps, drawn only when stderr is a terminal.
 struct Progress(ProgressBar);
 
 impl Progress {
     fn new(steps: u64, label: &str) -> Self {
-        let bar = ProgressBar::with_draw_target(Some(steps), ProgressDrawTarget::stderr());
+        Self::drawn_to(steps, label, ProgressDrawTarget::stderr())
+    }
+
+    fn drawn_to(steps: u64, label: &str, target: ProgressDrawTarget) -> Self {
+        let bar = ProgressBar::with_draw_target(Some(steps), target);
         if let Ok(style) =
             ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} steps, eta {eta}")
         {
@@ -193,7 +213,8 @@ fn main() -> ExitCode {
             mcap,
             json,
             series,
-        } => run(file, mcap, json, series),
+            progress,
+        } => run(file, mcap, json, series, progress),
         Command::Validate { case, json } => validate(case, json),
         Command::Design { file, json } => design(file, json),
         Command::Report { file, json } => report(file, json),
@@ -246,6 +267,7 @@ fn run(
     mcap: Option<PathBuf>,
     json: bool,
     series: Option<PathBuf>,
+    mode: ProgressMode,
 ) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(bad_input)?;
     let stop = stop_flag()?;
@@ -258,9 +280,19 @@ fn run(
         _ => (RUN_FAILED, e.to_string()),
     };
     let mut run = ScenarioRun::new(scenario, mcap.as_deref()).map_err(&failed)?;
-    let mut progress = Progress::new(run.run().model().n_steps(), &format!("{}", file.display()));
+    let target = match mode {
+        ProgressMode::Auto => ProgressDrawTarget::stderr(),
+        ProgressMode::Lines | ProgressMode::None => ProgressDrawTarget::hidden(),
+    };
+    let steps = run.run().model().n_steps();
+    let mut progress = Progress::drawn_to(steps, &format!("{}", file.display()), target);
     let outcome = run
-        .run_to_end(CHUNK, &mut progress, |_| stop.load(Ordering::Relaxed) == 0)
+        .run_to_end(CHUNK, &mut progress, |p| {
+            if mode == ProgressMode::Lines {
+                eprintln!("step {}/{} t = {:.3} s", p.step, p.n_steps, p.time_s);
+            }
+            stop.load(Ordering::Relaxed) == 0
+        })
         .and_then(|()| run.finish());
     drop(progress);
     let report = outcome.map_err(&failed)?;

@@ -71,6 +71,9 @@ struct Shared {
     panic: UnsafeCell<Option<Box<dyn Any + Send>>>,
     /// The worker is parked or about to park.
     parked: AtomicBool,
+    /// The worker's thread is running: its start-up (which allocates the thread's name for the
+    /// OS) is over.
+    started: AtomicBool,
     quit: AtomicBool,
 }
 
@@ -95,8 +98,13 @@ impl std::fmt::Debug for Helper {
 }
 
 impl Helper {
-    /// Starts the worker thread; `None` if this process may run on fewer than two cores (the
-    /// step would only take turns on one) or the system refuses a new thread.
+    /// Starts the worker thread and returns once it runs; `None` if this process may run on
+    /// fewer than two cores (the step would only take turns on one) or the system refuses a
+    /// new thread.
+    ///
+    /// Waiting for the start keeps the thread's start-up out of the steps: the new thread
+    /// allocates (the C string of its name, for the OS) before it runs any code of ours, and
+    /// would otherwise do so whenever the scheduler first runs it, inside a step.
     pub fn new() -> Option<Self> {
         if std::thread::available_parallelism().map_or(true, |n| n.get() < 2) {
             return None;
@@ -111,6 +119,7 @@ impl Helper {
             }),
             panic: UnsafeCell::new(None),
             parked: AtomicBool::new(false),
+            started: AtomicBool::new(false),
             quit: AtomicBool::new(false),
         });
         let theirs = Arc::clone(&shared);
@@ -118,6 +127,9 @@ impl Helper {
             .name("dpcs-step".into())
             .spawn(move || work(&theirs))
             .ok()?;
+        while !shared.started.load(Ordering::Acquire) {
+            std::thread::yield_now();
+        }
         Some(Self {
             shared,
             worker: Some(worker),
@@ -246,6 +258,7 @@ unsafe fn trampoline<B: FnOnce() -> RB, RB>(data: *mut ()) {
 
 /// The worker's loop: wait for a job (spin, then park), claim it, run it, report it done.
 fn work(sh: &Shared) {
+    sh.started.store(true, Ordering::Release);
     loop {
         let mut spins = 0u32;
         let mut seen = sh.claimed.load(Ordering::Acquire);
@@ -316,26 +329,36 @@ mod tests {
         assert!(x[500..].iter().all(|&v| v == 1999 * 2000));
     }
 
+    /// A worker that has parked (idle past its spins) wakes up for the next job and runs it.
+    /// The caller's half waits for the worker's half to start, so only a woken worker lets this
+    /// join return (a lost wake-up hangs the test instead of passing it).
     #[test]
     fn join_after_the_worker_parked_still_runs() {
         let mut h = Helper::new().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(100));
-        // The caller's half waits (up to 5 s) for the worker's, so the worker must wake up.
+        while !h.shared.parked.load(Ordering::SeqCst) {
+            std::thread::yield_now();
+        }
         let started = AtomicBool::new(false);
-        let (waited, name) = h.join(
+        let ((), name) = h.join(
             || {
-                let t0 = std::time::Instant::now();
-                while !started.load(Ordering::SeqCst) && t0.elapsed().as_secs() < 5 {
+                while !started.load(Ordering::SeqCst) {
                     std::hint::spin_loop();
                 }
-                t0.elapsed()
             },
             || {
                 started.store(true, Ordering::SeqCst);
                 std::thread::current().name().map(str::to_owned)
             },
         );
-        assert_eq!(name.as_deref(), Some("dpcs-step"), "after {waited:?}");
+        assert_eq!(name.as_deref(), Some("dpcs-step"));
+    }
+
+    /// `Helper::new` returns only once the worker thread runs, so its start-up (the OS name's
+    /// allocation) cannot fall inside a later step.
+    #[test]
+    fn new_returns_once_the_worker_runs() {
+        let h = Helper::new().unwrap();
+        assert!(h.shared.started.load(Ordering::SeqCst));
     }
 
     /// Whoever runs the worker's half (the worker, or the caller that claimed it back because
@@ -367,13 +390,21 @@ mod tests {
     fn a_worker_panic_reaches_the_caller_after_both_halves_finished() {
         let mut h = Helper::new().unwrap();
         let finished = AtomicBool::new(false);
+        let entered = AtomicBool::new(false);
+        // The caller's half waits until the worker has entered its half, so the panic is the
+        // worker's (the caller would run that half itself only after its own).
         let r = catch_unwind(AssertUnwindSafe(|| {
             h.join(
                 || {
-                    std::thread::sleep(std::time::Duration::from_millis(20));
+                    while !entered.load(Ordering::SeqCst) {
+                        std::hint::spin_loop();
+                    }
                     finished.store(true, Ordering::SeqCst);
                 },
-                || panic!("worker half failed"),
+                || {
+                    entered.store(true, Ordering::SeqCst);
+                    panic!("worker half failed")
+                },
             )
         }));
         let msg = r.unwrap_err();

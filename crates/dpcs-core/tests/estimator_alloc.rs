@@ -1,4 +1,7 @@
 //! The estimator steps must not allocate once constructed: counted with a global allocator.
+//!
+//! A program of its own (`harness = false`): the count is process-wide, and libtest's own threads
+//! allocate at moments the scheduler decides.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -26,7 +29,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    estimator_and_sensor_steps_do_not_allocate();
+    println!("test estimator_and_sensor_steps_do_not_allocate ... ok");
+}
+
 fn estimator_and_sensor_steps_do_not_allocate() {
     let sensor_cfg = SensorConfig {
         channels: vec![

@@ -2,8 +2,10 @@
 //! touching it, a symbolic link is written through and kept, a full disk and an unwritable
 //! directory give typed errors and leave no unreadable file behind.
 //!
-//! The full-disk and read-only cases mount a small tmpfs, which needs root; without it they print
-//! why they are skipped. No test ever aims at a device node.
+//! The full-disk case mounts a small tmpfs, which needs root: it is `#[ignore]`d (reported as
+//! ignored) and `scripts/test.sh` runs it with `--include-ignored` when it runs as root. The
+//! unwritable directory is a 0555 directory for other users and a read-only tmpfs for root
+//! (whom mode bits do not stop), so it runs everywhere. No test ever aims at a device node.
 
 mod common;
 use common::{listing, scratch};
@@ -57,10 +59,11 @@ fn a_fifo_target_is_refused_without_opening_it() {
     let dir = scratch("targets", "fifo");
     let target = dir.join("pipe.mcap");
     let made = Command::new("mkfifo").arg(&target).status();
-    if !made.is_ok_and(|s| s.success()) {
-        eprintln!("skipped: mkfifo is not available here");
-        return;
-    }
+    assert!(
+        made.is_ok_and(|s| s.success()),
+        "mkfifo {}",
+        target.display()
+    );
     // Opening a FIFO for writing would block without a reader: returning at all shows the
     // recorder only inspected it.
     let err = Recorder::create(&target, "{}").unwrap_err();
@@ -169,15 +172,16 @@ fn unmount(dir: &Path) {
 }
 
 #[test]
+#[ignore = "mounts a 64 KiB tmpfs, which needs root: scripts/test.sh runs it as root with --include-ignored"]
 fn a_full_disk_gives_a_typed_error_and_leaves_no_file() {
     let dir = scratch("targets", "full");
     let mnt = dir.join("mnt");
     std::fs::create_dir(&mnt).unwrap();
-    if !mount_tmpfs(&mnt, "size=64k") {
-        eprintln!("skipped: cannot mount a 64 KiB tmpfs here (needs root)");
-        std::fs::remove_dir_all(&dir).unwrap();
-        return;
-    }
+    assert!(
+        mount_tmpfs(&mnt, "size=64k"),
+        "cannot mount a 64 KiB tmpfs on {} (this test needs root)",
+        mnt.display()
+    );
     let target = mnt.join("run.mcap");
     // Uncompressible-ish payloads in small chunks: the 64 KiB fill up during the writes.
     let options = RecorderOptions {
@@ -230,13 +234,11 @@ fn an_unwritable_directory_gives_a_typed_error_naming_the_path() {
     let probe = locked.join("probe");
     let mounted = if std::fs::write(&probe, b"").is_ok() {
         std::fs::remove_file(&probe).unwrap();
-        if !mount_tmpfs(&locked, "ro,size=16k") {
-            eprintln!(
-                "skipped: mode 0555 does not stop this user and no read-only mount is possible"
-            );
-            std::fs::remove_dir_all(&dir).unwrap();
-            return;
-        }
+        assert!(
+            mount_tmpfs(&locked, "ro,size=16k"),
+            "mode 0555 does not stop this user (root) and a read-only tmpfs cannot be mounted on {}",
+            locked.display()
+        );
         true
     } else {
         false

@@ -1,5 +1,10 @@
 //! `step` must not allocate once the model and workspace exist — with and without time-varying
 //! collectors, on both active-set solvers, on one thread and on two. Counted with a global allocator.
+//!
+//! A program of its own (`harness = false`): the count is process-wide, and libtest's own threads
+//! (the runner that waits on its test threads, output capture) allocate at moments the scheduler
+//! decides, so under load they landed inside the counting window. Here the only threads are this
+//! one and the step's helper.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -26,7 +31,20 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    steps_do_not_allocate();
+    println!("test steps_do_not_allocate ... ok");
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+        // The step takes no helper where the process may use one CPU only.
+        println!(
+            "test two_thread_steps_do_not_allocate ... skipped: this process may use one CPU only"
+        );
+    } else {
+        two_thread_steps_do_not_allocate();
+        println!("test two_thread_steps_do_not_allocate ... ok");
+    }
+}
+
 fn steps_do_not_allocate() {
     let mesh = wire(80.0, 160);
     let p = PantographParams::sss400plus();
@@ -55,12 +73,10 @@ fn steps_do_not_allocate() {
             assert_eq!(n, 0, "{solver:?}, variation {varies}: {n} allocations");
         }
     }
-    two_thread_steps_do_not_allocate();
 }
 
 /// The two-thread step hands its halves over without allocating either (a wire long enough for
-/// the split solve: 600 elements, 1 200 catenary DOFs). Called from the one test: the count is
-/// process-wide, and the test harness allocates when it reports a finished test.
+/// the split solve: 600 elements, 1 200 catenary DOFs).
 fn two_thread_steps_do_not_allocate() {
     let mesh = wire(300.0, 600);
     let p = PantographParams::sss400plus();

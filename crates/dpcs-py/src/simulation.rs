@@ -283,16 +283,27 @@ impl Simulation {
     }
 }
 
-/// Runs every scenario (JSON) to the end on `threads` Rust threads (default: available cores)
-/// with the GIL released, each writing the run log of its `recording.mcap` if set; returns the
-/// finished simulations in input order. Ctrl-C cancels all.
+/// Runs every scenario (JSON) to the end on `threads` Rust threads (default: available cores,
+/// at most one per scenario; `threads = 0` is refused) with the GIL released, each writing the
+/// run log of its `recording.mcap` if set; returns the finished simulations in input order.
+/// `progress(finished_runs, total_runs)` is called once before the first run finishes and
+/// again whenever a run finishes (with the GIL). Ctrl-C (or a raising `progress`) cancels all:
+/// the runs under way stop at their next chunk, leaving their logs as `*.partial.mcap`, and the
+/// rest never start.
 #[pyfunction]
-#[pyo3(signature = (scenarios, threads=None))]
+#[pyo3(signature = (scenarios, threads=None, progress=None))]
 pub(crate) fn run_many(
     py: Python<'_>,
     scenarios: Vec<String>,
     threads: Option<usize>,
+    progress: Option<Bound<'_, PyAny>>,
 ) -> PyResult<Vec<Simulation>> {
+    if threads == Some(0) {
+        return Err(crate::errors::config_err(
+            py,
+            ConfigError::out_of_range("threads", 0.0, ">= 1 (or None: one per core)"),
+        ));
+    }
     let parsed: Vec<Scenario> = scenarios
         .iter()
         .map(|s| parse(py, s))
@@ -300,8 +311,9 @@ pub(crate) fn run_many(
     let n = parsed.len();
     let threads = threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, n.max(1));
+        .min(n.max(1));
     let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
     let cancel = AtomicBool::new(false);
     let slots: Vec<Mutex<Option<Result<ScenarioRun, RunError>>>> =
         (0..n).map(|_| Mutex::new(None)).collect();
@@ -318,23 +330,33 @@ pub(crate) fn run_many(
         if let Ok(mut slot) = slots[i].lock() {
             *slot = Some(out);
         }
+        finished.fetch_add(1, Ordering::Release);
     };
     let interrupted = std::thread::scope(|s| {
         let workers: Vec<_> = (0..threads).map(|_| s.spawn(work)).collect();
-        // The calling thread waits without the GIL and looks for Ctrl-C every 50 ms. (A worker
-        // that panicked counts as finished; the scope re-raises its panic.)
+        // The calling thread reports progress, then waits without the GIL and looks for Ctrl-C
+        // every 50 ms. (A worker that panicked counts as finished; the scope re-raises its
+        // panic.)
+        let mut reported = None;
         loop {
-            let done = py.detach(|| {
-                std::thread::sleep(std::time::Duration::from_millis(50));
-                workers.iter().all(|w| w.is_finished())
+            // Looked at before the count, so that the last report counts every run.
+            let all_done = workers.iter().all(|w| w.is_finished());
+            let done_runs = finished.load(Ordering::Acquire);
+            let between = py.check_signals().and_then(|()| match &progress {
+                Some(cb) if reported != Some(done_runs) => {
+                    reported = Some(done_runs);
+                    cb.call1((done_runs, n)).map(|_| ())
+                }
+                _ => Ok(()),
             });
-            if let Err(e) = py.check_signals() {
+            if let Err(e) = between {
                 cancel.store(true, Ordering::Relaxed);
                 return Some(e);
             }
-            if done {
+            if all_done {
                 return None;
             }
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
         }
     });
     if let Some(e) = interrupted {

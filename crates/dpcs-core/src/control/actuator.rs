@@ -9,7 +9,7 @@
 //!   This is the seed's case 3/5 model ("the actuator time delay is time varying in each
 //!   iteration step") and the one Controller III's LMIs assume (Fridman's input delay
 //!   `u(t − τ(t))`, `τ(t) ∈ [h1, h2]`, not necessarily differentiable).
-//! * [`DelayModel::Interval`] — **networked packets, newest arrived**: command `j` gets its own
+//! * [`DelayModel::Networked`] — **networked packets, newest arrived**: command `j` gets its own
 //!   `τ_j ~ U[min, max]` and arrives at `t_j + τ_j`; the applied force is the newest-issued
 //!   command that has arrived, `u(t) = u_j`, `j = max{ j : t_j + τ_j ≤ t }`, so an older command
 //!   that arrives after a newer one is discarded. The applied command's age is then mostly near
@@ -46,7 +46,7 @@ pub enum DelayModel {
     },
     /// Networked packets, newest arrived: a delay drawn uniformly in `[min, max]` \[s\] for every
     /// command (seeded); the newest-issued command that has arrived acts (module doc).
-    Interval {
+    Networked {
         /// Smallest delay \[s\], ≥ 0.
         min: f64,
         /// Largest delay \[s\], ≥ `min`.
@@ -69,7 +69,7 @@ impl DelayModel {
         match *self {
             DelayModel::None => Ok(()),
             DelayModel::Constant { tau } => require_non_negative(&format!("{path}.tau"), tau),
-            DelayModel::Interval { min, max } | DelayModel::TimeVarying { min, max } => {
+            DelayModel::Networked { min, max } | DelayModel::TimeVarying { min, max } => {
                 require_non_negative(&format!("{path}.min"), min)?;
                 require_non_negative(&format!("{path}.max"), max)?;
                 if max < min {
@@ -94,7 +94,7 @@ impl DelayModel {
             DelayModel::None => 0.0,
             DelayModel::Constant { tau } => tau,
             DelayModel::TimeVarying { min, max } => 0.5 * (min + max),
-            DelayModel::Interval { min, max } => {
+            DelayModel::Networked { min, max } => {
                 if period.is_nan() || period <= 0.0 || max <= min {
                     return min;
                 }
@@ -118,7 +118,7 @@ impl DelayModel {
         match *self {
             DelayModel::None => (0.0, 0.0),
             DelayModel::Constant { tau } => (tau, tau),
-            DelayModel::Interval { min, max } | DelayModel::TimeVarying { min, max } => (min, max),
+            DelayModel::Networked { min, max } | DelayModel::TimeVarying { min, max } => (min, max),
         }
     }
 }
@@ -269,7 +269,7 @@ impl Actuator {
         let tau = match self.delay {
             DelayModel::None => 0.0,
             DelayModel::Constant { tau } => tau,
-            DelayModel::Interval { min, max } | DelayModel::TimeVarying { min, max } => {
+            DelayModel::Networked { min, max } | DelayModel::TimeVarying { min, max } => {
                 if max > min {
                     self.rng.random_range(min..=max)
                 } else {
@@ -393,7 +393,7 @@ mod tests {
         let dt = 1e-3;
         let (lo, hi) = (0.0, 0.03);
         let mut a = Actuator::new(
-            DelayModel::Interval { min: lo, max: hi },
+            DelayModel::Networked { min: lo, max: hi },
             1e9,
             dt,
             f64::NAN,
@@ -435,7 +435,7 @@ mod tests {
             matches!(e, ConfigError::OutOfRange { ref field, .. } if field == "actuator.u_max")
         );
         let e = Actuator::new(
-            DelayModel::Interval {
+            DelayModel::Networked {
                 min: 0.02,
                 max: 0.01,
             },
@@ -622,7 +622,7 @@ mod tests {
         // The command's value is its issue time, so what acts tells its age. 20 s at 1 kHz,
         // sampled at the control instants (just after each command is issued).
         for (min, max) in [(0.0, 0.03), (0.0, 0.04), (0.01, 0.03)] {
-            let model = DelayModel::Interval { min, max };
+            let model = DelayModel::Networked { min, max };
             let mut a = Actuator::new(model, 1e9, 1e-3, -1.0, 11).unwrap();
             let (mut sum, mut n) = (0.0, 0);
             for j in 0..20_000 {

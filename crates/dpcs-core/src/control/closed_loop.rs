@@ -16,7 +16,7 @@
 //!    readings and freezes while the command saturates) — is commanded to the [`Actuator`]: saturation `|u| ≤ u_max`, then the fixed
 //!    delay, the per-step time-varying delay `u(t − τ(t))` ([`DelayModel::TimeVarying`], the
 //!    seed's) or the per-command random delay with newest-arrived semantics
-//!    ([`DelayModel::Interval`]); the design-range check uses the delay bounds of either.
+//!    ([`DelayModel::Networked`]); the design-range check uses the delay bounds of either.
 //!
 //! Deviation coordinates are taken about the FEM's static start (the pantograph at rest under
 //! `F_l + F_aero` against the wire). The reference force is `F_r = F_l + F_aero(v)`: over a run the

@@ -438,16 +438,38 @@ impl Scenario {
             cat.shortest_element().min(cat.mesh.element_length),
         )?;
         let span = cat.span_length_of(0);
-        let section = cat.central_spans("passage.analysed_spans", self.passage.analysed_spans)?;
+        let start_margin = self.passage.start_margin_m.unwrap_or(span / 2.0);
+        let analysed = self.passage.analysed_spans;
+        let section = cat.central_spans("passage.analysed_spans", analysed)?;
+        let plan_on = |cat: &CatenaryParams, analysed: usize| {
+            let section = cat.central_spans("passage.analysed_spans", analysed)?;
+            let wire = (0.0, cat.total_length());
+            PassagePlan::new(
+                wire,
+                &offsets,
+                section,
+                v,
+                start_margin,
+                self.passage.end_margin_m,
+            )
+        };
         let mut plan = PassagePlan::new(
             wire,
             &offsets,
             section,
             v,
-            self.passage.start_margin_m.unwrap_or(span / 2.0),
+            start_margin,
             self.passage.end_margin_m,
         )
-        .map_err(passage_field)?;
+        .map_err(|e| match fit_hint(&cat, analysed, plan_on) {
+            Some(hint) => match passage_field(e) {
+                ConfigError::Invalid { field, reason } => {
+                    ConfigError::invalid(field, format!("{reason}; {hint}"))
+                }
+                other => other,
+            },
+            None => passage_field(e),
+        })?;
         if let Some(d) = self.passage.duration_s {
             require_positive("passage.duration_s", d)?;
             plan.duration = d;
@@ -701,6 +723,43 @@ fn largest_decimation(dt: f64) -> u64 {
         d += 1;
     }
     d
+}
+
+/// What to change when the train does not fit the catenary (the passage plan failed): the
+/// fewest spans that hold it with `analysed` spans analysed (equal spans only: a line file
+/// fixes its spans), and the most spans that can be analysed on this catenary. `plan_on` plans
+/// the passage on a catenary with a given number of analysed spans. `None` if neither helps.
+fn fit_hint(
+    cat: &CatenaryParams,
+    analysed: usize,
+    plan_on: impl Fn(&CatenaryParams, usize) -> Result<PassagePlan, ConfigError>,
+) -> Option<String> {
+    let needed = (cat.span_lengths.is_none() && cat.span_droppers.is_none())
+        .then(|| {
+            (cat.n_spans + 1..=cat.n_spans + 500).find(|&n| {
+                let longer = CatenaryParams {
+                    n_spans: n,
+                    height_offsets: None,
+                    ..cat.clone()
+                };
+                plan_on(&longer, analysed).is_ok()
+            })
+        })
+        .flatten();
+    let most = (1..analysed).rev().find(|&a| plan_on(cat, a).is_ok());
+    let spans = needed.map(|n| {
+        format!(
+            "this train needs at least {n} spans with {analysed} analysed (catenary.n_spans = {n}; the catenary has {})",
+            cat.n_spans
+        )
+    });
+    let fewer = most.map(|a| format!("analyse at most {a} spans (passage.analysed_spans = {a})"));
+    match (spans, fewer) {
+        (Some(s), Some(f)) => Some(format!("{s}, or {f}")),
+        (Some(s), None) => Some(s),
+        (None, Some(f)) => Some(f),
+        (None, None) => None,
+    }
 }
 
 /// Renames a [`PassagePlan::new`] argument to the scenario key it comes from.

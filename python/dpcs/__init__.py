@@ -59,6 +59,7 @@ from .metrics import (
     sd_reduction_pct,
     sd_reduction_pct_of_series,
 )
+from .progress import ProgressBar
 from .simulation import Simulation, SimulationResult, run_many
 from .measured import MeasuredComparison, compare_measured
 from .study import StudyTable, grid, random_points, run_study, with_fields
@@ -82,6 +83,7 @@ __all__ = [
     "MeasuredComparison",
     "compare_measured",
     "run_many",
+    "ProgressBar",
     "StudyTable",
     "grid",
     "random_points",

@@ -39,6 +39,7 @@ from . import _dpcs
 from .config import Scenario
 from .errors import Terminated
 from .metrics import En50318Metrics
+from .progress import ProgressBar
 
 __all__ = ["Simulation", "SimulationResult", "run_many"]
 
@@ -47,6 +48,19 @@ Array = npt.NDArray[np.float64]
 
 def _raise_terminated(signum: int, frame: object) -> None:
     raise Terminated()
+
+
+@contextlib.contextmanager
+def _progress_callback(
+    progress: Union[Callable[[int, int], object], bool, None], description: str, unit: str
+) -> Any:
+    """The callback a run reports to: ``True`` a :class:`ProgressBar` closed afterwards, a
+    callable as it is, ``None``/``False`` none."""
+    if progress is True:
+        with ProgressBar(description, unit=unit) as bar:
+            yield bar
+    else:
+        yield progress or None
 
 
 @contextlib.contextmanager
@@ -183,12 +197,13 @@ class Simulation:
 
     def run(
         self,
-        progress: Optional[Callable[[int, int], object]] = None,
+        progress: Union[Callable[[int, int], object], bool, None] = None,
         *,
         mcap: Union[str, "os.PathLike[str]", None] = None,
     ) -> SimulationResult:
         """Runs to the end of the passage; ``progress(done_steps, total_steps)`` is called about
-        every 200 steps. Returns the whole record with the metrics.
+        every 200 steps (``progress=True``: a :class:`~dpcs.ProgressBar`). Returns the whole
+        record with the metrics.
 
         ``mcap="run.mcap"`` writes the MCAP run log of the root package (``dpcs run --mcap``:
         per pantograph ``/lp/contact_force``, ``/lp/state``, …, ``/catenary/uplift``, then
@@ -196,8 +211,8 @@ class Simulation:
         end; without it the scenario's ``recording.mcap`` is used, if set. If the run stops
         early (an error, Ctrl-C, SIGTERM, a raising ``progress``) the file is left complete and readable
         as ``run.partial.mcap``, and the exception's ``mcap`` attribute names it."""
-        with _sigterm_stops_runs():
-            path = self._sim.run(progress, None if mcap is None else os.fspath(mcap))
+        with _progress_callback(progress, "run", "steps") as callback, _sigterm_stops_runs():
+            path = self._sim.run(callback, None if mcap is None else os.fspath(mcap))
         return _result(self._sim, self.done, None if path is None else Path(path))
 
     def checkpoint(self) -> str:
@@ -282,14 +297,15 @@ def run_many(
     scenarios: Sequence[Scenario],
     *,
     threads: Optional[int] = None,
-    progress: Optional[Callable[[int, int], object]] = None,
+    progress: Union[Callable[[int, int], object], bool, None] = None,
 ) -> List[SimulationResult]:
     """Runs every scenario to the end on Rust threads (default: one per core; ``threads`` ≥ 1)
     with the GIL released; results in input order. ``progress(finished_runs, total_runs)`` is
-    called once at the start and whenever a run finishes. Ctrl-C (or a raising ``progress``)
+    called once at the start and whenever a run finishes (``progress=True``: a
+    :class:`~dpcs.ProgressBar` over the runs). Ctrl-C (or a raising ``progress``)
     cancels the whole batch: runs under way stop at their next chunk and leave their run logs
     as ``*.partial.mcap``, the others never start. A scenario whose ``recording.mcap`` is set
     writes its run log there."""
-    with _sigterm_stops_runs():
-        sims = _dpcs.run_many([s.to_json() for s in scenarios], threads, progress)
+    with _progress_callback(progress, "batch", "runs") as callback, _sigterm_stops_runs():
+        sims = _dpcs.run_many([s.to_json() for s in scenarios], threads, callback)
     return [_result(s, True) for s in sims]

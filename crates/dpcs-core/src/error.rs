@@ -7,7 +7,7 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
     /// A number outside its admissible range.
-    #[error("{field} = {value} is out of range: expected {expected}")]
+    #[error("{field} = {} is out of range: expected {expected}", Readable(*value))]
     OutOfRange {
         /// Full path of the field, e.g. `catenary.contact_wire.tension`.
         field: String,
@@ -24,6 +24,22 @@ pub enum ConfigError {
         /// What is wrong and what to change.
         reason: String,
     },
+}
+
+/// A number as a message prints it: the shortest form that reads back to the same `f64`, with
+/// an exponent outside [1e-5, 1e16) (`1e308`, not 309 digits; `2.5e-7`, not `0.00000025`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Readable(pub f64);
+
+impl std::fmt::Display for Readable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
 }
 
 impl ConfigError {
@@ -96,5 +112,35 @@ pub fn require_finite(field: &str, value: f64) -> Result<(), ConfigError> {
         Ok(())
     } else {
         Err(ConfigError::out_of_range(field, value, "finite"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_print_numbers_readably() {
+        let e = ConfigError::out_of_range("speed_kmh", 1e308, "< 536.7");
+        assert_eq!(
+            e.to_string(),
+            "speed_kmh = 1e308 is out of range: expected < 536.7"
+        );
+        for (v, text) in [
+            (360.0, "360"),
+            (-5.0, "-5"),
+            (0.0, "0"),
+            (2.5e-7, "2.5e-7"),
+            (1e-5, "0.00001"),
+            (1.5e16, "1.5e16"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(Readable(v).to_string(), text);
+            if v.is_finite() {
+                // Still the shortest form that reads back to the same number.
+                assert_eq!(Readable(v).to_string().parse::<f64>().unwrap(), v);
+            }
+        }
     }
 }

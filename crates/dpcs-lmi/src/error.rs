@@ -44,7 +44,7 @@ pub enum LmiError {
         value: f64,
     },
     /// A scalar argument outside its admissible range.
-    #[error("{argument} = {value} is out of range: expected {expected}")]
+    #[error("{argument} = {value:?} is out of range: expected {expected}")]
     OutOfRange {
         /// Argument name, e.g. `u_max` or `delay.h2`.
         argument: String,

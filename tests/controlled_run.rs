@@ -194,24 +194,32 @@ fn controlled_run_log_holds_the_loop_topics() {
                 in_window += 1;
             }
         }
-        // Noise std within 15 % of the configured value (n ≈ 1800: the estimate's relative
-        // standard error is 1/√(2n) ≈ 1.7 %).
+        // Noise std within 4 standard errors of the configured value (the relative standard
+        // error of a sample std is 1/√(2n): ≈ 1.7 % for the n ≈ 1800 samples here).
         let d = c.sensors.displacement_noise_m;
         let v = c.sensors.velocity_noise_m_s;
         let expected = [d[0], v[0], d[1], v[1], d[2], v[2]];
+        let within = |x: &[f64], e: f64| {
+            let tol = 4.0 / (2.0 * x.len() as f64).sqrt();
+            ((std(x) / e - 1.0).abs(), tol)
+        };
         for (ch, (e, x)) in expected.iter().zip(&noise).enumerate() {
-            let s = std(x);
+            let (off, tol) = within(x, *e);
             assert!(
-                (s / e - 1.0).abs() < 0.15,
-                "{prefix} channel {ch}: noise std {s} vs {e}"
+                off < tol,
+                "{prefix} channel {ch}: noise std {} vs {e} (off {off:.4}, bound {tol:.4})",
+                std(x)
             );
         }
-        let s = std(&force_noise);
+        let (off, tol) = within(&force_noise, c.sensors.force_noise_n);
+        assert!(off < tol, "{prefix} force noise std off by {off:.4} (bound {tol:.4})");
+        // Zero mean within 4 standard errors σ/√n.
+        let m = force_noise.len() as f64;
+        let mean = force_noise.iter().sum::<f64>() / m;
         assert!(
-            (s / c.sensors.force_noise_n - 1.0).abs() < 0.15,
-            "{prefix} force noise std {s}"
+            mean.abs() < 4.0 * c.sensors.force_noise_n / m.sqrt(),
+            "{prefix} force noise mean {mean}"
         );
-        assert!((force_noise.iter().sum::<f64>() / n as f64).abs() < 0.5);
         // Arrival fractions within 5 binomial σ of γ̄ = 0.9.
         let gb = c.sensors.arrival_probability;
         let tol = 5.0 * (gb * (1.0 - gb) / n as f64).sqrt();

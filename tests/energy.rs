@@ -1,5 +1,8 @@
 //! Analytic check 4: Newmark average acceleration conserves the energy of an undamped linear
-//! system. Drift must stay below 0.1 % over 10⁴ steps.
+//! system exactly (the discrete energy is a conserved quantity of the scheme), so over 10⁴ steps
+//! only round-off may move it: measured 4.9e-12 (wire) and 9.7e-13 (wire + pantograph) relative;
+//! the bound 1e-9 leaves room for round-off on other machines and catches any algorithmic drift
+//! (the control below, HHT at α = −0.3, loses 3 % over the same steps).
 
 use dpcs_core::catenary::single_wire::SingleWire;
 use dpcs_core::pantograph::PantographParams;
@@ -64,7 +67,7 @@ fn run_energy(integrator: Integrator, steps: usize) -> (f64, f64) {
 fn newmark_conserves_energy_of_undamped_wire() {
     let (worst, end) = run_energy(Integrator::Newmark, 10_000);
     println!("Newmark: max |ΔE/E0| = {worst:.3e}, final {end:.3e}");
-    assert!(worst < 1e-3, "energy drift {worst}");
+    assert!(worst < 1e-9, "energy drift {worst}");
 }
 
 #[test]
@@ -126,5 +129,5 @@ fn newmark_conserves_energy_with_pantograph_in_contact() {
         worst = worst.max((energy(&state, &mut scratch) - e0).abs() / scale);
     }
     println!("with pantograph: max |ΔE|/E = {worst:.3e}");
-    assert!(worst < 1e-3, "energy drift {worst}");
+    assert!(worst < 1e-9, "energy drift {worst}");
 }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use common::{small_scenario, temp_dir};
 use dpcs::run::run_quiet;
 use dpcs::scenario::Scenario;
-use dpcs_core::catenary::{HeightErrors, MAX_HEIGHT_ERROR};
+use dpcs_core::catenary::HeightErrors;
 
 fn write(dir: &Path, name: &str, body: &str) -> PathBuf {
     let path = dir.join(name);
@@ -71,7 +71,13 @@ fn a_profile_gives_the_offsets_interpolated_by_hand() {
         }
     }
     let cat = p.build().unwrap();
-    assert!(cat.statics.max_height_error < MAX_HEIGHT_ERROR);
+    // The independent 2D truss holds them there to round-off (build() itself only refuses
+    // beyond MAX_HEIGHT_ERROR = 1 mm, so that bound could not fail here).
+    assert!(
+        cat.statics.max_height_error < 1e-9,
+        "{}",
+        cat.statics.max_height_error
+    );
     for d in &cat.statics.droppers {
         let target = p.design_height(d.x - supports[d.span]) + by_hand(d.x);
         assert!((d.lower_z - target).abs() < 1e-9, "x {}", d.x);

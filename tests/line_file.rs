@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use common::{small_scenario, temp_dir};
 use dpcs::run::run_quiet;
 use dpcs::scenario::Scenario;
-use dpcs_core::catenary::{CatenaryParams, MAX_HEIGHT_ERROR};
+use dpcs_core::catenary::CatenaryParams;
 
 /// A line file of `spans`: per span its length and its droppers `(x, offset)`.
 fn write_line(dir: &Path, name: &str, spans: &[(f64, Vec<(f64, f64)>)], offsets: bool) -> PathBuf {
@@ -138,10 +138,9 @@ fn unequal_spans_with_their_own_droppers_run_where_the_file_says() {
     for (d, (k, l, x, dz)) in st.droppers.iter().zip(rows) {
         assert_eq!(d.span, k);
         assert!((d.x - (supports[k] + x)).abs() < 1e-9, "{} vs {}", d.x, x);
-        // Shape-finding holds the contact wire at the pre-sag design height plus the offset
-        // (the tolerance of tests/shape_finding.rs; the shape-finding itself lands far closer).
+        // Shape-finding holds the contact wire at the pre-sag design height plus the offset.
         let target = p.design_height_in_span(l, x) + dz;
-        assert!((d.lower_z - target).abs() < 1e-3, "span {k} x {x}");
+        assert!((d.lower_z - target).abs() < 1e-9, "span {k} x {x}");
         worst = worst.max((d.lower_z - target).abs());
         assert!(d.pretension > 0.0 && d.length > 0.0);
     }
@@ -150,9 +149,8 @@ fn unequal_spans_with_their_own_droppers_run_where_the_file_says() {
         st.max_height_error
     );
     assert!(worst < 1e-9, "{worst}");
-    // The independent 2D truss with the found lengths lands on those heights too (the
-    // shape-finding's own limit; measured 1e-13 m).
-    assert!(st.max_height_error < MAX_HEIGHT_ERROR);
+    // The independent 2D truss with the found lengths lands on those heights too (measured
+    // 1e-13 m; build() itself only refuses beyond MAX_HEIGHT_ERROR = 1 mm).
     assert!(st.max_height_error < 1e-9, "{}", st.max_height_error);
     // The offsets matter: without them the droppers are cut differently.
     let flat = write_line(&dir, "flat.csv", &spans, false);

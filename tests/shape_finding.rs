@@ -29,8 +29,10 @@ fn contact_wire_sits_at_design_height_on_every_preset() {
             s.max_height_error,
             s.max_station_shift
         );
+        // The truss's Newton converges to round-off (measured ≤ 6.8e-12 m on the presets);
+        // build() itself only refuses beyond MAX_HEIGHT_ERROR = 1 mm.
         assert!(
-            s.max_height_error < 1e-3,
+            s.max_height_error < 1e-9,
             "{}: {} m",
             p.name,
             s.max_height_error
@@ -38,7 +40,7 @@ fn contact_wire_sits_at_design_height_on_every_preset() {
         // The reported error is the truss's; recompute it from the droppers' clamp heights.
         for d in &s.droppers {
             let target = p.design_height(d.x - d.span as f64 * p.span_length);
-            assert!((d.lower_z - target).abs() < 1e-3);
+            assert!((d.lower_z - target).abs() < 1e-9, "{}: {d:?}", p.name);
             assert!(d.pretension > 0.0 && d.length > 0.0 && d.upper_z > d.lower_z);
         }
         assert_eq!(s.droppers.len(), p.n_spans * p.droppers.positions.len());

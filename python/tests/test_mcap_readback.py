@@ -191,10 +191,13 @@ def test_loop_values_are_consistent(controlled_run) -> None:
         expected = []
         for i in range(3):
             expected += [sensors["displacement_noise_m"][i], sensors["velocity_noise_m_s"][i]]
-        # 900 samples: the relative standard error of a std is 1/√(2n) ≈ 2.4 %.
+        # Within 4 standard errors: the relative standard error of a sample std is 1/√(2n)
+        # (≈ 2.4 % for the 900 samples here).
         for e, x in zip(expected, noise, strict=True):
-            assert abs(std(x) / e - 1) < 0.15
-        assert abs(std(force_noise) / sensors["force_noise_n"] - 1) < 0.15
+            assert abs(std(x) / e - 1) < 4 / math.sqrt(2 * len(x))
+        assert abs(std(force_noise) / sensors["force_noise_n"] - 1) < 4 / math.sqrt(
+            2 * len(force_noise)
+        )
         gb = sensors["arrival_probability"]
         tol = 5 * math.sqrt(gb * (1 - gb) / n)
         assert abs(arrived / n - gb) < tol

@@ -3,7 +3,7 @@
 //! line and another seed another; shape-finding puts every dropper's contact-wire clamp at its
 //! design height plus its drawn error, and the drawn errors have the asked spread.
 
-use dpcs_core::catenary::{build, CatenaryParams, HeightErrors, MAX_HEIGHT_ERROR};
+use dpcs_core::catenary::{build, CatenaryParams, HeightErrors};
 
 fn with_errors(std_m: f64, seed: u64) -> CatenaryParams {
     let mut p = CatenaryParams::wuhan_guangzhou();
@@ -47,8 +47,13 @@ fn each_dropper_sits_at_its_design_height_plus_its_error() {
             design
         );
     }
-    // The independent 2D truss check with the found lengths lands on those heights too.
-    assert!(cat.statics.max_height_error < MAX_HEIGHT_ERROR);
+    // The independent 2D truss check with the found lengths lands on those heights too, to
+    // round-off (build() itself only refuses beyond MAX_HEIGHT_ERROR = 1 mm).
+    assert!(
+        cat.statics.max_height_error < 1e-9,
+        "{}",
+        cat.statics.max_height_error
+    );
     // Spread of the draws: 140 droppers, sample mean within 3 σ/√n of 0 and sample σ within
     // 15 % of the asked one (≈ 2.5 standard errors of σ̂ for n = 140).
     let n = errors.len() as f64;

@@ -3,7 +3,7 @@
 //! bit for bit; each span's list is laid where it says, its clamps at design height + offset;
 //! lists and offsets of the wrong shape or out of their bounds are named by span and index.
 
-use dpcs_core::catenary::{build, CatenaryParams, MAX_HEIGHT_ERROR};
+use dpcs_core::catenary::{build, CatenaryParams};
 
 fn six_spans() -> CatenaryParams {
     let mut p = CatenaryParams::wuhan_guangzhou();
@@ -45,7 +45,12 @@ fn each_span_has_its_own_droppers_at_their_offset_heights() {
     p.validate().unwrap();
     assert_eq!(p.dropper_count(), 28);
     let cat = build(&p).unwrap();
-    assert!(cat.statics.max_height_error < MAX_HEIGHT_ERROR);
+    // To round-off (build() itself only refuses beyond MAX_HEIGHT_ERROR = 1 mm).
+    assert!(
+        cat.statics.max_height_error < 1e-9,
+        "{}",
+        cat.statics.max_height_error
+    );
     let ds = &cat.statics.droppers;
     assert_eq!(ds.len(), 28);
     for d in ds {

@@ -3,7 +3,7 @@
 //! height, its messenger sags as the taut-string parabola scales (L²) and it is softer at
 //! mid-span (about as L, the taut-string point-load elasticity L/(4(T_c + T_m))).
 
-use dpcs_core::catenary::{build, CatenaryParams, GRAVITY, MAX_HEIGHT_ERROR};
+use dpcs_core::catenary::{build, CatenaryParams, GRAVITY};
 use dpcs_core::stiffness_profile::contact_stiffness;
 
 /// The EN 50318 catenary (no pre-sag, no stitch wire: a flat contact wire) on 7 spans.
@@ -72,7 +72,12 @@ fn a_longer_span_sags_as_the_taut_string_and_is_softer_at_mid_span() {
     let cat = build(&p).unwrap();
     // Static equilibrium: the independent 2D truss with the found dropper lengths holds the
     // contact wire at its design height in every span, the long one included.
-    assert!(cat.statics.max_height_error < MAX_HEIGHT_ERROR);
+    // (To round-off: build() itself only refuses beyond MAX_HEIGHT_ERROR = 1 mm.)
+    assert!(
+        cat.statics.max_height_error < 1e-9,
+        "{}",
+        cat.statics.max_height_error
+    );
     assert!(
         cat.statics.check_residual < 1e-6,
         "{}",

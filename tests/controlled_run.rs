@@ -212,7 +212,10 @@ fn controlled_run_log_holds_the_loop_topics() {
             );
         }
         let (off, tol) = within(&force_noise, c.sensors.force_noise_n);
-        assert!(off < tol, "{prefix} force noise std off by {off:.4} (bound {tol:.4})");
+        assert!(
+            off < tol,
+            "{prefix} force noise std off by {off:.4} (bound {tol:.4})"
+        );
         // Zero mean within 4 standard errors σ/√n.
         let m = force_noise.len() as f64;
         let mean = force_noise.iter().sum::<f64>() / m;

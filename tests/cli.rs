@@ -224,12 +224,17 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
         std::io::Read::read_to_string(&mut stderr_lines, &mut stderr).unwrap();
         let status = child.wait().unwrap();
         assert_eq!(status.code(), Some(code), "SIG{signal}: {stderr}");
-        let last = stderr.lines().rfind(|l| l.starts_with("step "));
+        // It stopped at a chunk boundary after the first report, before the end.
+        let stopped: u64 = stderr
+            .split("interrupted at step ")
+            .nth(1)
+            .and_then(|rest| rest.split_whitespace().next())
+            .and_then(|k| k.parse().ok())
+            .unwrap_or_else(|| panic!("no 'interrupted at step K' in {stderr}"));
         assert!(
-            last.is_some_and(|l| !l.starts_with("step 61200/")),
+            stopped >= 256 && stopped % 256 == 0 && stopped < 61200,
             "{stderr}"
         );
-        assert!(stderr.contains("interrupted at step"), "{stderr}");
         assert!(stderr.contains(&partial.display().to_string()), "{stderr}");
         assert!(
             !mcap.exists(),

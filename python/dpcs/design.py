@@ -86,9 +86,9 @@ def design_controller(
     elif controller == "III":
         spec = {"IntervalDelay": {"h1": float(h1), "h2": float(h2)}}
     else:
-        from .errors import InvalidError
+        from .errors import invalid
 
-        raise InvalidError(f"controller is invalid: expected 'I', 'II' or 'III', got {controller!r}")
+        raise invalid("controller", f"expected 'I', 'II' or 'III', got {controller!r}")
     synthesis, verification = _dpcs.design_controller(
         _vertices(a),
         _vertices(b1),

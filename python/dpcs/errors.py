@@ -49,6 +49,23 @@ class InvalidError(InputError):
     reason: str
 
 
+def invalid(field: str, reason: str) -> InvalidError:
+    """An :class:`InvalidError` naming ``field``, worded as the Rust errors are."""
+    err = InvalidError(f"{field} is invalid: {reason}")
+    err.field = field
+    err.reason = reason
+    return err
+
+
+def out_of_range(field: str, value: float, expected: str) -> OutOfRangeError:
+    """An :class:`OutOfRangeError` naming ``field``, worded as the Rust errors are."""
+    err = OutOfRangeError(f"{field} = {value!r} is out of range: expected {expected}")
+    err.field = field
+    err.value = value
+    err.expected = expected
+    return err
+
+
 class TooShortError(InputError):
     """A series with fewer samples than needed (attributes ``field``, ``len``, ``min``)."""
 

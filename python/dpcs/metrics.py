@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _dpcs
-from .errors import InvalidError
+from .errors import invalid
 
 __all__ = [
     "ContactForceStats",
@@ -43,7 +43,7 @@ ArrayLike = npt.ArrayLike
 def _vector(x: ArrayLike, field: str) -> npt.NDArray[np.float64]:
     a = np.ascontiguousarray(x, dtype=np.float64)
     if a.ndim != 1:
-        raise InvalidError(f"{field} is invalid: expected a 1-D array, got shape {a.shape}")
+        raise invalid(field, f"expected a 1-D array, got shape {a.shape}")
     return a
 
 
@@ -181,7 +181,7 @@ def max_uplift(supports: ArrayLike) -> MaxUplift:
     if a.ndim == 1:
         a = a[np.newaxis, :]
     if a.ndim != 2:
-        raise InvalidError(f"supports is invalid: expected a 1-D or 2-D array, got shape {a.shape}")
+        raise invalid("supports", f"expected a 1-D or 2-D array, got shape {a.shape}")
     return MaxUplift(**json.loads(_dpcs.max_uplift(a)))
 
 

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Dict, List, Union
 
 import numpy as np
 
-from .errors import InvalidError
+from .errors import invalid
 from .study import _finished_file
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -74,10 +74,7 @@ def write_series(
     """Writes :func:`frames` into ``directory`` (created if absent) as ``NAME.csv`` or
     ``NAME.parquet``; returns the files written."""
     if format not in ("csv", "parquet"):
-        err = InvalidError(f"format: {format!r}: expected 'csv' or 'parquet'")
-        err.field = "format"
-        err.reason = "expected 'csv' or 'parquet'"  # type: ignore[attr-defined]
-        raise err
+        raise invalid("format", f"{format!r}: expected 'csv' or 'parquet'")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     written = []

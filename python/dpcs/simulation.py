@@ -37,7 +37,7 @@ import numpy.typing as npt
 
 from . import _dpcs
 from .config import Scenario
-from .errors import Terminated
+from .errors import Terminated, out_of_range
 from .metrics import En50318Metrics
 from .progress import ProgressBar
 
@@ -306,6 +306,8 @@ def run_many(
     cancels the whole batch: runs under way stop at their next chunk and leave their run logs
     as ``*.partial.mcap``, the others never start. A scenario whose ``recording.mcap`` is set
     writes its run log there."""
+    if threads is not None and threads < 1:
+        raise out_of_range("threads", threads, ">= 1 (or None: one per core)")
     with _progress_callback(progress, "batch", "runs") as callback, _sigterm_stops_runs():
         sims = _dpcs.run_many([s.to_json() for s in scenarios], threads, callback)
     return [_result(s, True) for s in sims]

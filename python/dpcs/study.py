@@ -41,7 +41,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from .config import Scenario
-from .errors import DpcsError, InputError, InvalidError
+from .errors import DpcsError, InputError, InvalidError, invalid
 
 __all__ = [
     "Point",
@@ -57,11 +57,6 @@ __all__ = [
 Point = Dict[str, Any]
 
 
-def _invalid(field: str, reason: str) -> InvalidError:
-    err = InvalidError(f"{field}: {reason}")
-    err.field = field
-    err.reason = reason  # type: ignore[attr-defined]
-    return err
 
 
 def with_fields(scenario: Scenario, point: Mapping[str, Any]) -> Scenario:
@@ -77,19 +72,19 @@ def with_fields(scenario: Scenario, point: Mapping[str, Any]) -> Scenario:
             last = depth == len(parts) - 1
             if isinstance(node, list):
                 if not part.isdigit() or int(part) >= len(node):
-                    raise _invalid(key, f"{here} is not an index of a {len(node)}-entry list")
+                    raise invalid(key, f"{here} is not an index of a {len(node)}-entry list")
                 index: Union[int, str] = int(part)
             elif isinstance(node, dict):
                 if part not in node:
-                    raise _invalid(key, f"no field {here}")
+                    raise invalid(key, f"no field {here}")
                 index = part
             else:
-                raise _invalid(key, f"{'.'.join(parts[:depth])} is not a section")
+                raise invalid(key, f"{'.'.join(parts[:depth])} is not a section")
             if last:
                 node[index] = value
             else:
                 if node[index] is None:
-                    raise _invalid(key, f"section {here} is not set in the base scenario")
+                    raise invalid(key, f"section {here} is not set in the base scenario")
                 node = node[index]
     return Scenario.from_dict(data)
 
@@ -99,7 +94,7 @@ def grid(axes: Mapping[str, Sequence[Any]]) -> List[Point]:
     keys = list(axes)
     for k in keys:
         if len(axes[k]) == 0:
-            raise _invalid(k, "an axis needs at least one value")
+            raise invalid(k, "an axis needs at least one value")
     return [dict(zip(keys, combo)) for combo in itertools.product(*(axes[k] for k in keys))]
 
 
@@ -109,19 +104,19 @@ def random_points(
     """``n`` points drawn independently (numpy PCG64 seeded with ``seed``): a ``(lo, hi)``
     tuple of numbers is uniform on ``[lo, hi)``; a list is a uniform choice among its entries."""
     if n < 1:
-        raise _invalid("n", f"{n} points: at least 1 needed")
+        raise invalid("n", f"{n} points: at least 1 needed")
     rng = np.random.default_rng(seed)
     points: List[Point] = [{} for _ in range(n)]
     for key, spec in ranges.items():
         if isinstance(spec, tuple):
             if len(spec) != 2 or not all(np.isfinite(spec)) or not spec[0] <= spec[1]:
-                raise _invalid(key, f"range {spec!r}: needs (lo, hi), finite, lo <= hi")
+                raise invalid(key, f"range {spec!r}: needs (lo, hi), finite, lo <= hi")
             values = rng.uniform(spec[0], spec[1], n)
             for p, v in zip(points, values):
                 p[key] = float(v)
         else:
             if len(spec) == 0:
-                raise _invalid(key, "a choice needs at least one entry")
+                raise invalid(key, "a choice needs at least one entry")
             picks = rng.integers(0, len(spec), n)
             for p, i in zip(points, picks):
                 p[key] = spec[int(i)]
@@ -336,7 +331,7 @@ def run_study(
     ``baseline``: run each distinct passive version of the controlled points once and add the SD
     reduction. ``progress(done, total)`` is called as runs finish."""
     if retries < 0:
-        raise _invalid("retries", f"{retries}: must be >= 0")
+        raise invalid("retries", f"{retries}: must be >= 0")
     rows: List[Dict[str, Any]] = []
     jobs: Dict[str, Optional[str]] = {}
     point_jobs: List[Tuple[Optional[str], Optional[str]]] = []

@@ -232,7 +232,7 @@ fn sigint_and_sigterm_stop_the_run_with_128_plus_the_signal_and_a_partial_log() 
             .and_then(|k| k.parse().ok())
             .unwrap_or_else(|| panic!("no 'interrupted at step K' in {stderr}"));
         assert!(
-            stopped >= 256 && stopped % 256 == 0 && stopped < 61200,
+            stopped >= 256 && stopped.is_multiple_of(256) && stopped < 61200,
             "{stderr}"
         );
         assert!(stderr.contains(&partial.display().to_string()), "{stderr}");

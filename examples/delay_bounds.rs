@@ -15,7 +15,7 @@
 //!
 //! Plant: §A.4 (dpcs-core `control::plant`), `PantographParams::sss400plus()` (m1 = 6 kg,
 //! c1 = 10 N·s/m, k1 = 1e4 N/m), weights qF = 1, qξ = 30, qu = 0.1, stiffness polytope
-//! k ∈ [2728, 3800] N/m (the FEM catenary's static stiffness ± 5 %, as measured for issue 5),
+//! k ∈ [2728, 3800] N/m (the FEM catenary's static stiffness ± 5 %, as measured on the default line),
 //! |u| ≤ 100 N with ρ = 1000. Boxes (`box_vertices`, 16 vertices with k):
 //! * `5pct`: ±5 % on 1/m1, c1, k1;
 //! * `seed`: the smallest symmetric box holding the seed's examples II and III

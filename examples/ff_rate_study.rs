@@ -1,5 +1,5 @@
 //! How the learning feedforward's default modulus margin (`FeedforwardSettings::min_modulus_margin`)
-//! was chosen (issue 11).
+//! was chosen.
 //!
 //! ```text
 //! cargo run --release --example ff_rate_study -- [--json]

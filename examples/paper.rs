@@ -29,7 +29,7 @@
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
-//! * Issue 11 rows (`--no-ff` leaves them out): the contact point is identified from the FEM at
+//! * Feedforward rows (`--no-ff` leaves them out): the contact point is identified from the FEM at
 //!   every case speed (`dpcs::identify`: probe passage minus passive, Welch, spring+dashpot fit);
 //!   II and III are designed again on the spring+dashpot model (k range as before, c_w the mean
 //!   identified damping): rows `II/sd`, `III/sd`; and with the position-indexed learning

@@ -1,4 +1,4 @@
-//! Design-weight study (issue 5): why Controller I fails in the FEM loop, and how the weights
+//! Design-weight study: why Controller I fails in the FEM loop, and how the weights
 //! (qF, qξ, qu, ρ) of `DesignSettings::default()` were chosen.
 //!
 //! ```text

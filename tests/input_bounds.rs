@@ -1,7 +1,6 @@
 //! The scenario rules that refuse what cannot run (`docs/input-bounds.md`): each rule's key,
 //! bound and message, the bound checked against an independent computation (the built mesh, the
-//! filter design, the passage plan), and the command line's exit code 2 before any run for the
-//! cases of issue 16.
+//! filter design, the passage plan), and the command line's exit code 2 before any run.
 
 use std::path::PathBuf;
 use std::process::Command;

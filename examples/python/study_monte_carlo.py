@@ -1,5 +1,5 @@
 """Monte-Carlo robustness of the proposed controllers: the distribution of the SD reduction per
-pantograph over speeds, delay realisations and collector draws in the seed's ±5 % box (issue 15).
+pantograph over speeds, delay realisations and collector draws in the seed's ±5 % box.
 
     python examples/python/study_monte_carlo.py [--n 100] [--spans 20] [--controllers III,II]
                                      [--out study.csv] [--plot FILE.png] [--quick]

@@ -72,11 +72,50 @@ def test_robust_lambda_zero_is_kalman_and_step_equals_batch() -> None:
     kf = dpcs.KalmanFilter(A, BU, BW, C, Q, R).filter(u, y, arrived)
     r0 = dpcs.RobustEstimator(A, BU, BW, C, Q, R, lam=0.0, **sensitivities()).filter(u, y, arrived)
     np.testing.assert_allclose(r0, kf, rtol=1e-8, atol=1e-12)
-    rob = dpcs.RobustEstimator(A, BU, BW, C, Q, R, lam=0.5, **sensitivities())
+    # λ weighs the unwhitened sensitivity ‖S x + T w + U u‖² against the prior's Π⁻¹ and Q⁻¹:
+    # on this model the estimate moves by 9e-10 of its range at λ = 0.5, 1.7e-6 at 1e3 and
+    # 1.7e-3 at 1e6 (measured), so the check uses 1e6.
+    lam = 1e6
+    rob = dpcs.RobustEstimator(A, BU, BW, C, Q, R, lam=lam, **sensitivities())
     steps = np.array([rob.step(u[k], y[k], bool(arrived[k])).copy() for k in range(len(y))])
-    batch = dpcs.RobustEstimator(A, BU, BW, C, Q, R, lam=0.5, **sensitivities()).filter(u, y, arrived)
+    batch = dpcs.RobustEstimator(A, BU, BW, C, Q, R, lam=lam, **sensitivities()).filter(u, y, arrived)
     np.testing.assert_array_equal(steps, batch)
-    assert np.max(np.abs(batch - kf)) > 0.0  # the penalty changes the estimate
+    # The penalty moves the estimate by what the independent recursion predicts, far beyond
+    # round-off.
+    np.testing.assert_allclose(batch, numpy_robust(u, y, arrived, lam), rtol=1e-8, atol=1e-12)
+    moved = np.max(np.abs(batch - kf)) / np.max(np.abs(kf))
+    assert moved > 1e-3, moved
+
+
+def numpy_robust(u: np.ndarray, y: np.ndarray, arrived: np.ndarray, lam: float) -> np.ndarray:
+    """The sensitivity-penalised estimator in its information form (docs/control-estimation.md
+    §F.3), written from the formulas with dense inverses: when the sample arrives, the
+    prediction minimises ‖x − x̂‖²_{Π⁻¹} + ‖w‖²_{Q⁻¹} + λ‖S x + T w + U u‖², then the Kalman
+    update; when it is lost, the plain prediction."""
+    sens = sensitivities()
+    s_mat = np.vstack([C @ da + dc @ A for da, dc in zip(sens["d_a"], sens["d_c"])])
+    t_mat = np.vstack([C @ dw + dc @ BW for dw, dc in zip(sens["d_bw"], sens["d_c"])])
+    u_mat = np.vstack([C @ db + dc @ BU for db, dc in zip(sens["d_bu"], sens["d_c"])])
+    g = np.hstack([A, BW])
+    l_mat = np.hstack([s_mat, t_mat])
+    x, p = np.zeros(2), np.eye(2)
+    out = []
+    for k in range(len(y)):
+        if arrived[k]:
+            n_inv = np.linalg.inv(np.block([[p, np.zeros((2, 1))], [np.zeros((1, 2)), Q]]))
+            m = n_inv + lam * l_mat.T @ l_mat
+            b = n_inv @ np.concatenate([x, [0.0]]) - lam * l_mat.T @ (u_mat @ u[k])
+            z = np.linalg.solve(m, b)
+            x = g @ z + BU @ u[k]
+            p = g @ np.linalg.inv(m) @ g.T
+            gain = p @ C.T @ np.linalg.inv(C @ p @ C.T + R)
+            x = x + gain @ (y[k] - C @ x)
+            p = p - gain @ C @ p
+        else:
+            x = A @ x + BU @ u[k]
+            p = A @ p @ A.T + BW @ Q @ BW.T
+        out.append(x.copy())
+    return np.array(out)
 
 
 def test_estimator_bad_input() -> None:

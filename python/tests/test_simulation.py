@@ -48,18 +48,39 @@ def test_result_shapes_and_dtypes(short_sim: dpcs.Simulation, short_result: dpcs
     assert len(r.metrics) == 2 and r.sample_rate_hz == pytest.approx(1000.0)
 
 
-def test_metrics_agree_with_the_python_metrics_on_the_arrays(short_result: dpcs.SimulationResult) -> None:
-    """Second path: the Rust passage metrics vs dpcs.en50318_stats/max_uplift on the arrays."""
+def test_metrics_agree_with_an_independent_scipy_computation(
+    short_result: dpcs.SimulationResult,
+) -> None:
+    """A second path that shares no code with the Rust metrics: scipy's Butterworth design and
+    forward-backward filter (4th order, 20 Hz, odd extension at the ends, each section started
+    in its steady state — the conventions of dpcs-core's metrics::lowpass) and numpy statistics
+    over the same window (σ with N − 1, loss of contact on the unfiltered force), and numpy's
+    maximum of the support uplift in the section. Agreement measured ≤ 5e-11 relative (the two
+    pad the ends differently; the trailing pantograph's window starts nearest the record's
+    start)."""
+    signal = pytest.importorskip("scipy.signal", reason="scipy not installed (requirements-dev.txt)")
     r = short_result
+    fs = 1.0 / (r.time[1] - r.time[0])
+    sos = signal.butter(4, 20.0, fs=fs, output="sos")
     for p, m in enumerate(r.metrics):
         w = r.window(p)
-        s = dpcs.en50318_stats(r.contact_force[p], 1000.0, window=(w.start, w.stop))
-        for k in ("mean", "std", "stat_max", "stat_min", "max", "min", "loss_pct"):
-            assert getattr(m, k) == pytest.approx(getattr(s, k), rel=1e-12, abs=1e-12), k
+        raw = r.contact_force[p]
+        filtered = signal.sosfiltfilt(sos, raw, padtype="odd", padlen=min(2000, len(raw) - 1))
+        x = filtered[w]
+        mean, std = x.mean(), x.std(ddof=1)
+        ours = {
+            "mean": mean,
+            "std": std,
+            "stat_max": mean + 3 * std,
+            "stat_min": mean - 3 * std,
+            "max": x.max(),
+            "min": x.min(),
+            "loss_pct": 100.0 * np.count_nonzero(raw[w] <= 0.0) / len(raw[w]),
+        }
+        for k, v in ours.items():
+            assert getattr(m, k) == pytest.approx(v, rel=1e-9, abs=1e-9), (p, k)
         inside = (r.support_x >= r.section[0] - 1e-9) & (r.support_x <= r.section[1] + 1e-9)
-        fw = slice(w.start, w.stop)  # field signals share the grid at field_decimation 1
-        u = dpcs.max_uplift(r.uplift[inside, fw])
-        assert m.uplift_max_mm == pytest.approx(u.uplift_max_mm, rel=1e-12)
+        assert m.uplift_max_mm == pytest.approx(1e3 * r.uplift[inside, w].max(), rel=1e-12)
     # Physically sensible: mean near the static + aerodynamic uplift (SSS400+, 360 km/h).
     assert 100.0 < r.metrics[0].mean < 250.0
 

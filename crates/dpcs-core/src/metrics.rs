@@ -27,7 +27,7 @@
 //!   unilateral contact gives exactly zero while separated; the low-pass would smear those intervals);
 //! - quantiles are Hyndman–Fan type 5 (MATLAB's `quantile`/`prctile`/`boxplot`).
 //!
-//! Beyond EN 50318 (issue 17's post-processing): contact-loss events ([`ContactLoss`]), the
+//! Beyond EN 50318 (post-processing): contact-loss events ([`ContactLoss`]), the
 //! Welch PSD and σ per frequency band ([`welch_psd`], [`band_std`]), statistics per span
 //! ([`span_stats`]), a filter of any cut-off and order ([`contact_stats_filtered`]) and each
 //! dropper's force extremes and slack counts ([`dropper_force_stats`]) and the uplift envelope at the supports

@@ -133,17 +133,17 @@ fn fixed_eps_designer(cat: &Catenary) -> (Designer, f64) {
     )
 }
 
-/// σ of the contact force of both pantographs at 360 km/h under `delay`, for I and for `proposed`
-/// (the two passages run on two threads).
-fn sigma_i_vs(
+/// SD reduction [%] against the passive run of both pantographs at 360 km/h under `delay`, for
+/// I and for `proposed`, and the proposed loop's |u|max (the three passages on three threads).
+fn reduction_i_vs(
     cat: &Catenary,
     k_mean: f64,
     i: &dpcs::design::Design,
     proposed: &dpcs::design::Design,
     delay: DelayModel,
 ) -> ([f64; 2], [f64; 2], [f64; 2]) {
-    let run = |des: &dpcs::design::Design| {
-        let ctl = PassageControl {
+    let run = |des: Option<&dpcs::design::Design>| {
+        let ctl = des.map(|des| PassageControl {
             gain: des.gain,
             design: gain_design(des.controller),
             settings: LoopSettings {
@@ -151,23 +151,32 @@ fn sigma_i_vs(
                 model_stiffness: k_mean,
                 ..Default::default()
             },
-        };
-        run_passage(cat, &passage(360.0, Some(ctl))).unwrap()
+        });
+        run_passage(cat, &passage(360.0, ctl)).unwrap()
     };
-    let (a, b) = std::thread::scope(|s| {
-        let a = s.spawn(|| run(i));
-        (a.join().unwrap(), run(proposed))
+    let (passive, a, b) = std::thread::scope(|s| {
+        let passive = s.spawn(|| run(None));
+        let a = s.spawn(|| run(Some(i)));
+        (
+            passive.join().unwrap(),
+            a.join().unwrap(),
+            run(Some(proposed)),
+        )
     });
+    let reduction = |o: &dpcs::cases::PassageOutcome| {
+        [0, 1].map(|p| 100.0 * (1.0 - o.force[p].std / passive.force[p].std))
+    };
     (
-        [a.force[0].std, a.force[1].std],
-        [b.force[0].std, b.force[1].std],
+        reduction(&a),
+        reduction(&b),
         [b.u_max_abs[0], b.u_max_abs[1]],
     )
 }
 
 /// Case-2 style condition on the short passage: II (designed for 30 ms) beats I (designed for no
-/// delay) under a fixed 30 ms delay on both pantographs, within |u| ≤ 100 N. (I's sampled loop on
-/// the COM is unstable beyond ≈ 13 ms of delay: `examples/weight_study.rs`.)
+/// delay) under a fixed 30 ms delay on both pantographs, within |u| ≤ 100 N, by the measured
+/// reduction (±0.5 points for other machines' round-off). (I's sampled loop on the COM is
+/// unstable beyond ≈ 13 ms of delay: `examples/weight_study.rs`.)
 #[test]
 fn controller_ii_beats_controller_i_under_a_fixed_30_ms_delay() {
     let cat = short_catenary();
@@ -176,20 +185,18 @@ fn controller_ii_beats_controller_i_under_a_fixed_30_ms_delay() {
     let ii = d
         .design(Controller::ConstantDelay { h: 0.03 }, None)
         .unwrap();
-    let (si, sii, u) = sigma_i_vs(&cat, k_mean, &i, &ii, DelayModel::Constant { tau: 0.03 });
+    let (ri, rii, u) = reduction_i_vs(&cat, k_mean, &i, &ii, DelayModel::Constant { tau: 0.03 });
+    println!("SD reduction I {ri:?}, II {rii:?} %, |u|max {u:?} N");
     for p in 0..2 {
-        assert!(
-            sii[p] < si[p],
-            "pantograph {p}: σ_II {} vs σ_I {}",
-            sii[p],
-            si[p]
-        );
+        assert!(rii[p] > ri[p], "pantograph {p}: II {rii:?} vs I {ri:?}");
         assert!(u[p] <= 100.0, "{u:?}");
     }
+    assert_close(rii, MEASURED_II);
 }
 
 /// Case-3 style condition on the short passage: III (designed for [0, 30] ms) beats I under the
-/// seed's random 0–30 ms delay — time-varying, redrawn at every control step — on both pantographs.
+/// seed's random 0–30 ms delay — time-varying, redrawn at every control step — on both
+/// pantographs, by the measured reduction.
 #[test]
 fn controller_iii_beats_controller_i_under_a_random_0_30_ms_delay() {
     let cat = short_catenary();
@@ -202,15 +209,25 @@ fn controller_iii_beats_controller_i_under_a_random_0_30_ms_delay() {
         min: 0.0,
         max: 0.03,
     };
-    let (si, siii, u) = sigma_i_vs(&cat, k_mean, &i, &iii, delay);
+    let (ri, riii, u) = reduction_i_vs(&cat, k_mean, &i, &iii, delay);
+    println!("SD reduction I {ri:?}, III {riii:?} %, |u|max {u:?} N");
+    for p in 0..2 {
+        assert!(riii[p] > ri[p], "pantograph {p}: III {riii:?} vs I {ri:?}");
+        assert!(u[p] <= 100.0, "{u:?}");
+    }
+    assert_close(riii, MEASURED_III);
+}
+
+/// Measured SD reductions [%] LP/TP of the two tests above.
+const MEASURED_II: [f64; 2] = [14.32, 15.76];
+const MEASURED_III: [f64; 2] = [10.38, 17.19];
+
+fn assert_close(got: [f64; 2], measured: [f64; 2]) {
     for p in 0..2 {
         assert!(
-            siii[p] < si[p],
-            "pantograph {p}: σ_III {} vs σ_I {}",
-            siii[p],
-            si[p]
+            (got[p] - measured[p]).abs() < 0.5,
+            "pantograph {p}: SD reduction {got:?} %, measured {measured:?} %"
         );
-        assert!(u[p] <= 100.0, "{u:?}");
     }
 }
 

@@ -312,13 +312,11 @@ def main() -> int:
         ray.init(address=None if args.ray == "local" else args.ray)
         executor = RayExecutor(num_cpus=1)
 
-    def progress(done: int, total: int) -> None:
-        print(f"\r{done}/{total} runs", end="", flush=True)
-
     t1 = time.perf_counter()
-    table = run_study(base, points, executor=executor, retries=1, progress=progress)
+    with dpcs.ProgressBar("study", unit="runs") as progress:  # a bar on a terminal only
+        table = run_study(base, points, executor=executor, retries=1, progress=progress)
     t2 = time.perf_counter()
-    print(f"\n{len(draws)} draws × {len(controllers)} controllers ({len(points)} controlled runs "
+    print(f"{len(draws)} draws × {len(controllers)} controllers ({len(points)} controlled runs "
           f"and their passive baselines) in {t2 - t1:.1f} s; designs {t1 - t0:.1f} s")
 
     n_pant = len(base.pantographs)

@@ -52,12 +52,14 @@ def test_control_lowers_the_contact_force_sd(
     controlled_sim: dpcs.Simulation, short_result: dpcs.SimulationResult
 ) -> None:
     """The seed paper's claim at 360 km/h: the active pantographs' σ is below the passive ones'
-    (each over its own passage), while the mean force is kept (integral action on F − F_r)."""
+    (each over its own passage), while the mean force is kept (integral action on F − F_r).
+    At the measured size for this set-up (Controller I, no delay, 12 spans): LP 7.6 %, TP
+    22.1 %, the means within 1.3 N; ±0.5 points for other machines' round-off."""
     active = controlled_sim.result()
+    eta = [dpcs.sd_reduction_pct(short_result.metrics[p].std, active.metrics[p].std) for p in range(2)]
+    assert eta == pytest.approx([7.58, 22.07], abs=0.5), eta
     for p in range(2):
-        eta = dpcs.sd_reduction_pct(short_result.metrics[p].std, active.metrics[p].std)
-        assert eta > 0.0, (p, eta)
-        assert active.metrics[p].mean == pytest.approx(short_result.metrics[p].mean, abs=5.0)
+        assert active.metrics[p].mean == pytest.approx(short_result.metrics[p].mean, abs=2.0)
 
 
 def _dpcs_binary() -> Path:

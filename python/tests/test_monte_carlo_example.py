@@ -99,9 +99,11 @@ def test_quick_run_reports_the_tables_own_statistics(tmp_path: Path) -> None:
         assert abs(float(m["worst"]) - red.min()) <= PRINTED
         assert abs(float(m["speed"]) - float(rows[worst]["speed_kmh"])) <= PRINTED
         assert m["seed"] == rows[worst]["control.sensors.seed"]
-        # The seed's claim for Controller III under the 0–30 ms time-varying delay: the contact
-        # force SD of both pantographs falls, here at every draw of speed, delay and collector.
-        assert red.min() > 0.0, red
+        # The seed's claim for Controller III under the 0–30 ms time-varying delay — the contact
+        # force SD of both pantographs falls at every draw of speed, delay and collector — at
+        # the measured size of the four quick draws (±0.5 points for other machines' round-off).
+        expected = {0: (14.60, 13.49), 1: (16.06, 4.95)}[p]  # median, minimum
+        assert (np.percentile(red, 50), red.min()) == pytest.approx(expected, abs=0.5), red
 
     width, height = _png_size(png)
     assert (width, height) == (1440, 576), (width, height)

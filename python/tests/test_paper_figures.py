@@ -45,7 +45,10 @@ def test_quick_figures_are_written_and_consistent(tmp_path: Path) -> None:
     # The sweep's 30 ms points are the fixed-delay case's runs; at 0 ms both curves are one run.
     assert ii["30"] == fixed["C2"] and i["30"] == fixed["C1"]
     assert ii["0"] == i["0"]
-    # The seed's claim for Controller II under a known 30 ms delay: the SD of both pantographs
-    # falls, with |u| within the 100 N bound.
-    assert all(r > 0.0 for r in fixed["C2"]), fixed
+    # The seed's claim for Controller II under a known 30 ms delay — the SD of both pantographs
+    # falls, with |u| within the 100 N bound — at the measured size on this 12-span quick set-up
+    # (LP 18.1 %, TP 12.2 %; ±0.5 points for other machines' round-off); without delay
+    # Controller I gives 7.6/22.1 % (the same run as test_control's).
+    assert fixed["C2"] == pytest.approx([18.15, 12.17], abs=0.5), fixed
+    assert ii["0"] == pytest.approx([7.58, 22.07], abs=0.5), ii
     assert all(0.0 < u <= 100.0 for u in summary["u_max_abs_n"]["C2 360"])

@@ -109,6 +109,12 @@ impl Helper {
         if std::thread::available_parallelism().map_or(true, |n| n.get() < 2) {
             return None;
         }
+        Self::spawn()
+    }
+
+    /// Starts the worker whatever the number of cores (`None` if the system refuses a thread):
+    /// on one core the two halves take turns, which the tests use to exercise the claim-back.
+    fn spawn() -> Option<Self> {
         let shared = Arc::new(Shared {
             posted: AtomicU64::new(0),
             claimed: AtomicU64::new(0),
@@ -308,7 +314,7 @@ mod tests {
 
     #[test]
     fn join_runs_both_halves_on_disjoint_borrows() {
-        let mut h = Helper::new().unwrap();
+        let mut h = Helper::spawn().unwrap();
         let mut x = vec![0u64; 1000];
         for round in 0..2000u64 {
             let (lo, hi) = x.split_at_mut(500);
@@ -334,7 +340,7 @@ mod tests {
     /// join return (a lost wake-up hangs the test instead of passing it).
     #[test]
     fn join_after_the_worker_parked_still_runs() {
-        let mut h = Helper::new().unwrap();
+        let mut h = Helper::spawn().unwrap();
         while !h.shared.parked.load(Ordering::SeqCst) {
             std::thread::yield_now();
         }
@@ -353,11 +359,11 @@ mod tests {
         assert_eq!(name.as_deref(), Some("dpcs-step"));
     }
 
-    /// `Helper::new` returns only once the worker thread runs, so its start-up (the OS name's
+    /// A helper is returned only once the worker thread runs, so its start-up (the OS name's
     /// allocation) cannot fall inside a later step.
     #[test]
     fn new_returns_once_the_worker_runs() {
-        let h = Helper::new().unwrap();
+        let h = Helper::spawn().unwrap();
         assert!(h.shared.started.load(Ordering::SeqCst));
     }
 
@@ -365,7 +371,7 @@ mod tests {
     /// the worker had not started), each result is right and each half runs exactly once.
     #[test]
     fn every_half_runs_once_wherever_it_runs() {
-        let mut h = Helper::new().unwrap();
+        let mut h = Helper::spawn().unwrap();
         let runs = AtomicU64::new(0);
         let mut on_worker = 0;
         for round in 0..20_000u64 {
@@ -388,7 +394,7 @@ mod tests {
 
     #[test]
     fn a_worker_panic_reaches_the_caller_after_both_halves_finished() {
-        let mut h = Helper::new().unwrap();
+        let mut h = Helper::spawn().unwrap();
         let finished = AtomicBool::new(false);
         let entered = AtomicBool::new(false);
         // The caller's half waits until the worker has entered its half, so the panic is the
@@ -414,14 +420,14 @@ mod tests {
         assert_eq!(h.join(|| 2, || 3), (2, 3));
     }
 
-    /// Three callers with a helper each on a two-core machine (six busy threads): the waiters
+    /// Three callers with a helper each (six busy threads on two cores, or on one): the waiters
     /// yield, so every join completes and every sum is right.
     #[test]
     fn more_waiting_threads_than_cores_still_progress() {
         std::thread::scope(|s| {
             for caller in 0..3u64 {
                 s.spawn(move || {
-                    let Some(mut h) = Helper::new() else { return };
+                    let mut h = Helper::spawn().unwrap();
                     for round in 0..300u64 {
                         let (a, b) = h.join(|| round + caller, || 2 * round);
                         assert_eq!(a + b, 3 * round + caller);

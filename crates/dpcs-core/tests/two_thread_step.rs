@@ -2,6 +2,10 @@
 //! double-pantograph model: every displacement, velocity, acceleration and contact force equal
 //! to the bit after a passage with droppers slackening, with a varying actuator, with and
 //! without per-step collector redraws, Newmark and HHT; and a bad thread count is a typed error.
+//!
+//! A program of its own (`harness = false`) so that a process allowed one CPU only (where the
+//! workspace takes no helper thread) reports the two-thread comparisons as skipped, not passed
+//! or failed.
 
 mod common;
 
@@ -45,13 +49,40 @@ fn twins_agree_to_the_bit(cfg: &SimConfig, steps: usize) -> usize {
     slack
 }
 
-#[test]
+fn main() {
+    let two_cpus = std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2;
+    let checks: [(&str, fn(), bool); 3] = [
+        (
+            "two_threads_give_the_one_thread_step_to_the_bit",
+            two_threads_give_the_one_thread_step_to_the_bit,
+            true,
+        ),
+        (
+            "two_threads_to_the_bit_with_collector_redraws_and_newmark",
+            two_threads_to_the_bit_with_collector_redraws_and_newmark,
+            true,
+        ),
+        (
+            "a_step_thread_count_other_than_one_or_two_is_refused",
+            a_step_thread_count_other_than_one_or_two_is_refused,
+            false,
+        ),
+    ];
+    for (name, check, needs_two_cpus) in checks {
+        if needs_two_cpus && !two_cpus {
+            println!("test {name} ... skipped: this process may use one CPU only");
+        } else {
+            check();
+            println!("test {name} ... ok");
+        }
+    }
+}
+
 fn two_threads_give_the_one_thread_step_to_the_bit() {
     let slack = twins_agree_to_the_bit(&common::default_pair(360.0), 2000);
     assert!(slack > 0, "the twin must exercise slack droppers");
 }
 
-#[test]
 fn two_threads_to_the_bit_with_collector_redraws_and_newmark() {
     let mut cfg = common::default_pair(320.0);
     common::redraw_collectors(&mut cfg);
@@ -61,7 +92,6 @@ fn two_threads_to_the_bit_with_collector_redraws_and_newmark() {
     twins_agree_to_the_bit(&cfg, 800);
 }
 
-#[test]
 fn a_step_thread_count_other_than_one_or_two_is_refused() {
     for bad in [0, 3, 64] {
         let mut cfg = common::default_pair(300.0);

@@ -7,6 +7,8 @@
 //!   the FEM catenary and fitted, and the stiffness polytope the designs cover;
 //! * [`estimation`]: sensors with randomly missing measurements and the estimators;
 //! * [`actuator`]: saturation and actuator delay (constant, time-varying, networked);
+//! * [`command_history`]: what the loop knows of the applied force — its own commands and the
+//!   delay range of its design, the estimator's input;
 //! * [`feedforward`]: the position-indexed learning feedforward;
 //! * [`closed_loop`]: per pantograph sensor → estimator → gain (+ feedforward) → actuator,
 //!   plugged into [`crate::advance`] as a [`crate::Driver`].
@@ -16,6 +18,7 @@
 
 pub mod actuator;
 pub mod closed_loop;
+pub mod command_history;
 pub mod estimation;
 pub mod feedforward;
 pub mod oriented_model;

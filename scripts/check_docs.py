@@ -25,7 +25,8 @@ alone, so run the check in a checkout without files of the same names at the roo
 Failure: the file and line of the block, what was run and its output (stdout and stderr);
 every block is run, then the exit code is 1 if any failed. Each block has a time limit
 (``DPCS_DOCS_TIMEOUT_S``, default 600 s). The summary counts the blocks run, shortened and
-skipped, and the wall time. ``--list`` prints the blocks and what would run, without running.
+skipped, and the wall time. ``--list`` prints the blocks and what would run, without running;
+``--verbose`` prints every block's output.
 """
 
 from __future__ import annotations
@@ -208,6 +209,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("files", nargs="*", type=Path, help="Markdown files (default: the guide)")
     ap.add_argument("--list", action="store_true", help="list the blocks without running them")
+    ap.add_argument("-v", "--verbose", action="store_true", help="print every block's output")
     args = ap.parse_args()
     files = args.files or [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
     try:
@@ -236,6 +238,8 @@ def main() -> int:
         print(f"{tag} {where} ({label}) {seconds:.1f} s", flush=True)
         if deep:
             print(f"      warning: the block wrote into the tree, removed: {', '.join(deep)}")
+        if ok and args.verbose:
+            print(output.rstrip())
         if not ok:
             failed.append(where)
             shown = b.command + "\n" if b.action == "short" else b.code

@@ -17,10 +17,12 @@ Where a block as written is too long for the check or cannot run here, the line 
 Working directory: every block runs from the repository root, as a reader would run it, with
 ``MPLBACKEND=Agg`` (figures are written, never shown) and ``OPENBLAS_NUM_THREADS=1`` unless
 already set. Blocks write their outputs into the root (``run.mcap``, ``table.csv``, ``plots/``)
-or under /tmp. After each block every top-level entry that did not exist before it is removed,
-and so is every new untracked file deeper in the tree (``git status``), with a warning, since a
-guide's command should not write into the sources. A file that existed before the block is left
-alone, so run the check in a checkout without files of the same names at the root (CI's is).
+or under /tmp. The blocks of one file run in order and may use what earlier ones wrote (as a
+reader following the page would); after a file's last block every top-level entry that did not
+exist before its first is removed, and so is every new untracked file deeper in the tree
+(``git status``), with a warning, since a guide's command should not write into the sources.
+A file that existed before is left alone, so run the check in a checkout without files of the
+same names at the root (CI's is).
 
 Failure: the file and line of the block, what was run and its output (stdout and stderr);
 every block is run, then the exit code is 1 if any failed. Each block has a time limit
@@ -153,15 +155,30 @@ def remove(path: Path) -> None:
             pass
 
 
+class Snapshot:
+    """What exists before a file's blocks run, so that what they create can be removed."""
+
+    def __init__(self) -> None:
+        self.top = set(os.listdir(ROOT))
+        self.deep = untracked()
+
+    def clean(self) -> tuple:
+        """Removes what appeared since; returns (top-level entries, deeper files) removed."""
+        top = sorted(set(os.listdir(ROOT)) - self.top)
+        for name in top:
+            remove(ROOT / name)
+        deep = sorted(f for f in untracked() - self.deep if "/" in f)
+        for name in deep:
+            remove(ROOT / name)
+        return top, deep
+
+
 def run_block(block: Block, timeout: float) -> tuple:
-    """Runs one block from the root; returns (ok, output, seconds, removed top-level entries,
-    removed deeper files)."""
+    """Runs one block from the root; returns (ok, output, seconds)."""
     env = dict(os.environ)
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     env["MPLBACKEND"] = "Agg"
     env["PYTHONUNBUFFERED"] = "1"
-    top_before = set(os.listdir(ROOT))
-    deep_before = untracked()
     with tempfile.TemporaryDirectory(prefix="dpcs-docs-") as tmp:
         if block.action == "short" or block.lang == "sh":
             code = block.command + "\n" if block.action == "short" else block.code
@@ -195,14 +212,7 @@ def run_block(block: Block, timeout: float) -> tuple:
             ok = False
             output = out.decode("utf-8", "replace") + f"\n[timed out after {timeout:.0f} s]"
         seconds = time.perf_counter() - t0
-    removed = []
-    for name in sorted(set(os.listdir(ROOT)) - top_before):
-        remove(ROOT / name)
-        removed.append(name)
-    deep = sorted(f for f in untracked() - deep_before if "/" in f)
-    for name in deep:
-        remove(ROOT / name)
-    return ok, output, seconds, removed, deep
+    return ok, output, seconds
 
 
 def main() -> int:
@@ -221,31 +231,35 @@ def main() -> int:
     t_start = time.perf_counter()
     failed = []
     counts = {"run": 0, "short": 0, "skip": 0}
-    for b in blocks:
+    for i, b in enumerate(blocks):
         where = f"{rel(b.path)}:{b.line}"
         counts[b.action] += 1
+        first_of_file = i == 0 or blocks[i - 1].path != b.path
+        last_of_file = i + 1 == len(blocks) or blocks[i + 1].path != b.path
+        if first_of_file and not args.list:
+            snapshot = Snapshot()
         if b.action == "skip":
             print(f"skip  {where} ({b.lang}): {b.command}")
-            continue
-        label = f"instead: {b.command}" if b.action == "short" else b.lang
-        if args.list:
-            print(f"{b.action:5} {where} ({label})")
-            continue
-        ok, output, seconds, removed, deep = run_block(b, timeout)
-        tag = "ok   " if ok else "FAIL "
-        if b.action == "short":
-            tag = "short" if ok else "FAIL "
-        print(f"{tag} {where} ({label}) {seconds:.1f} s", flush=True)
-        if deep:
-            print(f"      warning: the block wrote into the tree, removed: {', '.join(deep)}")
-        if ok and args.verbose:
-            print(output.rstrip())
-        if not ok:
-            failed.append(where)
-            shown = b.command + "\n" if b.action == "short" else b.code
-            print(f"----- {where}: ran\n{shown}----- output")
-            print(output.rstrip()[-20000:])
-            print("-----")
+        else:
+            label = f"instead: {b.command}" if b.action == "short" else b.lang
+            if args.list:
+                print(f"{b.action:5} {where} ({label})")
+                continue
+            ok, output, seconds = run_block(b, timeout)
+            tag = ("short" if b.action == "short" else "ok   ") if ok else "FAIL "
+            print(f"{tag} {where} ({label}) {seconds:.1f} s", flush=True)
+            if ok and args.verbose:
+                print(output.rstrip())
+            if not ok:
+                failed.append(where)
+                shown = b.command + "\n" if b.action == "short" else b.code
+                print(f"----- {where}: ran\n{shown}----- output")
+                print(output.rstrip()[-20000:])
+                print("-----")
+        if last_of_file and not args.list:
+            _, deep = snapshot.clean()
+            if deep:
+                print(f"      warning: {rel(b.path)}'s blocks wrote into the tree: {', '.join(deep)} (removed)")
     wall = time.perf_counter() - t_start
     summary = (
         f"docs check: {len(blocks)} blocks in {len(files)} files: {counts['run']} run, "

@@ -188,7 +188,7 @@ def run_block(block: Block, timeout: float) -> tuple:
         else:
             script = Path(tmp) / "block.py"
             script.write_text(block.code, encoding="utf-8")
-            argv = [sys.executable, str(script)]
+            argv = ["python3", str(script)]
         t0 = time.perf_counter()
         # A session of its own, so that a block that runs out of time is stopped with every
         # process it started (cargo run and the binary it runs, a study's workers).

@@ -23,4 +23,10 @@ if [ -d python/tests ]; then
   # rebuild every dependency).
   python3 -m pip install -q --disable-pip-version-check --force-reinstall --no-deps .
   python3 -m pytest -q python/tests
+  # Every shell and Python block of the README and docs/ runs as written (or as its marker
+  # shortens it), so the guide cannot go stale.
+  python3 scripts/check_docs.py
 fi
+# The README's results table and ranges against a full run of the paper example (its main
+# command).
+python3 scripts/check_readme_figures.py

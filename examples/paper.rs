@@ -21,7 +21,7 @@
 //!   redrawn uniformly at every control step (`DelayModel::TimeVarying`, kind `time_varying`, as in scenario files).
 //!   Each is repeated with the networked newest-arrived delay of the same bounds
 //!   (`DelayModel::Networked`, kind `networked`, milder: see `dpcs_core::control::actuator`).
-//! * Cases 2–5 as in the issue. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
+//! * Cases 2–5 as the seed describes them. Uncertainty example I: both plant collectors' (m1, c1, k1) redrawn
 //!   uniformly at every plant step in the ±5 % box around SSS400+ (the box
 //!   holding both fixed examples; the seed's own formula is not in its text), seeded,
 //!   passive and controlled runs with the same draws; examples II and III are the seed's fixed

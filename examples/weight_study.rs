@@ -16,7 +16,7 @@
 //!
 //! A point is admissible when neither run saturates (|u| < u_max = 100 N) and the mean contact
 //! force moves < 2 % on both pantographs; its score is II's SD reduction on the worse of the two
-//! pantographs (the goal is about the delay-aware controllers; I only has to stay
+//! pantographs (the point is the delay-aware controllers; I only has to stay
 //! admissible at the condition it is designed for). The best admissible score wins each stage.
 //! (A first run scored the smallest of all four reductions, I included; that picked ρ = 1e6,
 //! where II is no better than I.) II is designed with one

@@ -19,8 +19,7 @@ else
 fi
 if [ -d python/tests ]; then
   # The run-log read-back tests drive target/release/dpcs, which `cargo test --release` has just
-  # built for the CLI tests (a separate `cargo build --bin dpcs` would resolve other features and
-  # rebuild every dependency).
+  # built for the CLI tests.
   python3 -m pip install -q --disable-pip-version-check --force-reinstall --no-deps .
   python3 -m pytest -q python/tests
   # Every shell and Python block of the README and docs/ runs as written (or as its marker

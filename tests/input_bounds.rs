@@ -61,7 +61,7 @@ fn a_step_that_skips_an_element_is_refused_with_the_bound() {
         "{message}"
     );
     check(|s| s.integrator.dt_s = bound * 0.999).unwrap();
-    // The issue's case: dt = 10 s moved the contact point 1 km per step.
+    // A step of 10 s would move the contact point 1 km per step.
     refused("integrator.dt_s", |s| s.integrator.dt_s = 10.0);
     // The library refuses it too, on the model it would build.
     let mut built = s.build().unwrap();
@@ -112,7 +112,7 @@ fn an_output_rate_that_cannot_carry_the_20_hz_filter_is_refused() {
             );
         }
     }
-    // The issue's case: u64::MAX.
+    // The extreme: u64::MAX.
     refused("output.decimation", |s| s.output.decimation = usize::MAX);
     // The run log may be sparser than the statistics (smaller files); it needs ≥ 1 only.
     check(|s| s.recording.decimation = 100).unwrap();
@@ -166,7 +166,7 @@ fn coincident_or_overlapping_pantographs_are_refused() {
             s.pantographs.push(p);
         }
     };
-    // The issue's case: two at the same offset.
+    // The extreme: two at the same offset.
     let message = refused("pantographs[1].offset_m", two(0.0));
     assert!(
         message.contains("is 0 m from pantographs[0].offset_m") && message.contains("same element"),
@@ -332,7 +332,7 @@ fn run_cli(
 }
 
 #[test]
-fn the_issue_cases_exit_2_before_the_run() {
+fn values_that_cannot_run_exit_2_before_the_run() {
     let dir = temp_dir("cli");
     let cases = [
         (

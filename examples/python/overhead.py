@@ -6,7 +6,7 @@ the same run (default set-up, 360 km/h), alternating the two `--repeats` times.
 
 Two measures:
 
-- wall time of the stepping loop (what the issue's 5 % is about): Python's `perf_counter`
+- wall time of the stepping loop (the overhead budget is 5 % of it): Python's `perf_counter`
   around `run()` (chunks, GIL hand-over and Ctrl-C checks included; the copy of the record into
   numpy arrays excluded: `result()` is timed separately) against the example's own `wall_s`;
   both exclude building the model. The minimum over the alternating repeats is reported (the

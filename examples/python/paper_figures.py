@@ -28,7 +28,7 @@ once per controller and delay (a design does not depend on speed) and then given
 
 ``--quick`` (the smoke test): a 12-span catenary with 4 analysed spans, 360 km/h only, no C3
 case, sweep at 0 and 30 ms — every fixed-delay figure and the sweep in about half a minute.
-The full run designs seven controllers and takes a few minutes on two cores.
+The full run designs six controllers and takes a few minutes on two cores.
 """
 
 from __future__ import annotations

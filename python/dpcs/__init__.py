@@ -26,6 +26,7 @@ from .config import (
     pantograph_presets,
 )
 from .errors import (
+    ControlError,
     DivergedError,
     DpcsError,
     InputError,
@@ -99,6 +100,7 @@ __all__ = [
     "ControllerDesign",
     "design_controller",
     "DpcsError",
+    "ControlError",
     "InputError",
     "InvalidError",
     "NonFiniteError",

@@ -95,7 +95,8 @@ class SimulationResult:
     written. For a controlled scenario ``control_force`` is the force each actuator applied
     (after saturation and delay) and ``control`` the closed loop's report (the ``control``
     object of ``dpcs run --json``: per pantograph ``design`` (gain, γ), ``u_max_abs_n``,
-    ``saturated_commands``, ``commands``, ``estimation_rmse``; ``loop_wall_s``; ``warnings``);
+    ``saturated_commands``, ``commands``, ``estimation_rmse``, ``label``,
+    ``reference_force_n``, ``feedforward``; ``loop_wall_s``; ``warnings``);
     ``control`` is ``None`` for passive pantographs.
     """
 

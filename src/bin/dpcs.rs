@@ -206,6 +206,12 @@ impl Drop for Progress {
 }
 
 fn main() -> ExitCode {
+    // A closed pipe ends the program quietly, as other command-line tools (`dpcs presets |
+    // head`): Rust ignores SIGPIPE and its print macros would panic on the write error instead.
+    // SAFETY: restores the default disposition before any thread or handler exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let outcome = match cli.command {
         Command::Run {

@@ -1,4 +1,4 @@
-//! Regression of the step against stored traces from the code before the issue-13 speed work
+//! Regression of the step against stored traces from the code before the step's speed work
 //! (main at 3fe68e8): the contact forces of both pantographs at every step and the number of
 //! slack droppers, on the default double-pantograph model, must agree to 1e-9 of the force
 //! scale (counts exactly). The traces were written by this test with

@@ -188,6 +188,10 @@ pub struct SensorSection {
     pub velocity_noise_m_s: [f64; 3],
     /// Noise standard deviation of the contact-force reading \[N\]; default 2; > 0.
     pub force_noise_n: f64,
+    /// Noise standard deviation of an actuator force sensor \[N\]; default none (no such
+    /// sensor: the estimator's input is the force the controller's own commands imply through
+    /// its design's delay range); > 0. Its packets are lost like the others'.
+    pub actuator_force_noise_n: Option<f64>,
     /// Probability γ̄ that a packet reaches the estimator; default 0.9; in (0, 1].
     pub arrival_probability: f64,
     /// Seed of the noise, the packet losses and the random delays (pantograph `p` uses
@@ -203,6 +207,7 @@ impl Default for SensorSection {
             displacement_noise_m: [n[0], n[2], n[4]],
             velocity_noise_m_s: [n[1], n[3], n[5]],
             force_noise_n: d.force_noise_std,
+            actuator_force_noise_n: d.actuator_force_noise_std,
             arrival_probability: d.arrival_probability,
             seed: d.seed,
         }
@@ -334,8 +339,8 @@ pub struct FeedforwardSection {
     /// tensioned-string value; the FEM identification at 360 km/h gives 356/401 N·s/m LP/TP on
     /// the Wuhan–Guangzhou preset against 402); ≥ 0.
     pub contact_damping_n_s_m: Option<f64>,
-    /// Delay of the loop-path model \[ms\]; default the mean age of the command that acts under the
-    /// actuator's delay model (`DelayModel::mean_age`); ≥ 0.
+    /// Delay of the loop-path model \[ms\]; default the middle of the delay range the controller
+    /// is designed for (what the controller knows; never the actuator's own delay); ≥ 0.
     pub nominal_delay_ms: Option<f64>,
 }
 
@@ -643,6 +648,9 @@ impl ControlSection {
             require_positive(&format!("control.sensors.velocity_noise_m_s[{i}]"), *v)?;
         }
         require_positive("control.sensors.force_noise_n", s.force_noise_n)?;
+        if let Some(n) = s.actuator_force_noise_n {
+            require_positive("control.sensors.actuator_force_noise_n", n)?;
+        }
         let p = s.arrival_probability;
         if !(p.is_finite() && p > 0.0 && p <= 1.0) {
             return Err(ConfigError::out_of_range(
@@ -666,6 +674,7 @@ impl ControlSection {
             estimator: self.estimator.kind()?,
             state_noise_std: [d[0], v[0], d[1], v[1], d[2], v[2]],
             force_noise_std: s.force_noise_n,
+            actuator_force_noise_std: s.actuator_force_noise_n,
             arrival_probability: p,
             model_stiffness: k,
             disturbance_std,

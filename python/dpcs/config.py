@@ -385,7 +385,9 @@ class Control(_Section):
     the seed's u(t − τ(t)), τ redrawn every control step — or ``"networked"`` — newest-arrived
     packets, milder — with ``delay.min_ms`` and ``delay.max_ms``),
     ``sensors`` (``sensors.displacement_noise_m``, ``sensors.velocity_noise_m_s``,
-    ``sensors.force_noise_n``, ``sensors.arrival_probability``, ``sensors.seed``),
+    ``sensors.force_noise_n``, ``sensors.actuator_force_noise_n`` — an actuator force sensor,
+    absent by default: the estimator then takes the force the controller's own commands imply —,
+    ``sensors.arrival_probability``, ``sensors.seed``),
     ``estimator`` (``estimator.kind``: ``"robust"`` or ``"kalman"``; ``estimator.lambda``,
     ``estimator.disturbance_std_n``, ``estimator.model_stiffness_n_m``) and ``feedforward``
     (absent: none; ``feedforward.max_frequency_hz``, ``feedforward.learning_rate``,

@@ -151,7 +151,11 @@ def test_loop_values_are_consistent(controlled_run) -> None:
     # The scenario as run (defaults filled in), from the log itself.
     control = json.loads(metadata["dpcs.scenario"]["json"])["control"]
     sensors = control["sensors"]
-    assert sensors == {**tomllib.loads(CONTROLLED)["control"]["sensors"], "seed": 1}
+    assert sensors == {
+        **tomllib.loads(CONTROLLED)["control"]["sensors"],
+        "seed": 1,
+        "actuator_force_noise_n": None,
+    }
     u_max = control["u_max_n"]
     for p, prefix in enumerate(("/lp", "/tp")):
         gain = report["control"]["pantographs"][p]["design"]["gain"]

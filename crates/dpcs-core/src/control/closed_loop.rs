@@ -7,8 +7,12 @@
 //! 1. the sensor reads the six mechanical states (deviations from the static start, noisy, lost
 //!    with probability 1 − γ̄, seeded) and, separately, the contact force (noisy, lost alike);
 //! 2. the estimator (robust §F.3 by default, or the intermittent Kalman filter) predicts with the
-//!    **applied** actuator force averaged over the last control period (the delayed, saturated
-//!    force that really acted) and updates with what arrived;
+//!    force the controller **expects** to have acted over the last control period — its own
+//!    saturated commands through the delay range its design assumes
+//!    ([`crate::control::command_history`]: the command `h` ago for a known constant delay, the
+//!    expectation over `[h1, h2]` for an unknown one), never the actuator's realisation — or,
+//!    with an actuator force sensor ([`LoopSettings::actuator_force_noise_std`]), its arrived
+//!    reading; then it updates with what arrived;
 //! 3. `ξ += (F_meas − F_r) T_c` with the last force reading that arrived (§F.5: the controller
 //!    integrates the measured force itself);
 //! 4. `u = K [x̂; ξ] (+ v)` (the static part `u0` is 0 here, see below) — `v` the position-indexed learning feedforward if
@@ -38,6 +42,7 @@
 use std::time::Instant;
 
 use crate::control::actuator::{Actuator, ActuatorMemory, DelayModel};
+use crate::control::command_history::CommandHistory;
 use crate::control::estimation::{
     pantograph_model, Arrival, EstimationError, Estimator, EstimatorMemory, IntermittentKalman,
     PantographModelConfig, RobustEstimator, Sensor, SensorConfig, SensorMemory, Signal,
@@ -142,6 +147,10 @@ pub struct LoopSettings {
     pub state_noise_std: [f64; 6],
     /// Noise of the force channel \[N\]; default 2 N.
     pub force_noise_std: f64,
+    /// Noise of an actuator force sensor \[N\], lost with the same probability as the other
+    /// packets; default `None` = no such sensor (the estimator's input is then the force the
+    /// controller's own commands imply, [`crate::control::command_history`]); > 0.
+    pub actuator_force_noise_std: Option<f64>,
     /// Arrival probability γ̄ of each measurement packet; default 0.9; in (0, 1].
     pub arrival_probability: f64,
     /// Catenary stiffness the estimator assumes [N/m]; default 4000 (set it to the COM mean).
@@ -172,10 +181,9 @@ pub struct FeedforwardLoop {
     /// Per pantograph, the impedance the phase check runs against (the FEM's, identified at that
     /// pantograph); a pantograph without an entry is not checked.
     pub reference: Vec<PathModel>,
-    /// Delay of the loop-path model \[s\]; default `None` = the mean age of the command that acts
-    /// under the actuator's delay model ([`DelayModel::mean_age`]: τ, the middle of a
-    /// time-varying range, near the lower bound for newest-arrived packets); one control period
-    /// (the hold) is added either way.
+    /// Delay of the loop-path model \[s\]; default `None` = the middle of the delay range the
+    /// gain was designed for ([`GainDesign::delay_range`]: what the controller knows, never the
+    /// actuator's own delay model); one control period (the hold) is added either way.
     pub nominal_delay: Option<f64>,
     /// Coefficients to start from, per pantograph (learning across passages); empty = zeros.
     pub warm_start: Vec<Vec<[f64; 2]>>,
@@ -190,6 +198,7 @@ impl Default for LoopSettings {
             estimator: EstimatorKind::Robust { lambda: 1.0 },
             state_noise_std: [5e-4, 0.02, 5e-4, 0.02, 5e-4, 0.02],
             force_noise_std: 2.0,
+            actuator_force_noise_std: None,
             arrival_probability: 0.9,
             model_stiffness: 4000.0,
             disturbance_std: 20.0,
@@ -207,6 +216,9 @@ impl LoopSettings {
         require_positive("loop.u_max", self.u_max)?;
         self.delay.validate("loop.delay")?;
         require_positive("loop.force_noise_std", self.force_noise_std)?;
+        if let Some(s) = self.actuator_force_noise_std {
+            require_positive("loop.actuator_force_noise_std", s)?;
+        }
         require_positive("loop.model_stiffness", self.model_stiffness)?;
         require_positive("loop.disturbance_std", self.disturbance_std)?;
         if let EstimatorKind::Robust { lambda } = self.estimator {
@@ -305,22 +317,27 @@ struct PantographLoop {
     estimator: Box<dyn Estimator + Send>,
     sensor: Sensor,
     force_sensor: Sensor,
+    /// The actuator force sensor, if fitted (a scalar channel; its reading is the applied force).
+    actuator_force_sensor: Option<Sensor>,
     actuator: Actuator,
+    /// The commands issued and the design's delay range: the estimator's input.
+    commands: CommandHistory,
     learner: Option<HarmonicLearner>,
     vars: LoopVars,
     window: (f64, f64),
 }
 
 /// The loop's plain values carried from one control instant to the next: integral state,
-/// latest readings and command, applied-force sums, |u|max and error sums (a checkpoint holds
-/// them as they are).
+/// latest readings and command, the sums of the expected applied force, |u|max and error sums
+/// (a checkpoint holds them as they are).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct LoopVars {
     x_ref: [f64; 6],
     xi: f64,
     last_force: f64,
-    applied_sum: f64,
-    applied_n: u32,
+    /// Σ over the plant steps since the last control instant of the force the commands imply.
+    expected_sum: f64,
+    expected_n: u32,
     started: bool,
     y: [f64; 6],
     arrived: [bool; 6],
@@ -344,7 +361,9 @@ struct PantographLoopMemory {
     estimator: EstimatorMemory,
     sensor: SensorMemory,
     force_sensor: SensorMemory,
+    actuator_force_sensor: Option<SensorMemory>,
     actuator: ActuatorMemory,
+    commands: CommandHistory,
     learner: Option<LearnerMemory>,
     vars: LoopVars,
 }
@@ -549,7 +568,9 @@ impl ClosedLoop {
                 estimator: l.estimator.memory(),
                 sensor: l.sensor.memory(),
                 force_sensor: l.force_sensor.memory(),
+                actuator_force_sensor: l.actuator_force_sensor.as_ref().map(Sensor::memory),
                 actuator: l.actuator.memory(),
+                commands: l.commands.clone(),
                 learner: l.learner.as_ref().map(HarmonicLearner::memory),
                 vars: l.vars.clone(),
             })
@@ -584,6 +605,18 @@ impl ClosedLoop {
             let at = format!("{field}.loops[{p}]");
             let mut actuator = l.actuator.clone();
             actuator.restore(&format!("{at}.actuator"), &m.actuator)?;
+            let mut commands = l.commands.clone();
+            commands.restore(&format!("{at}.commands"), &m.commands)?;
+            if l.actuator_force_sensor.is_some() != m.actuator_force_sensor.is_some() {
+                return Err(ConfigError::invalid(
+                    format!("{at}.actuator_force_sensor"),
+                    if l.actuator_force_sensor.is_some() {
+                        "is missing; this loop has an actuator force sensor"
+                    } else {
+                        "is present; this loop has no actuator force sensor"
+                    },
+                ));
+            }
             let learner = match (&l.learner, &m.learner) {
                 (None, None) => None,
                 (Some(h), Some(hm)) => {
@@ -602,7 +635,7 @@ impl ClosedLoop {
                     ))
                 }
             };
-            restored.push((actuator, learner));
+            restored.push((actuator, learner, commands));
         }
         let before: Vec<EstimatorMemory> =
             self.loops.iter().map(|l| l.estimator.memory()).collect();
@@ -618,12 +651,17 @@ impl ClosedLoop {
                 return Err(e);
             }
         }
-        for ((l, m), (actuator, learner)) in self.loops.iter_mut().zip(&memory.loops).zip(restored)
+        for ((l, m), (actuator, learner, commands)) in
+            self.loops.iter_mut().zip(&memory.loops).zip(restored)
         {
             l.actuator = actuator;
             l.learner = learner;
+            l.commands = commands;
             l.sensor.restore(&m.sensor);
             l.force_sensor.restore(&m.force_sensor);
+            if let (Some(s), Some(sm)) = (&mut l.actuator_force_sensor, &m.actuator_force_sensor) {
+                s.restore(sm);
+            }
             l.vars = m.vars.clone();
         }
         self.next_control = memory.next_control;
@@ -686,13 +724,31 @@ impl ClosedLoop {
                 }
             }
             if state.step > 0 {
-                let u_avg = if l.vars.applied_n > 0 {
-                    l.vars.applied_sum / l.vars.applied_n as f64
+                // The estimator's input: the force the commands imply over the last period, or
+                // the actuator force sensor's reading when one arrived.
+                let mut input = if l.vars.expected_n > 0 {
+                    l.vars.expected_sum / l.vars.expected_n as f64
                 } else {
                     0.0
                 };
+                if let Some(s) = &mut l.actuator_force_sensor {
+                    let (mut ya, mut aa) = ([0.0], [false]);
+                    s.measure(&truth, l.vars.applied, &mut ya, &mut aa)
+                        .map_err(|e| failed(e.into()))?;
+                    if aa[0] {
+                        if !ya[0].is_finite() {
+                            return Err(LoopError::NonFiniteMeasurement {
+                                pantograph: p,
+                                time: state.time,
+                                channel: "actuator force",
+                                value: ya[0],
+                            });
+                        }
+                        input = ya[0];
+                    }
+                }
                 l.estimator
-                    .step(&[u_avg], &l.vars.y, Arrival::Channels(&l.vars.arrived))
+                    .step(&[input], &l.vars.y, Arrival::Channels(&l.vars.arrived))
                     .map_err(failed)?;
                 if af[0] {
                     l.vars.last_force = yf[0];
@@ -701,8 +757,8 @@ impl ClosedLoop {
             } else if af[0] {
                 l.vars.last_force = yf[0];
             }
-            l.vars.applied_sum = 0.0;
-            l.vars.applied_n = 0;
+            l.vars.expected_sum = 0.0;
+            l.vars.expected_n = 0;
             let xh = l.estimator.estimate();
             if state.time >= l.window.0 && state.time <= l.window.1 {
                 for (i, s) in l.vars.errors.sum_sq.iter_mut().enumerate() {
@@ -721,6 +777,7 @@ impl ClosedLoop {
                 u += l.vars.feedforward_part;
             }
             let sat = l.actuator.command(state.time, u);
+            l.commands.issue(state.time, sat);
             if let Some(learner) = &mut l.learner {
                 // Anti-windup: no learning while the command is at its bound.
                 let saturated = sat != u;
@@ -792,13 +849,11 @@ fn build_loop(
             &p0,
         )?),
     };
+    let [h1, h2] = spec.design.delay_range;
     let learner = match &settings.feedforward {
         None => None,
         Some(ff) => {
-            let delay = ff
-                .nominal_delay
-                .unwrap_or(settings.delay.mean_age(settings.control_period))
-                + settings.control_period;
+            let delay = ff.nominal_delay.unwrap_or(0.5 * (h1 + h2)) + settings.control_period;
             let mut learner = HarmonicLearner::new(
                 &ff.settings,
                 settings.u_max,
@@ -817,12 +872,28 @@ fn build_loop(
             Some(learner)
         }
     };
+    let actuator_force_sensor = match settings.actuator_force_noise_std {
+        None => None,
+        Some(noise) => Some(Sensor::new(
+            SensorConfig {
+                // A scalar channel: its `force` argument carries the applied actuator force.
+                channels: vec![Signal::ContactForce],
+                noise_std: vec![noise],
+                arrival_probability: settings.arrival_probability,
+                seed: seed.wrapping_add(3),
+                ..Default::default()
+            },
+            3,
+        )?),
+    };
     Ok(PantographLoop {
         gain: spec.gain,
         fr: spec.reference_force,
         estimator,
         sensor: Sensor::new(sensor_cfg, 3)?,
         force_sensor: Sensor::new(force_cfg, 3)?,
+        actuator_force_sensor,
+        commands: CommandHistory::new(spec.design.delay_range, settings.control_period, 0.0)?,
         actuator: Actuator::new(
             settings.delay,
             settings.u_max,
@@ -835,8 +906,8 @@ fn build_loop(
             x_ref: [0.0; 6],
             xi: 0.0,
             last_force: 0.0,
-            applied_sum: 0.0,
-            applied_n: 0,
+            expected_sum: 0.0,
+            expected_n: 0,
             started: false,
             y: [0.0; 6],
             arrived: [false; 6],
@@ -894,12 +965,14 @@ impl ClosedLoop {
     }
 
     /// Writes into `forces` what each actuator applies over the plant step from `state.time`
-    /// (the commands that have arrived by its end) and sums it for the estimator's input.
+    /// (the commands that have arrived by its end), and sums for the estimator's input what
+    /// the controller's commands imply at the same instant (not what acted).
     fn apply(&mut self, model: &Model, state: &State, forces: &mut [f64]) {
+        let at = state.time + model.dt() - 1e-12;
         for (l, f) in self.loops.iter_mut().zip(forces.iter_mut()) {
-            let u = l.actuator.applied(state.time + model.dt() - 1e-12);
-            l.vars.applied_sum += u;
-            l.vars.applied_n += 1;
+            let u = l.actuator.applied(at);
+            l.vars.expected_sum += l.commands.expected_at(at);
+            l.vars.expected_n += 1;
             l.vars.applied = u;
             *f = u;
         }

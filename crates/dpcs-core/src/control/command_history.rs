@@ -116,6 +116,31 @@ impl CommandHistory {
         value + previous * p_prev
     }
 
+    /// Continues from `memory` (a clone of a history built with the same delay range and
+    /// control period, as a checkpoint holds it).
+    ///
+    /// Errors: another delay range or capacity, or inconsistent ring indices (`field`).
+    pub fn restore(&mut self, field: &str, memory: &CommandHistory) -> Result<(), ConfigError> {
+        let cap = self.ring.len();
+        if memory.delay_range != self.delay_range
+            || memory.ring.len() != cap
+            || memory.head >= cap
+            || memory.len > cap
+        {
+            return Err(ConfigError::invalid(
+                field,
+                format!(
+                    "is a history of {} commands for delays {:?} s; this loop keeps {cap} for {:?} s",
+                    memory.ring.len(),
+                    memory.delay_range,
+                    self.delay_range
+                ),
+            ));
+        }
+        self.clone_from(memory);
+        Ok(())
+    }
+
     /// The delay range `[h1, h2]` \[s\] this history assumes.
     pub fn delay_range(&self) -> [f64; 2] {
         self.delay_range

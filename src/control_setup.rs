@@ -18,16 +18,36 @@ use crate::scenario::{BuiltScenario, Scenario};
 use crate::scenario_control::ControlSection;
 
 /// The pantograph the controller and estimator of pantograph `index` assume: the section's
-/// nominal override, else the simulated one.
+/// nominal override (`nominal_preset`/`nominal_params`), else the preset the pantograph is
+/// named by (with its `static_lift_n`, an operating setting the train knows).
+///
+/// Errors: a pantograph given by explicit `params` with neither override — the controller
+/// would otherwise be handed the simulated collector itself, which a train never knows
+/// exactly; the message names both keys.
 pub fn nominal_pantograph(
     control: &ControlSection,
     scenario: &Scenario,
     index: usize,
 ) -> Result<PantographParams, ConfigError> {
-    match control.nominal_override()? {
-        Some(p) => Ok(p),
-        None => scenario.pantograph_params(index),
+    if let Some(p) = control.nominal_override()? {
+        return Ok(p);
     }
+    if scenario
+        .pantographs
+        .get(index)
+        .is_some_and(|s| s.params.is_some())
+    {
+        return Err(ConfigError::invalid(
+            "control.nominal_preset",
+            format!(
+                "pantographs[{index}] gives explicit params: say which pantograph the controller and \
+                 the estimator assume — control.nominal_preset = \"sss400plus\" (the preset the \
+                 plant departs from) or control.nominal_params = {{ … }} (the parameters as \
+                 identified; the same as the plant's to control it as given)"
+            ),
+        ));
+    }
+    scenario.pantograph_params(index)
 }
 
 /// One pantograph's design.

@@ -385,4 +385,23 @@ fn a_nominal_override_is_what_the_loop_assumes() {
         field(closed_loop_for(&unknown, &model).unwrap_err()),
         "control.nominal_preset"
     );
+    // A perturbed plant with neither override is refused: the loop would otherwise be handed
+    // the simulated collector itself. The message names both keys.
+    let mut silent = s.clone();
+    silent.control.as_mut().unwrap().nominal_preset = None;
+    let e = closed_loop_for(&silent, &model).unwrap_err();
+    let text = e.to_string();
+    assert!(e.is_bad_input(), "{text}");
+    assert!(
+        text.contains("control.nominal_preset is invalid: pantographs[0] gives explicit params")
+            && text.contains("control.nominal_params"),
+        "{text}"
+    );
+    // Saying that the controller knows the plant as it is (the same params) is accepted.
+    let mut known = silent.clone();
+    known.control.as_mut().unwrap().nominal_params = Some(s.pantograph_params(0).unwrap());
+    assert_eq!(
+        nominal_pantograph(known.control.as_ref().unwrap(), &known, 0).unwrap(),
+        s.pantograph_params(0).unwrap()
+    );
 }

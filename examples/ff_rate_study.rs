@@ -29,7 +29,7 @@ use dpcs::core::control::feedforward::{FeedforwardSettings, PathModel};
 use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{gain_design, DesignSettings, Designer};
-use dpcs::identify::{identify_contact, ProbeSettings};
+use dpcs::identify::{identify_contact, ProbeSettings, ProbeTrain};
 use dpcs::lmi::synth::Controller;
 use serde_json::json;
 
@@ -53,7 +53,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         k_spring: com.k_mean,
         ..Default::default()
     };
-    let id = identify_contact(&cat, &nominal, SPEED_KMH, 8, &probe)?;
+    let id = identify_contact(&cat, &ProbeTrain::nominal(&nominal), SPEED_KMH, 8, &probe)?;
     let n = id.fits.len() as f64;
     let k_id = id.fits.iter().map(|f| f.k).sum::<f64>() / n;
     let c_w = (id.fits.iter().map(|f| f.c_w).sum::<f64>() / n).max(0.0);

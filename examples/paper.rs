@@ -29,8 +29,12 @@
 //! * Delay sweep at 360 km/h: the 30 ms designs (I, II, III[0,30]) against a fixed actual delay
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
-//! * Feedforward rows (`--no-ff` leaves them out): the contact point is identified from the FEM at
-//!   every case speed (`dpcs::identify`: probe passage minus passive, Welch, spring+dashpot fit);
+//! * Feedforward rows (`--no-ff` leaves them out): the contact point of every case's train — its
+//!   speed and the collector actually fitted — is identified as a train can (`dpcs::identify`:
+//!   eight probe passages through the noisy, lossy force sensor, the passive part removed by
+//!   position-synchronised averaging, Welch, spring+dashpot fit on the nominal pantograph),
+//!   whichever cases run (`--case N` gives the rows of the full run; `--ff-base spring` puts the
+//!   feedforward on the spring-only designs);
 //!   II and III are designed again on the spring+dashpot model (k range as before, c_w the mean
 //!   identified damping): rows `II/sd`, `III/sd`; and with the position-indexed learning
 //!   feedforward on top (`dpcs::core::control::feedforward`, loop-path model on the identified mean k and c_w,
@@ -58,7 +62,7 @@ use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::control::plant::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{gain_design, Design, DesignSettings, Designer};
-use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings};
+use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings, ProbeTrain};
 use dpcs::lmi::synth::Controller;
 use serde_json::{json, Value};
 
@@ -152,35 +156,39 @@ struct CaseDef {
     strategies: Vec<(&'static str, Design, bool)>,
 }
 
-/// Identifies the contact point at each speed (probe passage minus passive), two at a time.
+/// Identifies the contact point of each (speed, collector) train as a train can (probe
+/// passages, force sensor, position-synchronised averaging; `dpcs::identify`), two at a time;
+/// in the order given.
 fn identify_all(
     cat: &Catenary,
-    p: &PantographParams,
-    speeds: &[f64],
+    trains: &[(f64, &'static str, ProbeTrain)],
     k_spring: f64,
-) -> Result<Vec<ContactIdentification>, String> {
+) -> Result<Vec<(&'static str, ContactIdentification)>, String> {
     let settings = ProbeSettings {
         k_spring,
         ..Default::default()
     };
     let out = Mutex::new(Vec::new());
     let err = Mutex::new(None::<String>);
-    for pair in speeds.chunks(2) {
+    for (chunk, pair) in trains.chunks(2).enumerate() {
         std::thread::scope(|s| {
-            for &v in pair {
+            for (i, (v, ex, train)) in pair.iter().enumerate() {
                 let (out, err, settings) = (&out, &err, &settings);
-                s.spawn(move || match identify_contact(cat, p, v, 8, settings) {
-                    Ok(id) => {
-                        if let Ok(mut o) = out.lock() {
-                            o.push(id);
+                let at = 2 * chunk + i;
+                s.spawn(
+                    move || match identify_contact(cat, train, *v, 8, settings) {
+                        Ok(id) => {
+                            if let Ok(mut o) = out.lock() {
+                                o.push((at, *ex, id));
+                            }
                         }
-                    }
-                    Err(e) => {
-                        if let Ok(mut g) = err.lock() {
-                            *g = Some(format!("identification at {v} km/h: {e}"));
+                        Err(e) => {
+                            if let Ok(mut g) = err.lock() {
+                                *g = Some(format!("identification at {v} km/h ({ex}): {e}"));
+                            }
                         }
-                    }
-                });
+                    },
+                );
             }
         });
     }
@@ -188,8 +196,8 @@ fn identify_all(
         return Err(e);
     }
     let mut v = out.into_inner().map_err(|e| e.to_string())?;
-    v.sort_by(|a, b| b.speed_kmh.total_cmp(&a.speed_kmh));
-    Ok(v)
+    v.sort_by_key(|(at, _, _)| *at);
+    Ok(v.into_iter().map(|(_, ex, id)| (ex, id)).collect())
 }
 
 fn run() -> Result<(), Box<dyn std::error::Error>> {
@@ -270,33 +278,44 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     } else {
         (None, None)
     };
-    // Identification of the contact point at every case speed, then the II/III designs on the
-    // spring+dashpot model (k range as before, c_w the identified mean).
-    let mut speeds: Vec<f64> = Vec::new();
-    for (c, v) in [
-        (2, 360.0),
-        (2, 340.0),
-        (3, 340.0),
-        (3, 360.0),
-        (4, 320.0),
-        (5, 300.0),
-        (6, 360.0),
+    // Identification of the contact point of every case's train — its speed and the collector
+    // actually fitted (the perturbed examples of cases 4–5; example I redrawn as in its runs) —
+    // as a train can (probe passages through the force sensor, the passive part removed by
+    // position-synchronised averaging), whichever cases run, so that one case's rows are those
+    // of the full run; then the II/III designs on the spring+dashpot model (k range as before,
+    // c_w the identified mean).
+    let redraw = CollectorRedraw::relative(&nominal, 0.05, 2024)?;
+    let probe_train = |ex: &str| ProbeTrain {
+        plant: example_params(ex),
+        collector_variation: if ex == "example I" {
+            redraw.schedules(2)
+        } else {
+            Vec::new()
+        },
+        nominal: nominal.clone(),
+    };
+    let mut trains: Vec<(f64, &'static str, ProbeTrain)> = Vec::new();
+    for (v, examples) in [
+        (360.0, &["nominal"][..]),
+        (340.0, &["nominal"][..]),
+        (320.0, &["example I", "example II", "example III"][..]),
+        (300.0, &["example I", "example II", "example III"][..]),
     ] {
-        if want(c) && !speeds.contains(&v) {
-            speeds.push(v);
+        for &ex in examples {
+            trains.push((v, ex, probe_train(ex)));
         }
     }
     let ff_enabled = !args.iter().any(|a| a == "--no-ff");
-    let ids = if ff_enabled && !speeds.is_empty() {
-        eprintln!("identifying the contact point at {speeds:?} km/h …");
-        identify_all(&cat, &nominal, &speeds, k_mean)?
+    let ids = if ff_enabled {
+        eprintln!("identifying the contact point of {} trains …", trains.len());
+        identify_all(&cat, &trains, k_mean)?
     } else {
         Vec::new()
     };
-    for id in &ids {
+    for (ex, id) in &ids {
         for (p, fit) in id.fits.iter().enumerate() {
             eprintln!(
-                "identified {:.0} km/h {}: k = {:.0} N/m, c_w = {:.0} N·s/m",
+                "identified {:.0} km/h {ex} {}: k = {:.0} N/m, c_w = {:.0} N·s/m",
                 id.speed_kmh,
                 ["LP", "TP"][p],
                 fit.k,
@@ -304,24 +323,19 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
     }
-    let c_w = if ids.is_empty() {
-        0.0
-    } else {
+    let mean_of = |f: fn(&dpcs::identify::ContactFit) -> f64, empty: f64| {
         let all: Vec<f64> = ids
             .iter()
-            .flat_map(|id| id.fits.iter().map(|f| f.c_w))
+            .flat_map(|(_, id)| id.fits.iter().map(f))
             .collect();
-        all.iter().sum::<f64>() / all.len() as f64
+        if all.is_empty() {
+            empty
+        } else {
+            all.iter().sum::<f64>() / all.len() as f64
+        }
     };
-    let k_id = if ids.is_empty() {
-        k_mean
-    } else {
-        let all: Vec<f64> = ids
-            .iter()
-            .flat_map(|id| id.fits.iter().map(|f| f.k))
-            .collect();
-        all.iter().sum::<f64>() / all.len() as f64
-    };
+    let c_w = mean_of(|f| f.c_w, 0.0);
+    let k_id = mean_of(|f| f.k, k_mean);
     let mut damped = Designer::new(
         nominal.clone(),
         com.clone().with_contact_damping(c_w.max(0.0))?,
@@ -369,8 +383,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         ff_settings.coefficient_cap_n = v.parse()?;
     }
     ff_settings.validate()?;
-    let ff_loop = |speed: f64, nominal_delay: Option<f64>| -> Option<FeedforwardLoop> {
-        let id = ids.iter().find(|id| id.speed_kmh == speed)?;
+    let ff_loop = |speed: f64, ex: &str, nominal_delay: Option<f64>| -> Option<FeedforwardLoop> {
+        let (_, id) = ids
+            .iter()
+            .find(|(e, id)| id.speed_kmh == speed && *e == ex)?;
         Some(FeedforwardLoop {
             settings: ff_settings.clone(),
             span_length: cat.params.span_length,
@@ -517,8 +533,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             jobs.push(Job { key, passage });
         }
     };
-    // Example I: the ±5 % box around the nominal collector, one seed for the whole example.
-    let redraw = CollectorRedraw::relative(&nominal, 0.05, 2024)?;
+    // Example I: the ±5 % box around the nominal collector, one seed for the whole example
+    // (`redraw`, above).
     let passage = |v: f64, ex: Option<&str>, control: Option<PassageControl>| Passage {
         speed_kmh: v,
         plant: example_params(ex.unwrap_or("")),
@@ -537,9 +553,9 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             ..base.clone()
         },
     };
-    let ctl_ff = |d: &Design, delay: DelayModel, speed: f64, nominal_delay: Option<f64>| {
+    let ctl_ff = |d: &Design, delay: DelayModel, speed: f64, ex: &str, nominal_delay| {
         let mut c = ctl(d, delay, base.estimator);
-        c.settings.feedforward = ff_loop(speed, nominal_delay);
+        c.settings.feedforward = ff_loop(speed, ex, nominal_delay);
         c
     };
     let robust = base.estimator;
@@ -552,7 +568,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         );
         for (name, d, ff) in &c.strategies {
             let control = if *ff {
-                ctl_ff(d, c.delay, c.speed, None)
+                ctl_ff(d, c.delay, c.speed, ex, None)
             } else {
                 ctl(d, c.delay, robust)
             };
@@ -596,12 +612,16 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             if let Some(d) = ff_base(&d2_30, &e2_30) {
-                // The feedforward's loop-path model keeps the design delay (30 ms): the sweep shows
+                // The feedforward's loop-path model keeps the design delay (30 ms, its default): the sweep shows
                 // its robustness to a wrong delay, and the divergence watch where it gives way.
                 add(
                     &mut jobs,
                     format!("sweep II+FF {ms}"),
-                    passage(360.0, None, Some(ctl_ff(&d, fixed(ms), 360.0, Some(0.03)))),
+                    passage(
+                        360.0,
+                        None,
+                        Some(ctl_ff(&d, fixed(ms), 360.0, "nominal", None)),
+                    ),
                 );
             }
         }

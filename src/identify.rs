@@ -1,11 +1,20 @@
 //! Identification of the catenary at the contact point from the FEM: the point impedance
 //! `Z(jω) = F/y1` the pantograph head sees, and its spring+dashpot fit `Z ≈ k + jω·c_w`.
 //!
-//! A probe passage drives each actuator with band-limited random noise ([`ProbeNoise`], tens of
-//! N, 1–20 Hz, independent per pantograph); the passive run of the same scenario and seed is
-//! subtracted, leaving the contact force's response to `u` alone. Welch cross-spectra give
+//! Probe passages drive each actuator with band-limited random noise ([`ProbeNoise`], tens of
+//! N, 1–20 Hz, independent per pantograph and passage) on the collector actually fitted
+//! ([`ProbeTrain::plant`]). The response is measured as a train measures it
+//! ([`ProbeMeasurement::Sensor`]): the force sensor's noisy readings, lost packets filled by
+//! linear interpolation between their neighbours, and the passive part — the wire's own force,
+//! the same at the same place on every passage — removed by position-synchronised averaging:
+//! the mean over `N` passages at each position estimates it, and the residual of each passage is
+//! its response to its own probe, scaled by `(N − 1)/N` (the mean holds `1/N` of it), which the
+//! estimate undoes. [`ProbeMeasurement::ExactRerun`] instead subtracts a bit-identical passive
+//! rerun from the simulator's exact contact force (no train can; kept as the reference the
+//! honest probe is compared with). Welch cross-spectra summed over the passages give
 //! `H(jω) = S_uF/S_uu` and the coherence `γ² = |S_uF|²/(S_uu·S_FF)` ([`welch_frf`]). The
-//! pantograph's own dynamics are known, so each frequency yields an impedance: with `G_u = y1/u`
+//! pantograph's model is known (the nominal one, [`ProbeTrain::nominal`]: what the controller
+//! assumes, not the fitted collector), so each frequency yields an impedance: with `G_u = y1/u`
 //! and the head receptance `G_F` of the free three-stage pantograph (`y1 = G_u·u − G_F·F`),
 //! `H = Z·G_u/(1 + Z·G_F)`, i.e. `Z = H/(G_u − H·G_F)` ([`impedance_from_frf`]). The fit of `k`
 //! and `c_w` minimises `Σ γ²·|H_model/H − 1|²` (gain and phase errors alike) by a grid search and a
@@ -14,10 +23,10 @@
 //!
 //! ```no_run
 //! # fn demo() -> Result<(), Box<dyn std::error::Error>> {
-//! use dpcs::identify::{identify_contact, ProbeSettings};
+//! use dpcs::identify::{identify_contact, ProbeSettings, ProbeTrain};
 //! let cat = dpcs::core::catenary::CatenaryParams::wuhan_guangzhou().build()?;
 //! let p = dpcs::core::pantograph::PantographParams::sss400plus();
-//! let id = identify_contact(&cat, &p, 360.0, 8, &ProbeSettings::default())?;
+//! let id = identify_contact(&cat, &ProbeTrain::nominal(&p), 360.0, 8, &ProbeSettings::default())?;
 //! for (i, fit) in id.fits.iter().enumerate() {
 //!     println!("pantograph {i}: k = {:.0} N/m, c_w = {:.0} N·s/m", fit.k, fit.c_w);
 //! }
@@ -27,6 +36,8 @@
 use std::f64::consts::PI;
 
 use dpcs_core::catenary::Catenary;
+use dpcs_core::collector::CollectorSchedule;
+use dpcs_core::control::estimation::{Sensor, SensorConfig, Signal};
 use dpcs_core::error::{require_positive, ConfigError};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::passage::{train_on_catenary, window_indices};
@@ -215,72 +226,120 @@ pub fn welch_frf(
     f_lo: f64,
     f_hi: f64,
 ) -> Result<Frf, ConfigError> {
-    if u.len() != y.len() {
-        return Err(ConfigError::invalid(
-            "u",
-            format!("{} samples against {} of y", u.len(), y.len()),
-        ));
-    }
-    require_positive("fs", fs)?;
-    let hop = segment / 2;
-    if segment < 8 || u.len() < segment + hop {
-        return Err(ConfigError::out_of_range(
-            "segment",
-            segment as f64,
-            format!("≥ 8 and ≤ 2/3 of the {} samples (two segments)", u.len()),
-        ));
-    }
-    let window: Vec<f64> = (0..segment)
-        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / segment as f64).cos())
-        .collect();
-    let df = fs / segment as f64;
-    let bins: Vec<usize> = (1..segment / 2)
-        .filter(|&b| {
-            let f = b as f64 * df;
-            f >= f_lo - 1e-9 && f <= f_hi + 1e-9
+    let mut sums = WelchSums::new(fs, segment, f_lo, f_hi)?;
+    sums.add(u, y)?;
+    Ok(sums.frf(1.0))
+}
+
+/// Welch cross-spectral sums over one or more records of `(u, y)`: the same segments, window
+/// and bins as [`welch_frf`], summed record by record (the passages of a probe).
+#[derive(Debug, Clone)]
+pub struct WelchSums {
+    fs: f64,
+    segment: usize,
+    window: Vec<f64>,
+    bins: Vec<usize>,
+    suu: Vec<f64>,
+    syy: Vec<f64>,
+    suy: Vec<Complex<f64>>,
+}
+
+impl WelchSums {
+    /// Empty sums for `segment`-sample segments at `fs` \[Hz\], bins in `[f_lo, f_hi]` \[Hz\].
+    pub fn new(fs: f64, segment: usize, f_lo: f64, f_hi: f64) -> Result<Self, ConfigError> {
+        require_positive("fs", fs)?;
+        if segment < 8 {
+            return Err(ConfigError::out_of_range(
+                "segment",
+                segment as f64,
+                "≥ 8 samples",
+            ));
+        }
+        let window: Vec<f64> = (0..segment)
+            .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / segment as f64).cos())
+            .collect();
+        let df = fs / segment as f64;
+        let bins: Vec<usize> = (1..segment / 2)
+            .filter(|&b| {
+                let f = b as f64 * df;
+                f >= f_lo - 1e-9 && f <= f_hi + 1e-9
+            })
+            .collect();
+        let n = bins.len();
+        Ok(Self {
+            fs,
+            segment,
+            window,
+            bins,
+            suu: vec![0.0; n],
+            syy: vec![0.0; n],
+            suy: vec![Complex::new(0.0, 0.0); n],
         })
-        .collect();
-    let mut suu = vec![0.0; bins.len()];
-    let mut syy = vec![0.0; bins.len()];
-    let mut suy = vec![Complex::new(0.0, 0.0); bins.len()];
-    // Twiddles per bin, reused for every segment (direct DFT at the needed bins only).
-    let mut start = 0;
-    let (mut us, mut ys) = (vec![0.0; segment], vec![0.0; segment]);
-    while start + segment <= u.len() {
-        let mu = u[start..start + segment].iter().sum::<f64>() / segment as f64;
-        let my = y[start..start + segment].iter().sum::<f64>() / segment as f64;
-        for i in 0..segment {
-            us[i] = (u[start + i] - mu) * window[i];
-            ys[i] = (y[start + i] - my) * window[i];
+    }
+
+    /// Adds the segments of one record. Errors: unequal lengths (`u`), a record shorter than
+    /// two segments (`segment`).
+    pub fn add(&mut self, u: &[f64], y: &[f64]) -> Result<(), ConfigError> {
+        if u.len() != y.len() {
+            return Err(ConfigError::invalid(
+                "u",
+                format!("{} samples against {} of y", u.len(), y.len()),
+            ));
         }
-        for (k, &b) in bins.iter().enumerate() {
-            let step = Complex::new(0.0, -2.0 * PI * b as f64 / segment as f64).exp();
-            let mut rot = Complex::new(1.0, 0.0);
-            let (mut fu, mut fy) = (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
+        let segment = self.segment;
+        let hop = segment / 2;
+        if u.len() < segment + hop {
+            return Err(ConfigError::out_of_range(
+                "segment",
+                segment as f64,
+                format!("≥ 8 and ≤ 2/3 of the {} samples (two segments)", u.len()),
+            ));
+        }
+        // Direct DFT at the needed bins only, twiddles by rotation.
+        let mut start = 0;
+        let (mut us, mut ys) = (vec![0.0; segment], vec![0.0; segment]);
+        while start + segment <= u.len() {
+            let mu = u[start..start + segment].iter().sum::<f64>() / segment as f64;
+            let my = y[start..start + segment].iter().sum::<f64>() / segment as f64;
             for i in 0..segment {
-                fu += rot * us[i];
-                fy += rot * ys[i];
-                rot *= step;
+                us[i] = (u[start + i] - mu) * self.window[i];
+                ys[i] = (y[start + i] - my) * self.window[i];
             }
-            suu[k] += fu.norm_sqr();
-            syy[k] += fy.norm_sqr();
-            suy[k] += fu.conj() * fy;
+            for (k, &b) in self.bins.iter().enumerate() {
+                let step = Complex::new(0.0, -2.0 * PI * b as f64 / segment as f64).exp();
+                let mut rot = Complex::new(1.0, 0.0);
+                let (mut fu, mut fy) = (Complex::new(0.0, 0.0), Complex::new(0.0, 0.0));
+                for i in 0..segment {
+                    fu += rot * us[i];
+                    fy += rot * ys[i];
+                    rot *= step;
+                }
+                self.suu[k] += fu.norm_sqr();
+                self.syy[k] += fy.norm_sqr();
+                self.suy[k] += fu.conj() * fy;
+            }
+            start += hop;
         }
-        start += hop;
+        Ok(())
     }
-    let mut out = Frf {
-        frequency_hz: Vec::with_capacity(bins.len()),
-        h: Vec::with_capacity(bins.len()),
-        coherence: Vec::with_capacity(bins.len()),
-    };
-    for (k, &b) in bins.iter().enumerate() {
-        let h = suy[k] / suu[k];
-        out.frequency_hz.push(b as f64 * df);
-        out.h.push([h.re, h.im]);
-        out.coherence
-            .push((suy[k].norm_sqr() / (suu[k] * syy[k])).clamp(0.0, 1.0));
+
+    /// The response `scale · S_uy/S_uu` and the coherence of the sums so far.
+    pub fn frf(&self, scale: f64) -> Frf {
+        let df = self.fs / self.segment as f64;
+        let mut out = Frf {
+            frequency_hz: Vec::with_capacity(self.bins.len()),
+            h: Vec::with_capacity(self.bins.len()),
+            coherence: Vec::with_capacity(self.bins.len()),
+        };
+        for (k, &b) in self.bins.iter().enumerate() {
+            let h = self.suy[k] / self.suu[k] * scale;
+            out.frequency_hz.push(b as f64 * df);
+            out.h.push([h.re, h.im]);
+            out.coherence
+                .push((self.suy[k].norm_sqr() / (self.suu[k] * self.syy[k])).clamp(0.0, 1.0));
+        }
+        out
     }
-    Ok(out)
 }
 
 /// `(G_u, G_F)` of the free three-stage pantograph `p` at `omega` [rad/s]: head displacement per
@@ -489,6 +548,36 @@ pub fn fit_spring_dashpot(
     })
 }
 
+/// How the probe's force response is measured and the passive part removed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum ProbeMeasurement {
+    /// As a train can: the contact-force sensor (Gaussian noise `noise_std_n` \[N\], packets
+    /// lost with probability `1 − arrival_probability` and filled by linear interpolation) over
+    /// `passages` probe passages with independent probe signals, the passive part removed by
+    /// position-synchronised averaging (module doc).
+    Sensor {
+        /// Sensor noise \[N\]; default 2 (the closed loop's force sensor); > 0.
+        noise_std_n: f64,
+        /// Packet arrival probability; default 0.9; in (0, 1].
+        arrival_probability: f64,
+        /// Probe passages averaged; default 8; ≥ 2.
+        passages: usize,
+    },
+    /// The simulator's exact contact force minus a bit-identical passive rerun: a reference no
+    /// train has, for comparison.
+    ExactRerun,
+}
+
+impl Default for ProbeMeasurement {
+    fn default() -> Self {
+        Self::Sensor {
+            noise_std_n: 2.0,
+            arrival_probability: 0.9,
+            passages: 8,
+        }
+    }
+}
+
 /// Settings of a probe passage.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ProbeSettings {
@@ -505,6 +594,8 @@ pub struct ProbeSettings {
     /// Spring-only stiffness to compare with [N/m]; default 0 = the FEM's static mean from the
     /// control-oriented model of two central spans.
     pub k_spring: f64,
+    /// How the response is measured; default as a train can ([`ProbeMeasurement::Sensor`]).
+    pub measurement: ProbeMeasurement,
 }
 
 impl Default for ProbeSettings {
@@ -516,6 +607,7 @@ impl Default for ProbeSettings {
             seed: 7,
             min_coherence: 0.5,
             k_spring: 0.0,
+            measurement: ProbeMeasurement::default(),
         }
     }
 }
@@ -557,37 +649,147 @@ pub fn frf_from_runs(
     )
 }
 
-/// Probe passage of two pantographs 150 m apart on `catenary` at `speed_kmh`, statistics window
-/// the middle `analysed_spans` spans; identifies `dF/du` and fits `k`, `c_w` per pantograph.
+/// The train a probe runs on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProbeTrain {
+    /// The collector actually fitted: the plant the probe passages run on.
+    pub plant: PantographParams,
+    /// Per pantograph, the collector redrawn during each passage (the seed's uncertainty
+    /// example I; empty: none).
+    pub collector_variation: Vec<Option<CollectorSchedule>>,
+    /// The pantograph model the impedance is extracted with: what the controller assumes.
+    pub nominal: PantographParams,
+}
+
+impl ProbeTrain {
+    /// A train whose fitted pantograph is the nominal one.
+    pub fn nominal(p: &PantographParams) -> Self {
+        Self {
+            plant: p.clone(),
+            collector_variation: Vec::new(),
+            nominal: p.clone(),
+        }
+    }
+}
+
+/// Readings of `force` through a sensor of noise `noise` \[N\] and arrival probability
+/// `arrival`, each lost one replaced by the linear interpolation of its arrived neighbours
+/// (the nearest one at the ends; zero if none arrived).
+fn sensed(force: &[f64], noise: f64, arrival: f64, seed: u64) -> Result<Vec<f64>, ConfigError> {
+    let mut sensor = Sensor::new(
+        SensorConfig {
+            channels: vec![Signal::ContactForce],
+            noise_std: vec![noise],
+            arrival_probability: arrival,
+            seed,
+            ..Default::default()
+        },
+        3,
+    )?;
+    let (mut y, mut arrived) = ([0.0], [false]);
+    let mut out = Vec::with_capacity(force.len());
+    let mut got = Vec::with_capacity(force.len());
+    for &f in force {
+        sensor
+            .measure(&[0.0; 6], f, &mut y, &mut arrived)
+            .map_err(|e| ConfigError::invalid("probe.sensor", e.to_string()))?;
+        out.push(y[0]);
+        got.push(arrived[0]);
+    }
+    let arrived_at: Vec<usize> = (0..out.len()).filter(|&i| got[i]).collect();
+    let (Some(&first), Some(&last)) = (arrived_at.first(), arrived_at.last()) else {
+        return Ok(vec![0.0; force.len()]);
+    };
+    for i in 0..first {
+        out[i] = out[first];
+    }
+    for i in last + 1..out.len() {
+        out[i] = out[last];
+    }
+    for w in arrived_at.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        for i in a + 1..b {
+            let t = (i - a) as f64 / (b - a) as f64;
+            out[i] = out[a] + t * (out[b] - out[a]);
+        }
+    }
+    Ok(out)
+}
+
+/// `dF/du` from `passes` (per passage: the probe force and the measured contact force at the
+/// same positions): the passive part — the same at the same position on every passage — is
+/// their mean, each passage's residual is its own response scaled by `(N − 1)/N`, and the Welch
+/// sums over all passages, rescaled by `N/(N − 1)`, give the response (module doc).
+/// Errors: fewer than two passages or unequal lengths (`passes`), records too short for two
+/// segments (`segment`).
+pub fn frf_synchronous(
+    passes: &[(&[f64], &[f64])],
+    fs: f64,
+    settings: &ProbeSettings,
+) -> Result<Frf, ConfigError> {
+    let len = passes.first().map_or(0, |(_, y)| y.len());
+    if passes.len() < 2 || passes.iter().any(|(u, y)| u.len() != len || y.len() != len) {
+        return Err(ConfigError::invalid(
+            "passes",
+            format!(
+                "needs at least two passages of equal length, got {}",
+                passes.len()
+            ),
+        ));
+    }
+    let n = passes.len() as f64;
+    let mut mean = vec![0.0; len];
+    for (_, y) in passes {
+        for (m, v) in mean.iter_mut().zip(y.iter()) {
+            *m += v / n;
+        }
+    }
+    let segment = (settings.segment_s * fs).round() as usize;
+    let mut sums = WelchSums::new(fs, segment, settings.band_hz[0], settings.band_hz[1])?;
+    for (u, y) in passes {
+        let residual: Vec<f64> = y.iter().zip(&mean).map(|(y, m)| y - m).collect();
+        sums.add(u, &residual)?;
+    }
+    Ok(sums.frf(n / (n - 1.0)))
+}
+
+/// Probe passages of two pantographs 150 m apart on `catenary` at `speed_kmh`, statistics window
+/// the middle `analysed_spans` spans; identifies `dF/du` per pantograph as `settings.measurement`
+/// says and fits `k`, `c_w` with the train's nominal pantograph.
 pub fn identify_contact(
     catenary: &Catenary,
-    pantograph: &PantographParams,
+    train: &ProbeTrain,
     speed_kmh: f64,
     analysed_spans: usize,
     settings: &ProbeSettings,
 ) -> Result<ContactIdentification, IdentifyError> {
-    let (cfg, plan) = train_on_catenary(
+    let (mut cfg, plan) = train_on_catenary(
         catenary,
-        pantograph,
+        &train.plant,
         &[0.0, 150.0],
         analysed_spans,
         speed_kmh,
     )?;
+    cfg.collector_variation = train.collector_variation.clone();
     let model = Model::build(&cfg)?;
     let fs = model.output_rate_hz();
-    let passive = simulate_with(&model, &mut Passive)?;
-    let noise = (0..model.n_pantographs())
-        .map(|p| {
-            ProbeNoise::new(
-                settings.band_hz[0],
-                settings.band_hz[1],
-                1.0 / model.dt(),
-                settings.rms_n,
-                settings.seed.wrapping_add(p as u64),
-            )
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let probe = simulate_with(&model, &mut ProbeActuation::new(noise))?;
+    let [f_lo, f_hi] = settings.band_hz;
+    let noise = |passage: u64| {
+        (0..model.n_pantographs())
+            .map(|p| {
+                ProbeNoise::new(
+                    f_lo,
+                    f_hi,
+                    1.0 / model.dt(),
+                    settings.rms_n,
+                    settings
+                        .seed
+                        .wrapping_add(p as u64)
+                        .wrapping_add(1000 * passage),
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()
+    };
     let k_spring = if settings.k_spring > 0.0 {
         settings.k_spring
     } else {
@@ -595,26 +797,79 @@ pub fn identify_contact(
             .map_err(|e| ConfigError::invalid("probe.k_spring", e.to_string()))?
             .k_mean
     };
-    let mut frf = Vec::new();
-    let mut fits = Vec::new();
-    for (p, win) in plan.windows.iter().enumerate() {
-        let range = window_indices(&probe.time, *win);
-        let h = frf_from_runs(
-            &probe.pantographs[p].actuator,
-            &probe.pantographs[p].contact_force,
-            &passive.pantographs[p].contact_force,
-            range,
-            fs,
-            settings,
-        )?;
-        fits.push(fit_spring_dashpot(
-            pantograph,
-            &h,
-            k_spring,
-            settings.min_coherence,
-        )?);
-        frf.push(h);
-    }
+    let ranges = |time: &[f64]| -> Vec<std::ops::Range<usize>> {
+        plan.windows
+            .iter()
+            .map(|w| window_indices(time, *w))
+            .collect()
+    };
+    let frf: Vec<Frf> = match settings.measurement {
+        ProbeMeasurement::ExactRerun => {
+            let passive = simulate_with(&model, &mut Passive)?;
+            let probe = simulate_with(&model, &mut ProbeActuation::new(noise(0)?))?;
+            let ranges = ranges(&probe.time);
+            (0..model.n_pantographs())
+                .map(|p| {
+                    frf_from_runs(
+                        &probe.pantographs[p].actuator,
+                        &probe.pantographs[p].contact_force,
+                        &passive.pantographs[p].contact_force,
+                        ranges[p].clone(),
+                        fs,
+                        settings,
+                    )
+                })
+                .collect::<Result<_, _>>()?
+        }
+        ProbeMeasurement::Sensor {
+            noise_std_n,
+            arrival_probability,
+            passages,
+        } => {
+            if passages < 2 {
+                return Err(ConfigError::out_of_range(
+                    "probe.measurement.passages",
+                    passages as f64,
+                    "≥ 2 (the passive part is their position-synchronised mean)",
+                )
+                .into());
+            }
+            // Per passage and pantograph: the probe command and the sensed force.
+            let mut records = Vec::with_capacity(passages);
+            let mut windows = Vec::new();
+            for i in 0..passages as u64 {
+                let run = simulate_with(&model, &mut ProbeActuation::new(noise(i)?))?;
+                if i == 0 {
+                    windows = ranges(&run.time);
+                }
+                let per_pantograph = run
+                    .pantographs
+                    .iter()
+                    .enumerate()
+                    .map(|(p, tr)| {
+                        let seed = settings.seed ^ 0x5eed_0000 ^ (1000 * i + p as u64);
+                        let y = sensed(&tr.contact_force, noise_std_n, arrival_probability, seed)?;
+                        Ok((tr.actuator.clone(), y))
+                    })
+                    .collect::<Result<Vec<_>, ConfigError>>()?;
+                records.push(per_pantograph);
+            }
+            (0..model.n_pantographs())
+                .map(|p| {
+                    let r = windows[p].clone();
+                    let passes: Vec<(&[f64], &[f64])> = records
+                        .iter()
+                        .map(|rec| (&rec[p].0[r.clone()], &rec[p].1[r.clone()]))
+                        .collect();
+                    frf_synchronous(&passes, fs, settings)
+                })
+                .collect::<Result<_, ConfigError>>()?
+        }
+    };
+    let fits = frf
+        .iter()
+        .map(|h| fit_spring_dashpot(&train.nominal, h, k_spring, settings.min_coherence))
+        .collect::<Result<_, _>>()?;
     Ok(ContactIdentification {
         speed_kmh,
         frf,

@@ -126,3 +126,66 @@ fn string_point_impedance_is_the_dashpot_two_sqrt_t_rho() {
     // No stiffness before the reflections: |k| well under the dashpot's ω·c at 1 Hz (2060 N/m).
     assert!(fit.k.abs() < 100.0, "k = {}", fit.k);
 }
+
+/// Position-synchronised averaging on a synthetic record: every passage carries the same large
+/// passive force (span harmonics, 30 N) plus its own response to its own probe through a known
+/// filter, plus sensor noise; the averaging removes the passive part and recovers the filter
+/// (the `N/(N − 1)` rescaling included), where plain Welch against the raw force does not.
+#[test]
+fn synchronous_averaging_removes_the_passive_part_and_keeps_the_response() {
+    let fs = 1000.0;
+    let n = 20_000;
+    let settings = ProbeSettings::default();
+    // Known response: a first-order low-pass of gain 0.8 at 6 Hz corner (exact discrete form).
+    let a = (-2.0 * PI * 6.0 / fs).exp();
+    let gain = |f: f64| {
+        let z1 = Complex::new(0.0, -2.0 * PI * f / fs).exp();
+        (1.0 - a) * 0.8 / (Complex::new(1.0, 0.0) - z1 * a)
+    };
+    let passive: Vec<f64> = (0..n)
+        .map(|k| {
+            let t = k as f64 / fs;
+            30.0 * (2.0 * PI * 2.0 * t).sin() + 12.0 * (2.0 * PI * 11.0 * t + 0.3).sin()
+        })
+        .collect();
+    let mut records = Vec::new();
+    for pass in 0..6u64 {
+        let mut probe = ProbeNoise::new(1.0, 20.0, fs, 20.0, 40 + pass).unwrap();
+        let mut noise = ProbeNoise::new(1.0, 400.0, fs, 2.0, 900 + pass).unwrap();
+        let u: Vec<f64> = (0..n).map(|_| probe.next_sample()).collect();
+        let mut state = 0.0;
+        let y: Vec<f64> = u
+            .iter()
+            .zip(&passive)
+            .map(|(u, p)| {
+                state = a * state + (1.0 - a) * 0.8 * u;
+                p + state + noise.next_sample()
+            })
+            .collect();
+        records.push((u, y));
+    }
+    let passes: Vec<(&[f64], &[f64])> = records
+        .iter()
+        .map(|(u, y)| (u.as_slice(), y.as_slice()))
+        .collect();
+    let frf = dpcs::identify::frf_synchronous(&passes, fs, &settings).unwrap();
+    let raw = dpcs::identify::welch_frf(&records[0].0, &records[0].1, fs, 2000, 1.0, 20.0).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut worst_raw: f64 = 0.0;
+    for (i, f) in frf.frequency_hz.iter().enumerate() {
+        let want = gain(*f);
+        worst = worst.max(((frf.at(i) - want) / want).norm());
+        worst_raw = worst_raw.max(((raw.at(i) - want) / want).norm());
+    }
+    println!("synchronous averaging: worst relative error {worst:.4}, plain Welch {worst_raw:.4}");
+    assert!(
+        worst < 0.1,
+        "synchronous averaging off by {:.1} %",
+        100.0 * worst
+    );
+    // The passive harmonics at 2 and 11 Hz spoil the plain estimate there.
+    assert!(
+        worst_raw > 3.0 * worst,
+        "plain Welch {worst_raw}, averaged {worst}"
+    );
+}

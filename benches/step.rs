@@ -12,10 +12,10 @@
 //! ```
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use dpcs_core::analysis::passage::train_on_catenary;
 use dpcs_core::catenary::CatenaryParams;
-use dpcs_core::collector::{CollectorBox, CollectorSchedule};
+use dpcs_core::model::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::train_on_catenary;
 use dpcs_core::{step, ActiveSetSolver, LinearSolver, Model, State, Workspace};
 use std::hint::black_box;
 

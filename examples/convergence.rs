@@ -6,9 +6,9 @@
 //! cargo run --release --example convergence -- [--json] [--speed 360] [--levels 3]
 //! ```
 
+use dpcs_core::analysis::passage::{passage_metrics, train_on_catenary};
 use dpcs_core::catenary::CatenaryParams;
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::{passage_metrics, train_on_catenary};
 use dpcs_core::{simulate, Model};
 use serde_json::json;
 

@@ -8,10 +8,10 @@
 //!     [--element-length 0.5] [--dt 0.001] [--spans 20] [--step-threads 2]
 //! ```
 
+use dpcs_core::analysis::passage::{passage_metrics, train_on_catenary};
 use dpcs_core::catenary::CatenaryParams;
 use dpcs_core::metrics::En50318Metrics;
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::{passage_metrics, train_on_catenary};
 use dpcs_core::{simulate, Model};
 use serde::Serialize;
 

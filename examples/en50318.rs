@@ -1,7 +1,7 @@
 //! The EN 50318:2002 reference case: the `en50318_2002` catenary (10 spans of 60 m) with the
 //! two-mass reference pantograph at 250 and 300 km/h, statistics over spans 5–6 (240–360 m) after
 //! the 20 Hz low-pass, checked against the published acceptance ranges (the same code as
-//! `dpcs validate en50318`, in `dpcs::validation`).
+//! `dpcs validate en50318`, in `dpcs::study::validation`).
 //!
 //! The catenary and pantograph inputs are recalled, not confirmed (see their doc comments): a
 //! match is plausibility, not proof.
@@ -11,12 +11,12 @@
 //! ```
 
 use dpcs::core::NoObserver;
-use dpcs::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
+use dpcs::study::validation::{en50318_case, en50318_catenary, en50318_table, EN50318_SPEEDS_KMH};
 use serde::Serialize;
 
 #[derive(Serialize)]
 struct Report {
-    cases: Vec<dpcs::validation::En50318Case>,
+    cases: Vec<dpcs::study::validation::En50318Case>,
 }
 
 fn main() {

@@ -21,16 +21,16 @@
 //! smallest SD reduction of the four (two delays × LP/TP). The best admissible score is the
 //! default.
 
-use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
 use dpcs::core::catenary::CatenaryParams;
 use dpcs::core::control::actuator::DelayModel;
 use dpcs::core::control::closed_loop::{FeedforwardLoop, LoopSettings};
 use dpcs::core::control::feedforward::{FeedforwardSettings, PathModel};
 use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
+use dpcs::design::identify::{identify_contact, ProbeSettings, ProbeTrain};
 use dpcs::design::{gain_design, DesignSettings, Designer};
-use dpcs::identify::{identify_contact, ProbeSettings, ProbeTrain};
 use dpcs::lmi::synth::Controller;
+use dpcs::run::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
 use serde_json::json;
 
 const SPEED_KMH: f64 = 330.0;

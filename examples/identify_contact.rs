@@ -18,7 +18,7 @@
 use dpcs::core::catenary::CatenaryParams;
 use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::identify::{identify_contact, ProbeMeasurement, ProbeSettings, ProbeTrain};
+use dpcs::design::identify::{identify_contact, ProbeMeasurement, ProbeSettings, ProbeTrain};
 
 fn main() {
     if let Err(e) = run() {

@@ -30,7 +30,7 @@
 //!   0–60 ms.
 //! * `--case N` runs one case only (1–5; 6 = the sweep).
 //! * Feedforward rows (`--no-ff` leaves them out): the contact point of every case's train — its
-//!   speed and the collector actually fitted — is identified as a train can (`dpcs::identify`:
+//!   speed and the collector actually fitted — is identified as a train can (`dpcs::design::identify`:
 //!   eight probe passages through the noisy, lossy force sensor, the passive part removed by
 //!   position-synchronised averaging, Welch, spring+dashpot fit on the nominal pantograph),
 //!   whichever cases run (`--case N` gives the rows of the full run; `--ff-base spring` puts the
@@ -50,10 +50,6 @@
 
 use std::sync::Mutex;
 
-use dpcs::cases::{
-    run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
-    SEED_OFFSETS_M,
-};
 use dpcs::core::catenary::{Catenary, CatenaryParams};
 use dpcs::core::control::actuator::DelayModel;
 use dpcs::core::control::closed_loop::{EstimatorKind, FeedforwardLoop, LoopSettings};
@@ -61,9 +57,13 @@ use dpcs::core::control::feedforward::{FeedforwardSettings, HarmonicStatus, Path
 use dpcs::core::control::oriented_model::ControlOrientedModel;
 use dpcs::core::control::plant::UncertaintyBox;
 use dpcs::core::pantograph::PantographParams;
+use dpcs::design::identify::{identify_contact, ContactIdentification, ProbeSettings, ProbeTrain};
 use dpcs::design::{gain_design, Design, DesignSettings, Designer};
-use dpcs::identify::{identify_contact, ContactIdentification, ProbeSettings, ProbeTrain};
 use dpcs::lmi::synth::Controller;
+use dpcs::run::cases::{
+    run_passage, CollectorRedraw, ForceStats, Passage, PassageControl, PassageOutcome,
+    SEED_OFFSETS_M,
+};
 use serde_json::{json, Value};
 
 /// Case 1 "after": the estimator's white-equivalent wire-force σ [N] (`+d` rows; the plain rows
@@ -157,7 +157,7 @@ struct CaseDef {
 }
 
 /// Identifies the contact point of each (speed, collector) train as a train can (probe
-/// passages, force sensor, position-synchronised averaging; `dpcs::identify`), two at a time;
+/// passages, force sensor, position-synchronised averaging; `dpcs::design::identify`), two at a time;
 /// in the order given.
 fn identify_all(
     cat: &Catenary,
@@ -323,7 +323,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             );
         }
     }
-    let mean_of = |f: fn(&dpcs::identify::ContactFit) -> f64, empty: f64| {
+    let mean_of = |f: fn(&dpcs::design::identify::ContactFit) -> f64, empty: f64| {
         let all: Vec<f64> = ids
             .iter()
             .flat_map(|(_, id)| id.fits.iter().map(f))

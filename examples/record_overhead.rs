@@ -15,10 +15,10 @@
 
 use std::time::Instant;
 
-use dpcs::control_setup::design_scenario;
+use dpcs::run::control_setup::design_scenario;
 use dpcs::run::run_quiet;
+use dpcs::scenario::control::{ControlSection, ControllerKind};
 use dpcs::scenario::Scenario;
-use dpcs::scenario_control::{ControlSection, ControllerKind};
 use serde::Serialize;
 
 #[derive(Debug, Serialize)]

@@ -33,7 +33,6 @@
 //! delayed loop is exact in discrete time: `x⁺ = Ad x + Bd u_{k−d}`), the largest stable delay,
 //! and the force scale `Σ |K_i| · RMSE_i` the estimation error alone feeds into u.
 
-use dpcs::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
 use dpcs::core::catenary::{Catenary, CatenaryParams};
 use dpcs::core::control::actuator::DelayModel;
 use dpcs::core::control::closed_loop::LoopSettings;
@@ -42,6 +41,7 @@ use dpcs::core::control::plant::{augmented_plant, OutputWeights};
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{gain_design, Design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
+use dpcs::run::cases::{run_passage, Passage, PassageControl, PassageOutcome, SEED_OFFSETS_M};
 use nalgebra::DMatrix;
 use serde_json::{json, Value};
 

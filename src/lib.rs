@@ -2,30 +2,21 @@
 //!
 //! This facade re-exports the simulator (`dpcs-core`) and the LMI synthesis layer (`dpcs-lmi`)
 //! and glues them: control-oriented model → controller design → closed loop.
+//!
+//! - [`scenario`]: scenario files and their sections, with the inputs they name (line files,
+//!   height profiles, CSV tables, presets);
+//! - [`design`]: the controller design front-end (COM → LMI gains) and the identification of
+//!   the catenary at the contact point;
+//! - [`run`]: the run engine ([`run::Run`], [`run::ScenarioRun`]), its error, its MCAP log and
+//!   CSV series, the `[control]` section built onto a scenario, and the seed's cases;
+//! - [`study`]: sweeps, assessments and their plots, the EN 50318 validation, the comparison
+//!   with a measured trace.
 #![warn(missing_docs)]
 
 pub use dpcs_core as core;
 pub use dpcs_lmi as lmi;
 
-pub mod assess;
-pub mod assess_plot;
-pub mod cases;
-pub mod control_setup;
-pub mod csv_table;
 pub mod design;
-pub mod height_profile;
-pub mod identify;
-pub mod line_file;
-pub mod measured_trace;
-pub mod presets;
 pub mod run;
-pub mod run_error;
-pub mod run_log;
 pub mod scenario;
-pub mod scenario_catenary;
-pub mod scenario_control;
-pub mod scenario_postprocess;
-pub mod series_export;
-pub mod sweep;
-mod text_position;
-pub mod validation;
+pub mod study;

@@ -1,4 +1,4 @@
-//! `dpcs assess FILE` (`dpcs::assess`): the checks equal the criteria applied to the same
+//! `dpcs assess FILE` (`dpcs::study::assess`): the checks equal the criteria applied to the same
 //! scenarios run directly, the uplift envelope bounds every pantograph's uplift, a criterion
 //! built to pass passes and one built to fail fails on a real run, failures are kept, the CSV
 //! and the plots are written, and the command line's exit codes.
@@ -8,9 +8,9 @@ mod common;
 use std::process::Command;
 
 use common::{small_scenario, temp_dir};
-use dpcs::assess::{assess, AssessFile, Criteria, Criterion};
 use dpcs::run::run_quiet;
 use dpcs::scenario::Scenario;
+use dpcs::study::assess::{assess, AssessFile, Criteria, Criterion};
 
 fn file_of(speeds: &[f64], spacings: &[f64], criteria: Criteria) -> AssessFile {
     AssessFile {

@@ -1,14 +1,14 @@
 //! Closed-loop checks on a short FEM double-pantograph passage (10 spans, 2 analysed).
 
-use dpcs::cases::{run_passage, CollectorRedraw, Passage, PassageControl, SEED_OFFSETS_M};
 use dpcs::core::catenary::{Catenary, CatenaryParams};
-use dpcs::core::collector::{CollectorBox, CollectorParams};
 use dpcs::core::control::actuator::DelayModel;
 use dpcs::core::control::closed_loop::LoopSettings;
 use dpcs::core::control::oriented_model::ControlOrientedModel;
+use dpcs::core::model::collector::{CollectorBox, CollectorParams};
 use dpcs::core::pantograph::PantographParams;
 use dpcs::design::{gain_design, DesignSettings, Designer};
 use dpcs::lmi::synth::Controller;
+use dpcs::run::cases::{run_passage, CollectorRedraw, Passage, PassageControl, SEED_OFFSETS_M};
 
 fn short_catenary() -> Catenary {
     let mut p = CatenaryParams::wuhan_guangzhou();
@@ -297,14 +297,14 @@ fn redrawn_collectors_reach_the_plant_and_keep_the_loop_bounded() {
 /// `passage_metrics` give the same mean, σ, max, min and loss of contact, bit for bit.
 #[test]
 fn passage_statistics_are_the_en50318_metrics_of_the_same_run() {
-    use dpcs::core::passage::{passage_metrics, train_on_catenary};
+    use dpcs::core::analysis::passage::{passage_metrics, train_on_catenary};
     let cat = short_catenary();
     let p = passage(320.0, None);
     let o = run_passage(&cat, &p).unwrap();
     let (cfg, plan) =
         train_on_catenary(&cat, &p.plant, &p.offsets_m, p.analysed_spans, p.speed_kmh).unwrap();
     let model = dpcs::core::Model::build(&cfg).unwrap();
-    let result = dpcs::core::simulation::simulate(&model).unwrap();
+    let result = dpcs::core::step::simulation::simulate(&model).unwrap();
     let metrics = passage_metrics(&model, &plan, &result).unwrap();
     assert_eq!(o.force.len(), 2);
     for (f, m) in o.force.iter().zip(&metrics) {

@@ -8,10 +8,10 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use dpcs::control_setup::{closed_loop_for, nominal_pantograph};
+use dpcs::run::control_setup::{closed_loop_for, nominal_pantograph};
 use dpcs::run::{build_model, run_quiet, RunError};
+use dpcs::scenario::control::{ControlSection, ControllerKind, DelayKind};
 use dpcs::scenario::Scenario;
-use dpcs::scenario_control::{ControlSection, ControllerKind, DelayKind};
 use dpcs_core::record::{ContactForce, Control, Estimate, Measurement, PantographState};
 use serde_json::Value;
 
@@ -314,7 +314,7 @@ fn a_delay_outside_the_design_range_is_rejected_on_request() {
     assert_eq!(w.len(), 2);
     assert!(w[0].contains("outside controller I"), "{}", w[0]);
     // … bad input with delay_policy = "reject".
-    s.control.as_mut().unwrap().delay_policy = dpcs::scenario_control::DelayPolicySetting::Reject;
+    s.control.as_mut().unwrap().delay_policy = dpcs::scenario::control::DelayPolicySetting::Reject;
     let err = run_quiet(&s, None).unwrap_err();
     assert!(err.is_bad_input(), "{err}");
     assert!(err.to_string().contains("outside controller I"), "{err}");

@@ -3,8 +3,8 @@
 //! two threads at once against a run on the main thread.
 
 use dpcs::run::{run_quiet, RunReport};
+use dpcs::scenario::control::{ControlSection, ControllerKind, DelayKind};
 use dpcs::scenario::Scenario;
-use dpcs::scenario_control::{ControlSection, ControllerKind, DelayKind};
 
 /// Two pantographs 50 m apart on 6 spans with 1 m elements, Controller I against a random
 /// 0–10 ms delay, 20 % packet loss, the Kalman filter.
@@ -22,7 +22,7 @@ fn noisy(seed: u64) -> Scenario {
     c.delay.max_ms = Some(10.0);
     c.sensors.arrival_probability = 0.8;
     c.sensors.seed = seed;
-    c.estimator.kind = dpcs::scenario_control::EstimatorChoice::Kalman;
+    c.estimator.kind = dpcs::scenario::control::EstimatorChoice::Kalman;
     s.control = Some(c);
     s
 }

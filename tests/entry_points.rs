@@ -8,10 +8,10 @@ mod common;
 
 use std::process::Command;
 
-use dpcs::cases::{run_passage, Passage};
 use dpcs::core::metrics::En50318Metrics;
 use dpcs::core::pantograph::PantographParams;
 use dpcs::core::{simulate, Model, NoObserver};
+use dpcs::run::cases::{run_passage, Passage};
 use dpcs::run::{build_model, run_quiet, Run};
 use serde_json::Value;
 

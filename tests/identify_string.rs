@@ -1,4 +1,4 @@
-//! The contact-point identification of `dpcs::identify` against a closed form: a pantograph pressing
+//! The contact-point identification of `dpcs::design::identify` against a closed form: a pantograph pressing
 //! the middle of a long tensioned string (FEM single wire, EI = 0, no damping). Until the waves
 //! reflected at the ends come back, the string's point impedance is a pure dashpot 2√(T·ρ) (two
 //! outgoing waves), in series here with the penalty contact spring.
@@ -6,10 +6,10 @@
 use std::f64::consts::PI;
 
 use dpcs::core::catenary::single_wire::SingleWire;
-use dpcs::core::config::PantographSetup;
+use dpcs::core::model::config::PantographSetup;
 use dpcs::core::pantograph::{AeroUplift, PantographParams};
 use dpcs::core::{simulate_with, Integrator, Model, Passive, Rayleigh, SimConfig};
-use dpcs::identify::{
+use dpcs::design::identify::{
     fit_spring_dashpot, force_response, frf_from_runs, impedance_from_frf, ProbeActuation,
     ProbeNoise, ProbeSettings,
 };

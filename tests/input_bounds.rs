@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+use dpcs::scenario::control::{ControlSection, DelayKind};
 use dpcs::scenario::Scenario;
-use dpcs::scenario_control::{ControlSection, DelayKind};
 use dpcs_core::metrics::LowPass;
 use dpcs_core::{BuildError, ConfigError, Model};
 

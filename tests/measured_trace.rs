@@ -1,4 +1,4 @@
-//! A measured contact-force trace against a simulated run (`dpcs::measured_trace`): a trace
+//! A measured contact-force trace against a simulated run (`dpcs::study::measured_trace`): a trace
 //! made of the run's own unfiltered force compares equal; a shifted and a scaled one give the
 //! known differences (the filter is linear with unit gain at DC); a trace that misses the
 //! section and bad files are refused naming the row and the column.
@@ -9,9 +9,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use common::{small_scenario, temp_dir};
-use dpcs::measured_trace::{compare_run, MeasuredTrace, TraceComparison};
 use dpcs::run::{run_quiet, RunReport};
 use dpcs::scenario::Scenario;
+use dpcs::study::measured_trace::{compare_run, MeasuredTrace, TraceComparison};
 
 /// Writes `(x, f(force))` of pantograph `p` of `r` for the samples `keep` selects.
 fn write_trace(

@@ -4,12 +4,12 @@
 
 mod common;
 
+use dpcs::core::analysis::passage::{passage_metrics, window_indices};
 use dpcs::core::metrics::{contact_stats_filtered, FrequencyBand, LowPass};
-use dpcs::core::passage::{passage_metrics, window_indices};
 use dpcs::core::ConfigError;
 use dpcs::run::{run_quiet, ScenarioRun};
+use dpcs::scenario::postprocess::PostprocessSection;
 use dpcs::scenario::Scenario;
-use dpcs::scenario_postprocess::PostprocessSection;
 
 fn field_of(s: &Scenario) -> String {
     match s.check().unwrap_err() {

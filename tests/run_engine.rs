@@ -117,7 +117,7 @@ fn a_checkpoint_of_another_model_is_refused_with_the_field() {
 fn small_scenario_with_loop_memory() -> dpcs::scenario::Scenario {
     let mut s = small_controlled_scenario();
     let c = s.control.as_mut().unwrap();
-    c.delay.kind = dpcs::scenario_control::DelayKind::TimeVarying;
+    c.delay.kind = dpcs::scenario::control::DelayKind::TimeVarying;
     c.delay.min_ms = Some(0.0);
     c.delay.max_ms = Some(20.0);
     c.sensors.arrival_probability = 0.8;

@@ -188,7 +188,7 @@ fn out_of_range_values_name_the_scenario_field() {
 #[test]
 fn controlled_example_parses_its_control_section() {
     use dpcs::core::control::closed_loop::{DelayPolicy, EstimatorKind, LoopSettings};
-    use dpcs::scenario_control::{ControlSection, ControllerKind};
+    use dpcs::scenario::control::{ControlSection, ControllerKind};
     use dpcs_core::control::actuator::DelayModel;
     use dpcs_lmi::synth::Controller;
     let s = Scenario::from_file(example("controlled.toml")).unwrap();
@@ -298,7 +298,7 @@ fn delay_bound_reaches_the_design_settings() {
 
 #[test]
 fn bad_control_values_name_the_key() {
-    use dpcs::scenario_control::{ControlSection, DelayKind, EstimatorChoice};
+    use dpcs::scenario::control::{ControlSection, DelayKind, EstimatorChoice};
     let err = |f: &dyn Fn(&mut ControlSection)| {
         let mut c = ControlSection::default();
         f(&mut c);
@@ -360,7 +360,7 @@ fn bad_control_values_name_the_key() {
     );
     assert_eq!(
         err(
-            &|c| c.uncertainty = Some(dpcs::scenario_control::UncertaintySection {
+            &|c| c.uncertainty = Some(dpcs::scenario::control::UncertaintySection {
                 m1: 1.5,
                 ..Default::default()
             })
@@ -376,7 +376,7 @@ fn bad_control_values_name_the_key() {
         }),
         ..Scenario::default()
     };
-    match dpcs::control_setup::scenario_com(&s).unwrap_err() {
+    match dpcs::run::control_setup::scenario_com(&s).unwrap_err() {
         dpcs::design::DesignError::Config(e) => assert_eq!(field_of(e), "control.com_spans"),
         other => panic!("{other}"),
     }
@@ -384,7 +384,7 @@ fn bad_control_values_name_the_key() {
 
 #[test]
 fn time_varying_delay_kind_builds_the_seeds_delay_model() {
-    use dpcs::scenario_control::{ControlSection, DelayKind};
+    use dpcs::scenario::control::{ControlSection, DelayKind};
     use dpcs_core::control::actuator::DelayModel;
     use dpcs_lmi::synth::Controller;
     let s = Scenario::from_toml_str(

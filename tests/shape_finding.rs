@@ -3,7 +3,7 @@
 //! weight of the contact wire and what hangs on it (vertical force balance of the whole wire).
 
 use dpcs::core::catenary::{build, Catenary, CatenaryParams, WireKind, GRAVITY};
-use dpcs::core::stiffness_profile::contact_stiffness;
+use dpcs::core::model::stiffness_profile::contact_stiffness;
 
 fn presets() -> Vec<CatenaryParams> {
     vec![

@@ -1,4 +1,4 @@
-//! `dpcs::sweep` (`dpcs sweep FILE`): the grid's order, rows equal to the same scenarios run
+//! `dpcs::study::sweep` (`dpcs sweep FILE`): the grid's order, rows equal to the same scenarios run
 //! directly, failures kept as rows naming the key, the SD reduction against the passive run, the
 //! CSV table, and the command line's exit codes.
 
@@ -8,7 +8,7 @@ use std::process::Command;
 
 use common::{small_controlled_scenario, small_scenario, temp_dir};
 use dpcs::run::run_quiet;
-use dpcs::sweep::{columns, run_sweep, to_csv, with_fields, Axis, Point, Row, SweepFile};
+use dpcs::study::sweep::{columns, run_sweep, to_csv, with_fields, Axis, Point, Row, SweepFile};
 use serde_json::{json, Value};
 
 fn cell<'a>(row: &'a Row, key: &str) -> Option<&'a Value> {

@@ -76,7 +76,7 @@ pub fn load_seeds(dir: &Path) -> Result<Seeds, String> {
 
 /// A scenario with every optional key set, as a TOML table.
 fn full_table() -> Result<toml::Table, String> {
-    use dpcs::scenario_control::{ControlSection, FeedforwardSection, UncertaintySection};
+    use dpcs::scenario::control::{ControlSection, FeedforwardSection, UncertaintySection};
     let mut s = Scenario::default();
     s.catenary.n_spans = Some(20);
     s.catenary.element_length_m = Some(0.5);
@@ -104,7 +104,7 @@ fn full_table() -> Result<toml::Table, String> {
         }),
         ..ControlSection::default()
     };
-    c.delay.kind = dpcs::scenario_control::DelayKind::Networked;
+    c.delay.kind = dpcs::scenario::control::DelayKind::Networked;
     c.delay.min_ms = Some(0.0);
     c.delay.max_ms = Some(30.0);
     c.estimator.lambda = Some(1.0);

@@ -369,7 +369,7 @@ class Recording(_Section):
 
 class Control(_Section):
     """The control section of a scenario: the active pantographs' controller design and closed loop — the
-    keys of the ``[control]`` table of a scenario file (``src/scenario_control.rs`` documents
+    keys of the ``[control]`` table of a scenario file (``src/scenario/control.rs`` documents
     each with its unit, default and range). ``Control()`` is Controller III designed for
     [0, 30] ms under a fixed 30 ms actuator delay.
 

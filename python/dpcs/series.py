@@ -1,5 +1,5 @@
 """A run's recorded series as tables: the same files and columns as ``dpcs run FILE --series DIR``
-(``src/series_export.rs``), from :class:`~dpcs.simulation.SimulationResult` arrays.
+(``src/run/series_export.rs``), from :class:`~dpcs.simulation.SimulationResult` arrays.
 
 :func:`frames` gives pandas DataFrames; :func:`write_series` writes them as CSV (numbers in
 round-trip form, as the command line writes them) or Parquet (pandas + pyarrow), each file

@@ -57,11 +57,11 @@ pub fn small_scenario() -> Scenario {
 /// undelayed actuator.
 pub fn small_controlled_scenario() -> Scenario {
     let mut s = small_scenario();
-    let mut c = dpcs::scenario_control::ControlSection {
-        controller: dpcs::scenario_control::ControllerKind::I,
+    let mut c = dpcs::scenario::control::ControlSection {
+        controller: dpcs::scenario::control::ControllerKind::I,
         ..Default::default()
     };
-    c.delay.kind = dpcs::scenario_control::DelayKind::None;
+    c.delay.kind = dpcs::scenario::control::DelayKind::None;
     s.control = Some(c);
     s
 }

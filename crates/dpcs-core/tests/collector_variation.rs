@@ -3,11 +3,11 @@
 //! of the HHT step for a free pantograph, the exact discrete energy balance of Newmark average
 //! acceleration, and the analytic response of a one-stage pantograph whose parameters switch.
 
+use dpcs_core::analysis::passage::train_on_catenary;
 use dpcs_core::catenary::single_wire::SingleWire;
 use dpcs_core::catenary::CatenaryParams;
-use dpcs_core::collector::{CollectorBox, CollectorParams, CollectorSchedule};
+use dpcs_core::model::collector::{CollectorBox, CollectorParams, CollectorSchedule};
 use dpcs_core::pantograph::{AeroUplift, PantographParams, Stage};
-use dpcs_core::passage::train_on_catenary;
 use dpcs_core::{
     step, ActiveSetSolver, BuildError, ConfigError, InitialCondition, Integrator, Model,
     PantographSetup, SimConfig, State, StepError, Workspace,

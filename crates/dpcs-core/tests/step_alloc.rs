@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use dpcs_core::catenary::single_wire::SingleWire;
 use dpcs_core::catenary::CatenaryMesh;
-use dpcs_core::collector::{CollectorBox, CollectorSchedule};
+use dpcs_core::model::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{step, ActiveSetSolver, Model, PantographSetup, SimConfig, State, Workspace};
 

@@ -4,7 +4,7 @@
 //! mid-span (about as L, the taut-string point-load elasticity L/(4(T_c + T_m))).
 
 use dpcs_core::catenary::{build, CatenaryParams, GRAVITY};
-use dpcs_core::stiffness_profile::contact_stiffness;
+use dpcs_core::model::stiffness_profile::contact_stiffness;
 
 /// The EN 50318 catenary (no pre-sag, no stitch wire: a flat contact wire) on 7 spans.
 fn en50318(spans: Option<Vec<f64>>) -> CatenaryParams {

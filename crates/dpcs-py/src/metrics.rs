@@ -173,7 +173,7 @@ pub(crate) fn en50318_check(
 /// A measured trace (CSV `position_m`, `force_n` at `path`) against a simulated pantograph:
 /// `x` its positions, `force` its unfiltered contact force, `start..stop` its section passage
 /// (sample indices), the low-pass `cutoff_hz` / `order` at `sample_rate_hz`. Returns the
-/// comparison as JSON (`dpcs::measured_trace::TraceComparison`).
+/// comparison as JSON (`dpcs::study::measured_trace::TraceComparison`).
 #[pyfunction]
 #[pyo3(signature = (x, force, start, stop, sample_rate_hz, cutoff_hz, order, path))]
 #[allow(clippy::too_many_arguments)]
@@ -188,7 +188,7 @@ pub(crate) fn compare_measured_trace(
     order: usize,
     path: std::path::PathBuf,
 ) -> PyResult<String> {
-    use dpcs::measured_trace::{compare, MeasuredTrace};
+    use dpcs::study::measured_trace::{compare, MeasuredTrace};
     let xs = slice(py, &x, "x")?;
     let fs = slice(py, &force, "force")?;
     let filter = metrics::LowPass::butterworth(order, cutoff_hz, sample_rate_hz)

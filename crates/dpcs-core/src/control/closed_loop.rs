@@ -48,10 +48,10 @@ use crate::control::estimation::{
     PantographModelConfig, RobustEstimator, Sensor, SensorConfig, SensorMemory, Signal,
 };
 use crate::error::{require_positive, ConfigError};
+use crate::model::state::State;
 use crate::model::Model;
 use crate::pantograph::PantographParams;
-use crate::simulation::Actuation;
-use crate::state::State;
+use crate::step::simulation::Actuation;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 

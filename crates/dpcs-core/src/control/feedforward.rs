@@ -14,7 +14,7 @@
 //! `T̂ₙ` is the model of the loop path from `v` to the contact force at `ωₙ = 2π·n·v/L`
 //! ([`loop_path`]): the delayed closed loop with `K` on the pantograph pressed against a point
 //! impedance `Z(jω)` — `k + jω·c_w` for the spring+dashpot model, or the impedance identified from
-//! the FEM (`dpcs::identify`). Averaged over a span, the harmonic error follows
+//! the FEM (`dpcs::design::identify`). Averaged over a span, the harmonic error follows
 //! `Eₙ' = −μ·(Tₙ/T̂ₙ)·Eₙ`: the learning converges iff the phase error `arg(Tₙ/T̂ₙ)` is below 90°.
 //! The rate μ is the largest (up to [`FeedforwardSettings::learning_rate`]) whose learning loop,
 //! the learner seen as a bank of resonators ([`learner_compensator`]), keeps

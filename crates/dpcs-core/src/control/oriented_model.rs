@@ -19,7 +19,9 @@ use serde::Serialize;
 
 use crate::catenary::Catenary;
 use crate::error::ConfigError;
-use crate::stiffness_profile::{contact_stiffness, CosineFit, StiffnessError, StiffnessProfile};
+use crate::model::stiffness_profile::{
+    contact_stiffness, CosineFit, StiffnessError, StiffnessProfile,
+};
 
 /// Why a control-oriented model could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -49,7 +51,7 @@ pub struct ControlOrientedModel {
     pub margin: f64,
     /// Wire damping `c_w` at the contact point [N·s/m] (`F = k ỹ1 + c_w ỹ1'`); 0 = spring only
     /// (the seed's model). Set it with [`ControlOrientedModel::with_contact_damping`] from an
-    /// identification (`dpcs::identify`); see `docs/learning-feedforward.md` §2.
+    /// identification (`dpcs::design::identify`); see `docs/learning-feedforward.md` §2.
     pub contact_damping: f64,
 }
 

@@ -312,7 +312,7 @@ pub fn augmented_plant(
 
 /// [`augmented_plant`] on a spring+dashpot catenary `F = k ỹ1 + c_w ỹ1'`: the wire radiates
 /// waves, so its point impedance has a dashpot `c_w` [N·s/m] (≈ 2√(T·ρ) of the contact wire; identify
-/// it from the FEM with `dpcs::identify`). The head row gets `−(k ỹ1 + c_w ỹ1')/m1`, the force output
+/// it from the FEM with `dpcs::design::identify`). The head row gets `−(k ỹ1 + c_w ỹ1')/m1`, the force output
 /// and the ξ row `+ c_w ỹ1'`. Errors as [`augmented_plant`], and `c_w` not finite and ≥ 0 (`c_w`).
 pub fn augmented_plant_with_damping(
     p: &PantographParams,

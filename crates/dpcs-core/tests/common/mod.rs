@@ -4,10 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
+use dpcs_core::analysis::passage::train_on_catenary;
 use dpcs_core::catenary::CatenaryParams;
-use dpcs_core::collector::{CollectorBox, CollectorSchedule};
+use dpcs_core::model::collector::{CollectorBox, CollectorSchedule};
 use dpcs_core::pantograph::PantographParams;
-use dpcs_core::passage::train_on_catenary;
 use dpcs_core::SimConfig;
 
 /// A fresh empty directory per test under the system temp dir (`tag` names the test file).

@@ -8,7 +8,7 @@
 //! the clamp is a pin).
 
 use super::mesh::WireKind;
-use super::params::{CatenaryParams, WireParams};
+use super::params::{station_grid, CatenaryParams, WireParams};
 
 /// What holds a node vertically in the statics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,44 +99,6 @@ impl Layout {
             _ => node,
         }
     }
-}
-
-/// Length of the shortest interval of the station grid: the shortest contact-wire element (the
-/// contact wire has a node at every station) [m].
-pub(crate) fn shortest_interval(p: &CatenaryParams) -> f64 {
-    station_grid(p)
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Stations (sorted, merged within 1e-9 m) with the element cuts between them.
-fn station_grid(p: &CatenaryParams) -> Vec<f64> {
-    let supports = p.support_positions();
-    let mut marks: Vec<f64> = supports.clone();
-    for k in 0..p.n_spans {
-        for d in p.dropper_positions_in(k) {
-            marks.push(supports[k] + d);
-        }
-    }
-    if let Some(s) = &p.stitch_wire {
-        for &c in &supports[1..p.n_spans] {
-            marks.push(c - 0.5 * s.length);
-            marks.push(c + 0.5 * s.length);
-        }
-    }
-    marks.sort_by(f64::total_cmp);
-    marks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
-    let mut grid = vec![marks[0]];
-    for w in marks.windows(2) {
-        let n = ((w[1] - w[0]) / p.mesh.element_length - 1e-9)
-            .ceil()
-            .max(1.0) as usize;
-        for i in 1..=n {
-            grid.push(w[0] + (w[1] - w[0]) * i as f64 / n as f64);
-        }
-    }
-    grid
 }
 
 /// Index of the station at `x` (which must be one).

@@ -399,7 +399,7 @@ impl CatenaryParams {
     /// bound of the step size: [`crate::Model::build`] refuses `speed · dt` beyond it). Meaningful
     /// for parameters that pass [`validate`](Self::validate).
     pub fn shortest_element(&self) -> f64 {
-        super::geometry::shortest_interval(self)
+        shortest_interval(self)
     }
 
     /// Elements along one wire: the layout points (supports, droppers, stitch clamps) cut the
@@ -678,4 +678,42 @@ impl CatenaryParams {
             None => self.span_length * self.n_spans as f64,
         }
     }
+}
+
+/// Length of the shortest interval of the station grid: the shortest contact-wire element (the
+/// contact wire has a node at every station) [m].
+fn shortest_interval(p: &CatenaryParams) -> f64 {
+    station_grid(p)
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Stations (sorted, merged within 1e-9 m) with the element cuts between them.
+pub(crate) fn station_grid(p: &CatenaryParams) -> Vec<f64> {
+    let supports = p.support_positions();
+    let mut marks: Vec<f64> = supports.clone();
+    for k in 0..p.n_spans {
+        for d in p.dropper_positions_in(k) {
+            marks.push(supports[k] + d);
+        }
+    }
+    if let Some(s) = &p.stitch_wire {
+        for &c in &supports[1..p.n_spans] {
+            marks.push(c - 0.5 * s.length);
+            marks.push(c + 0.5 * s.length);
+        }
+    }
+    marks.sort_by(f64::total_cmp);
+    marks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    let mut grid = vec![marks[0]];
+    for w in marks.windows(2) {
+        let n = ((w[1] - w[0]) / p.mesh.element_length - 1e-9)
+            .ceil()
+            .max(1.0) as usize;
+        for i in 1..=n {
+            grid.push(w[0] + (w[1] - w[0]) * i as f64 / n as f64);
+        }
+    }
+    grid
 }

@@ -24,6 +24,7 @@
 //! LMI passes an eigenvalue check at the returned point; a failed solve counts as unknown, never
 //! as a proof of infeasibility. The reported γ is always one with such a certificate.
 
+mod assembly;
 mod lmis;
 mod outcome;
 mod plant;

@@ -22,7 +22,8 @@
 //! * **Auto** ([`GammaMethod::Auto`], default): the direct path for Controller I, the bisection
 //!   path for II and III (see [`GammaMethod::resolved`]).
 
-use super::lmis::{build, BuildSpec, Built, ForceBound, GammaSpec, Structure};
+use super::assembly::{BuildSpec, Built, ForceBound, GammaSpec, Structure};
+use super::lmis::build;
 use super::spec::WIRTINGER_RETRY_TOL;
 use super::{
     Controller, DelayBound, EpsSearch, Evaluation, ForceLimit, GammaMethod, GammaPath,

@@ -48,11 +48,14 @@
 //! exactly, while `W̄ = diag(P̄, Q̄/h)` and the force bound reduce to theirs. So at a fixed ε the
 //! Wirtinger γ is never above the Jensen γ (up to the bisection tolerance).
 
-use super::lmis::{c, force_constraints, gain_expr, BuildSpec, Built, GammaBlocks, Structure};
+use super::assembly::{
+    descriptor, force_constraints, gain_expr, positive, BuildSpec, Built, DescriptorBlocks,
+    GammaBlocks, Structure,
+};
 use super::plant::PolytopicPlant;
 use crate::error::LmiError;
 use crate::expr::{Expr, SymBlocks};
-use crate::problem::{Problem, Variable};
+use crate::problem::Problem;
 use nalgebra::DMatrix;
 
 /// Block layout of the stacked vector ζ: row selectors built from `(block, coefficient)` pairs.
@@ -169,10 +172,6 @@ fn positivity_and_force(
     force_constraints(p, gam, spec.bound, &y.right_mul(&pad), &w, m)
 }
 
-fn positive(p: &mut Problem, name: &str, v: &Variable, delta: f64) -> Result<(), LmiError> {
-    super::lmis::positive(p, name, v, delta)
-}
-
 /// Builds the Wirtinger-based LMI problem of `spec.structure` (II or III).
 pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, LmiError> {
     match spec.structure {
@@ -196,7 +195,7 @@ fn start(spec: &BuildSpec) -> (Problem, GammaBlocks) {
 /// Controller II, blocks (x, ẋ, x(t−h), ν, w, z).
 fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, LmiError> {
     let (n, nu, nw, nz) = dims(plant);
-    let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
+    let b2 = plant.b2();
     let eps = spec.eps;
     let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
@@ -208,6 +207,14 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     let b2y = y.left_mul(b2);
 
     let (bx, bd, bh, bn) = (0, 1, 2, 3);
+    let blocks = DescriptorBlocks {
+        x: bx,
+        d: bd,
+        t: bh,
+        w: 4,
+        z: 5,
+    };
+    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
     let lay = Layout::new(&[n, n, n, n, nw, nz], n);
     let e1 = stack(&[lay.pick(&[(bx, 1.0)]), lay.pick(&[(bn, h)])]);
     let e2 = stack(&[lay.pick(&[(bd, 1.0)]), lay.pick(&[(bx, 1.0), (bh, -1.0)])]);
@@ -220,19 +227,12 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     for j in 0..plant.n_vertices() {
         let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&[n, n, n, n, nw, nz]);
-        s.set(bx, bx, x.left_mul(a).he() + &qb);
-        s.set(bx, bd, -&x + x.t().right_mul(&a.transpose()).scale(eps));
+        desc.head(&mut s, a, &qb, None, None);
         s.set(bx, bh, b2y.clone());
-        s.set(bx, 4, c(b1));
-        s.set(bx, 5, x.t().right_mul(&c1.transpose()));
-        s.set(bd, bd, x.he().scale(-eps) + rb.scale(h * h));
-        s.set(bd, bh, b2y.scale(eps));
-        s.set(bd, 4, c(b1).scale(eps));
+        desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
         s.set(bh, bh, -&qb);
-        s.set(bh, 5, y.t().right_mul(&d12.transpose()));
-        s.set(4, 4, gblk.w_block(nw));
-        s.set(4, 5, c(&d11.transpose()));
-        s.set(5, 5, gblk.z_block(nz));
+        desc.delayed_output(&mut s);
+        desc.performance(&mut s);
         p.negative_definite(
             &format!("Wirtinger delay vertex {j}"),
             &(s.build() + &bounds),
@@ -253,7 +253,7 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
 /// Controller III on [0, h], blocks (x, ẋ, x(t−h), x(t−τ), ν₁, ν₂, w, z).
 fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, LmiError> {
     let (n, nu, nw, nz) = dims(plant);
-    let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
+    let b2 = plant.b2();
     let eps = spec.eps;
     let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
@@ -267,6 +267,14 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
 
     let (bx, bd, bh, bt, bn1, bn2, bw, bz) = (0, 1, 2, 3, 4, 5, 6, 7);
     let sizes = [n, n, n, n, n, n, nw, nz];
+    let blocks = DescriptorBlocks {
+        x: bx,
+        d: bd,
+        t: bt,
+        w: bw,
+        z: bz,
+    };
+    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
     let lay = Layout::new(&sizes, n);
     let e2 = stack(&[lay.pick(&[(bd, 1.0)]), lay.pick(&[(bx, 1.0), (bh, -1.0)])]);
     let gam = stack(&[
@@ -292,19 +300,12 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     for j in 0..plant.n_vertices() {
         let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&sizes);
-        s.set(bx, bx, x.left_mul(a).he() + &sb);
-        s.set(bx, bd, -&x + x.t().right_mul(&a.transpose()).scale(eps));
+        desc.head(&mut s, a, &sb, None, None);
         s.set(bx, bt, b2y.clone());
-        s.set(bx, bw, c(b1));
-        s.set(bx, bz, x.t().right_mul(&c1.transpose()));
-        s.set(bd, bd, x.he().scale(-eps) + rb.scale(h * h));
-        s.set(bd, bt, b2y.scale(eps));
-        s.set(bd, bw, c(b1).scale(eps));
+        desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
         s.set(bh, bh, -&sb);
-        s.set(bt, bz, y.t().right_mul(&d12.transpose()));
-        s.set(bw, bw, gblk.w_block(nw));
-        s.set(bw, bz, c(&d11.transpose()));
-        s.set(bz, bz, gblk.z_block(nz));
+        desc.delayed_output(&mut s);
+        desc.performance(&mut s);
         let base = s.build();
         for (end, extra) in ["tau = 0", "tau = h"].iter().zip(&ends) {
             p.negative_definite(
@@ -330,7 +331,7 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
 /// (x, ẋ, x(t−h1), x(t−τ), x(t−h2), ν₀, ν₁, ν₂, w, z).
 fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Result<Built, LmiError> {
     let (n, nu, nw, nz) = dims(plant);
-    let (b2, d11, d12) = (plant.b2(), plant.d11(), plant.d12());
+    let b2 = plant.b2();
     let eps = spec.eps;
     let h12 = h2 - h1;
     let (mut p, gblk) = start(spec);
@@ -355,6 +356,14 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
 
     let (bx, bd, b1h, bt, b2h, bn0, bn1, bn2, bw, bz) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
     let sizes = [n, n, n, n, n, n, n, n, nw, nz];
+    let blocks = DescriptorBlocks {
+        x: bx,
+        d: bd,
+        t: bt,
+        w: bw,
+        z: bz,
+    };
+    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
     let lay = Layout::new(&sizes, n);
     let e2 = stack(&[
         lay.pick(&[(bd, 1.0)]),
@@ -388,24 +397,13 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
     for j in 0..plant.n_vertices() {
         let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&sizes);
-        s.set(bx, bx, x.left_mul(a).he() + &s0);
-        s.set(bx, bd, -&x + x.t().right_mul(&a.transpose()).scale(eps));
+        desc.head(&mut s, a, &s0, None, None);
         s.set(bx, bt, b2y.clone());
-        s.set(bx, bw, c(b1));
-        s.set(bx, bz, x.t().right_mul(&c1.transpose()));
-        s.set(
-            bd,
-            bd,
-            x.he().scale(-eps) + r0.scale(h1 * h1) + r1.scale(h12 * h12),
-        );
-        s.set(bd, bt, b2y.scale(eps));
-        s.set(bd, bw, c(b1).scale(eps));
+        desc.middle(&mut s, b1, c1, &[r0.scale(h1 * h1), r1.scale(h12 * h12)]);
         s.set(b1h, b1h, &s1 - &s0);
-        s.set(bt, bz, y.t().right_mul(&d12.transpose()));
+        desc.delayed_output(&mut s);
         s.set(b2h, b2h, -&s1);
-        s.set(bw, bw, gblk.w_block(nw));
-        s.set(bw, bz, c(&d11.transpose()));
-        s.set(bz, bz, gblk.z_block(nz));
+        desc.performance(&mut s);
         let base = s.build();
         for (end, extra) in ["tau = h1", "tau = h2"].iter().zip(&ends) {
             p.negative_definite(

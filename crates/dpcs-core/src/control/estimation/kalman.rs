@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
-    Estimator, EstimatorMemory,
+    Estimator, EstimatorMemory, EstimatorState,
 };
 use crate::error::ConfigError;
 
@@ -101,9 +101,8 @@ pub struct IntermittentKalman {
     model: DiscreteModel,
     /// Bw Q Bwᵀ, n×n.
     state_noise: DMatrix<f64>,
-    x: Vec<f64>,
-    p: DMatrix<f64>,
-    steps: u64,
+    /// The estimate, its covariance and the steps taken.
+    state: EstimatorState,
     // Workspaces.
     x_prev: Vec<f64>,
     ap: DMatrix<f64>,
@@ -122,9 +121,7 @@ impl IntermittentKalman {
         let p = model.n_outputs();
         Ok(Self {
             state_noise,
-            x: x0.to_vec(),
-            p: p0.clone(),
-            steps: 0,
+            state: EstimatorState::new(x0, p0),
             x_prev: vec![0.0; n],
             ap: DMatrix::zeros(n, n),
             upd: UpdateWorkspace::new(n, p),
@@ -140,26 +137,49 @@ impl IntermittentKalman {
     /// Time update only (x̂_{k+1|k}, P_{k+1|k}); [`Estimator::step`] = this + [`Self::update`].
     pub fn time_update(&mut self, u: &[f64]) -> Result<(), EstimationError> {
         check_vector("u", u, self.model.n_inputs())?;
-        self.x_prev.copy_from_slice(&self.x);
-        small_matrix::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &self.x_prev, 0.0);
-        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        small_matrix::gemm(&mut self.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
-        self.p.copy_from(&self.state_noise);
-        small_matrix::gemm(&mut self.p, 1.0, &self.ap, Op::N, &self.model.a, Op::T, 1.0);
-        small_matrix::symmetrize(&mut self.p);
+        self.x_prev.copy_from_slice(&self.state.x);
+        small_matrix::gemv(
+            &mut self.state.x,
+            1.0,
+            &self.model.a,
+            Op::N,
+            &self.x_prev,
+            0.0,
+        );
+        small_matrix::gemv(&mut self.state.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(
+            &mut self.ap,
+            1.0,
+            &self.model.a,
+            Op::N,
+            &self.state.p,
+            Op::N,
+            0.0,
+        );
+        self.state.p.copy_from(&self.state_noise);
+        small_matrix::gemm(
+            &mut self.state.p,
+            1.0,
+            &self.ap,
+            Op::N,
+            &self.model.a,
+            Op::T,
+            1.0,
+        );
+        small_matrix::symmetrize(&mut self.state.p);
         Ok(())
     }
 
     /// Measurement update only, with `y` on the arrived channels.
     pub fn update(&mut self, y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
-        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.state.steps)?;
         self.upd.update(
             &self.model,
-            &mut self.x,
-            &mut self.p,
+            &mut self.state.x,
+            &mut self.state.p,
             y,
             &arrival,
-            self.steps,
+            self.state.steps,
         )
     }
 }
@@ -175,29 +195,25 @@ impl Estimator for IntermittentKalman {
         self.model.n_inputs()
     }
     fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
-        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.state.steps)?;
         self.time_update(u)?;
         self.update(y, arrival)?;
-        self.steps += 1;
+        self.state.steps += 1;
         Ok(())
     }
     fn estimate(&self) -> &[f64] {
-        &self.x
+        &self.state.x
     }
     fn covariance(&self) -> &DMatrix<f64> {
-        &self.p
+        &self.state.p
     }
     fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
-        check_initial(x0, p0, self.model.n_states())?;
-        self.x.copy_from_slice(x0);
-        self.p.copy_from(p0);
-        self.steps = 0;
-        Ok(())
+        self.state.reset(x0, p0)
     }
     fn memory(&self) -> EstimatorMemory {
-        EstimatorMemory::of(&self.x, &self.p, self.steps)
+        self.state.memory()
     }
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        memory.restore_into(field, false, &mut self.x, &mut self.p, &mut self.steps)
+        self.state.restore(field, false, memory)
     }
 }

@@ -148,6 +148,66 @@ pub trait Estimator {
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError>;
 }
 
+/// What every estimator carries from step to step and hands out: the estimate x̂, its
+/// (pseudo-)covariance P and the steps taken, with the [`Estimator`] methods that only touch
+/// them (restart, memory, restore) written once for the three estimators.
+#[derive(Debug, Clone)]
+pub(crate) struct EstimatorState {
+    /// Estimate x̂ (length n).
+    pub x: Vec<f64>,
+    /// (Pseudo-)covariance P (n×n).
+    pub p: DMatrix<f64>,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+impl EstimatorState {
+    /// Estimate `x0` with covariance `p0` (checked by the caller), no step taken.
+    pub fn new(x0: &[f64], p0: &DMatrix<f64>) -> Self {
+        Self {
+            x: x0.to_vec(),
+            p: p0.clone(),
+            steps: 0,
+        }
+    }
+
+    /// [`Estimator::reset`]: checks `x0` and `p0` against the state's size, then restarts from
+    /// them; nothing changes on a refusal.
+    pub fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
+        check_initial(x0, p0, self.x.len())?;
+        self.x.copy_from_slice(x0);
+        self.p.copy_from(p0);
+        self.steps = 0;
+        Ok(())
+    }
+
+    /// The memory of these (no moments).
+    pub fn memory(&self) -> EstimatorMemory {
+        EstimatorMemory {
+            estimate: self.x.clone(),
+            covariance: self.p.clone(),
+            steps: self.steps,
+            moments: None,
+        }
+    }
+
+    /// [`check`](EstimatorMemory::check)s `memory` against the state's size (moments present
+    /// exactly when `with_moments`), then copies the estimate, covariance and step count in (the
+    /// moments are the caller's to copy); nothing changes on a refusal.
+    pub fn restore(
+        &mut self,
+        field: &str,
+        with_moments: bool,
+        memory: &EstimatorMemory,
+    ) -> Result<(), ConfigError> {
+        memory.check(field, self.x.len(), with_moments)?;
+        self.x.copy_from_slice(&memory.estimate);
+        self.p.copy_from(&memory.covariance);
+        self.steps = memory.steps;
+        Ok(())
+    }
+}
+
 /// An estimator's memory between steps ([`Estimator::memory`]): serialisable, so a run with a
 /// closed loop can be checkpointed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -163,35 +223,6 @@ pub struct EstimatorMemory {
 }
 
 impl EstimatorMemory {
-    /// The memory of an estimator with estimate `x`, covariance `p` and `steps` taken (no
-    /// moments).
-    pub(crate) fn of(x: &[f64], p: &DMatrix<f64>, steps: u64) -> Self {
-        Self {
-            estimate: x.to_vec(),
-            covariance: p.clone(),
-            steps,
-            moments: None,
-        }
-    }
-
-    /// [`check`](Self::check)s the memory against `x`'s size (moments present exactly when
-    /// `with_moments`), then copies the estimate, covariance and step count in (the moments are
-    /// the caller's to copy); nothing changes on a refusal.
-    pub(crate) fn restore_into(
-        &self,
-        field: &str,
-        with_moments: bool,
-        x: &mut [f64],
-        p: &mut DMatrix<f64>,
-        steps: &mut u64,
-    ) -> Result<(), ConfigError> {
-        self.check(field, x.len(), with_moments)?;
-        x.copy_from_slice(&self.estimate);
-        p.copy_from(&self.covariance);
-        *steps = self.steps;
-        Ok(())
-    }
-
     /// Checks the sizes and finiteness against an estimator of `n` states, and that moments are
     /// present exactly when `with_moments`.
     pub(crate) fn check(

@@ -33,7 +33,7 @@ use super::kalman::UpdateWorkspace;
 use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
-    Estimator, EstimatorMemory, ModelSensitivity,
+    Estimator, EstimatorMemory, EstimatorState, ModelSensitivity,
 };
 use crate::error::ConfigError;
 
@@ -54,9 +54,8 @@ pub struct RobustEstimator {
     u_red: DMatrix<f64>,
     /// G = [A Bw], n×(n+nw).
     g: DMatrix<f64>,
-    x: Vec<f64>,
-    p: DMatrix<f64>,
-    steps: u64,
+    /// The estimate, its covariance and the steps taken.
+    state: EstimatorState,
     /// Workspace for per-channel arrival (masked full L).
     ws: RobustWorkspace,
     /// Workspace for the all-arrived case (reduced L).
@@ -149,9 +148,7 @@ impl RobustEstimator {
             l_red,
             u_red,
             g,
-            x: x0.to_vec(),
-            p: p0.clone(),
-            steps: 0,
+            state: EstimatorState::new(x0, p0),
             ws,
             ws_red,
             upd: UpdateWorkspace::new(n, np),
@@ -178,13 +175,36 @@ impl RobustEstimator {
 
     fn plain_prediction(&mut self, u: &[f64]) {
         let ws = &mut self.ws;
-        ws.x_prev.copy_from_slice(&self.x);
-        small_matrix::gemv(&mut self.x, 1.0, &self.model.a, Op::N, &ws.x_prev, 0.0);
-        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        small_matrix::gemm(&mut ws.ap, 1.0, &self.model.a, Op::N, &self.p, Op::N, 0.0);
-        self.p.copy_from(&self.state_noise);
-        small_matrix::gemm(&mut self.p, 1.0, &ws.ap, Op::N, &self.model.a, Op::T, 1.0);
-        small_matrix::symmetrize(&mut self.p);
+        ws.x_prev.copy_from_slice(&self.state.x);
+        small_matrix::gemv(
+            &mut self.state.x,
+            1.0,
+            &self.model.a,
+            Op::N,
+            &ws.x_prev,
+            0.0,
+        );
+        small_matrix::gemv(&mut self.state.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(
+            &mut ws.ap,
+            1.0,
+            &self.model.a,
+            Op::N,
+            &self.state.p,
+            Op::N,
+            0.0,
+        );
+        self.state.p.copy_from(&self.state_noise);
+        small_matrix::gemm(
+            &mut self.state.p,
+            1.0,
+            &ws.ap,
+            Op::N,
+            &self.model.a,
+            Op::T,
+            1.0,
+        );
+        small_matrix::symmetrize(&mut self.state.p);
     }
 
     fn penalised_prediction(
@@ -208,7 +228,7 @@ impl RobustEstimator {
         let q = ws.lm.nrows();
         // N = blkdiag(Π, Q).
         ws.nmat.fill(0.0);
-        ws.nmat.view_mut((0, 0), (n, n)).copy_from(&self.p);
+        ws.nmat.view_mut((0, 0), (n, n)).copy_from(&self.state.p);
         ws.nmat.view_mut((n, n), (nw, nw)).copy_from(&self.model.q);
         // Masked L and s_k = U u.
         small_matrix::gemv(&mut ws.su, 1.0, u_use, Op::N, u, 0.0);
@@ -230,12 +250,12 @@ impl RobustEstimator {
         small_matrix::gemm(&mut ws.w, lam, &ws.ln, Op::N, &ws.lm, Op::T, 1.0);
         if !small_matrix::cholesky_in_place(&mut ws.w) {
             return Err(EstimationError::NotPositiveDefinite {
-                step: self.steps,
+                step: self.state.steps,
                 what: "sensitivity Gram matrix I + λ L N Lᵀ",
             });
         }
         // r = L z0 + s_k, z0 = [x̂; 0].
-        ws.z0[..n].copy_from_slice(&self.x);
+        ws.z0[..n].copy_from_slice(&self.state.x);
         ws.z0[n..].fill(0.0);
         ws.rq.copy_from_slice(&ws.su);
         small_matrix::gemv(&mut ws.rq, 1.0, &ws.lm, Op::N, &ws.z0, 1.0);
@@ -248,11 +268,11 @@ impl RobustEstimator {
         ws.minv.copy_from(&ws.nmat);
         small_matrix::gemm(&mut ws.minv, -lam, &ws.ln, Op::T, &ws.wln, Op::N, 1.0);
         // x̂⁻ = G z̄ + Bu u,  P⁻ = G M⁻¹ Gᵀ.
-        small_matrix::gemv(&mut self.x, 1.0, &self.g, Op::N, &ws.zbar, 0.0);
-        small_matrix::gemv(&mut self.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
+        small_matrix::gemv(&mut self.state.x, 1.0, &self.g, Op::N, &ws.zbar, 0.0);
+        small_matrix::gemv(&mut self.state.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
         small_matrix::gemm(&mut ws.gm, 1.0, &self.g, Op::N, &ws.minv, Op::N, 0.0);
-        small_matrix::gemm(&mut self.p, 1.0, &ws.gm, Op::N, &self.g, Op::T, 0.0);
-        small_matrix::symmetrize(&mut self.p);
+        small_matrix::gemm(&mut self.state.p, 1.0, &ws.gm, Op::N, &self.g, Op::T, 0.0);
+        small_matrix::symmetrize(&mut self.state.p);
         Ok(())
     }
 }
@@ -269,41 +289,37 @@ impl Estimator for RobustEstimator {
     }
     fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
         check_vector("u", u, self.model.n_inputs())?;
-        check_measurement(y, &arrival, self.model.n_outputs(), self.steps)?;
+        check_measurement(y, &arrival, self.model.n_outputs(), self.state.steps)?;
         if arrival.any() {
             self.penalised_prediction(u, &arrival)?;
             self.upd.update(
                 &self.model,
-                &mut self.x,
-                &mut self.p,
+                &mut self.state.x,
+                &mut self.state.p,
                 y,
                 &arrival,
-                self.steps,
+                self.state.steps,
             )?;
         } else {
             self.plain_prediction(u);
         }
-        self.steps += 1;
+        self.state.steps += 1;
         Ok(())
     }
     fn estimate(&self) -> &[f64] {
-        &self.x
+        &self.state.x
     }
     fn covariance(&self) -> &DMatrix<f64> {
-        &self.p
+        &self.state.p
     }
     fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
-        check_initial(x0, p0, self.model.n_states())?;
-        self.x.copy_from_slice(x0);
-        self.p.copy_from(p0);
-        self.steps = 0;
-        Ok(())
+        self.state.reset(x0, p0)
     }
     fn memory(&self) -> EstimatorMemory {
-        EstimatorMemory::of(&self.x, &self.p, self.steps)
+        self.state.memory()
     }
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        memory.restore_into(field, false, &mut self.x, &mut self.p, &mut self.steps)
+        self.state.restore(field, false, memory)
     }
 }
 

@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use super::small_matrix::{self, Op};
 use super::{
     check_initial, check_measurement, check_vector, Arrival, DiscreteModel, EstimationError,
-    Estimator, EstimatorMemory,
+    Estimator, EstimatorMemory, EstimatorState,
 };
 use crate::error::ConfigError;
 
@@ -30,11 +30,10 @@ pub struct UnknownArrivalFilter {
     model: DiscreteModel,
     gamma_bar: f64,
     state_noise: DMatrix<f64>,
-    x: Vec<f64>,
-    p: DMatrix<f64>,
+    /// The estimate, its covariance and the steps taken.
+    state: EstimatorState,
     mean: Vec<f64>,
     second: DMatrix<f64>,
-    steps: u64,
     // Workspaces.
     tmp_n: Vec<f64>,
     bu_u: Vec<f64>,
@@ -65,11 +64,9 @@ impl UnknownArrivalFilter {
         Ok(Self {
             state_noise: model.state_noise(),
             gamma_bar,
-            x: x0.to_vec(),
-            p: p0.clone(),
+            state: EstimatorState::new(x0, p0),
             mean: x0.to_vec(),
             second,
-            steps: 0,
             tmp_n: vec![0.0; n],
             bu_u: vec![0.0; n],
             am: vec![0.0; n],
@@ -104,7 +101,7 @@ impl Estimator for UnknownArrivalFilter {
     fn step(&mut self, u: &[f64], y: &[f64], _arrival: Arrival<'_>) -> Result<(), EstimationError> {
         let np = self.model.n_outputs();
         check_vector("u", u, self.model.n_inputs())?;
-        check_measurement(y, &Arrival::All, np, self.steps)?;
+        check_measurement(y, &Arrival::All, np, self.state.steps)?;
         let (a, g) = (&self.model.a, self.gamma_bar);
         small_matrix::gemv(&mut self.bu_u, 1.0, &self.model.b_u, Op::N, u, 0.0);
         // Second moment, using the old mean: X ← A X Aᵀ + (A m)(Bu u)ᵀ + (Bu u)(A m)ᵀ + (Bu u)(Bu u)ᵀ + BQBᵀ.
@@ -125,35 +122,35 @@ impl Estimator for UnknownArrivalFilter {
             self.mean[i] = self.am[i] + self.bu_u[i];
         }
         // Prediction of the estimate.
-        self.tmp_n.copy_from_slice(&self.x);
-        small_matrix::gemv(&mut self.x, 1.0, a, Op::N, &self.tmp_n, 0.0);
+        self.tmp_n.copy_from_slice(&self.state.x);
+        small_matrix::gemv(&mut self.state.x, 1.0, a, Op::N, &self.tmp_n, 0.0);
         for i in 0..n {
-            self.x[i] += self.bu_u[i];
+            self.state.x[i] += self.bu_u[i];
         }
-        small_matrix::gemm(&mut self.nn, 1.0, a, Op::N, &self.p, Op::N, 0.0);
-        self.p.copy_from(&self.state_noise);
-        small_matrix::gemm(&mut self.p, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
+        small_matrix::gemm(&mut self.nn, 1.0, a, Op::N, &self.state.p, Op::N, 0.0);
+        self.state.p.copy_from(&self.state_noise);
+        small_matrix::gemm(&mut self.state.p, 1.0, &self.nn, Op::N, a, Op::T, 1.0);
         // Update.
         let c = &self.model.c;
-        small_matrix::gemm(&mut self.cp, 1.0, c, Op::N, &self.p, Op::N, 0.0);
+        small_matrix::gemm(&mut self.cp, 1.0, c, Op::N, &self.state.p, Op::N, 0.0);
         small_matrix::gemm(&mut self.cx, 1.0, c, Op::N, &self.second, Op::N, 0.0);
         self.s.copy_from(&self.model.r);
         small_matrix::gemm(&mut self.s, g * g, &self.cp, Op::N, c, Op::T, 1.0);
         small_matrix::gemm(&mut self.s, g * (1.0 - g), &self.cx, Op::N, c, Op::T, 1.0);
         if !small_matrix::cholesky_in_place(&mut self.s) {
             return Err(EstimationError::NotPositiveDefinite {
-                step: self.steps,
+                step: self.state.steps,
                 what: "innovation covariance",
             });
         }
         self.resid.copy_from_slice(y);
-        small_matrix::gemv(&mut self.resid, -g, c, Op::N, &self.x, 1.0);
+        small_matrix::gemv(&mut self.resid, -g, c, Op::N, &self.state.x, 1.0);
         self.gain_t.copy_from(&self.cp);
         small_matrix::cholesky_solve_in_place(&self.s, &mut self.gain_t);
         // K = γ̄ (S⁻¹ C P⁻)ᵀ;  P −= γ̄ K C P⁻ = γ̄² (C P⁻)ᵀ S⁻¹ C P⁻.
-        small_matrix::gemv(&mut self.x, g, &self.gain_t, Op::T, &self.resid, 1.0);
+        small_matrix::gemv(&mut self.state.x, g, &self.gain_t, Op::T, &self.resid, 1.0);
         small_matrix::gemm(
-            &mut self.p,
+            &mut self.state.p,
             -g * g,
             &self.cp,
             Op::T,
@@ -161,34 +158,31 @@ impl Estimator for UnknownArrivalFilter {
             Op::N,
             1.0,
         );
-        small_matrix::symmetrize(&mut self.p);
-        self.steps += 1;
+        small_matrix::symmetrize(&mut self.state.p);
+        self.state.steps += 1;
         Ok(())
     }
     fn estimate(&self) -> &[f64] {
-        &self.x
+        &self.state.x
     }
     fn covariance(&self) -> &DMatrix<f64> {
-        &self.p
+        &self.state.p
     }
     fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
-        check_initial(x0, p0, self.model.n_states())?;
-        self.x.copy_from_slice(x0);
-        self.p.copy_from(p0);
+        self.state.reset(x0, p0)?;
         self.mean.copy_from_slice(x0);
         let x0v = nalgebra::DVector::from_column_slice(x0);
         self.second = p0 + &x0v * x0v.transpose();
-        self.steps = 0;
         Ok(())
     }
     fn memory(&self) -> EstimatorMemory {
         EstimatorMemory {
             moments: Some((self.mean.clone(), self.second.clone())),
-            ..EstimatorMemory::of(&self.x, &self.p, self.steps)
+            ..self.state.memory()
         }
     }
     fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        memory.restore_into(field, true, &mut self.x, &mut self.p, &mut self.steps)?;
+        self.state.restore(field, true, memory)?;
         if let Some((mean, second)) = &memory.moments {
             self.mean.copy_from_slice(mean);
             self.second.copy_from(second);

@@ -20,14 +20,15 @@
 #   - the examples `paper` (about 140 s), `double_pantograph`, `en50318`, `design_controllers` and
 #     `estimator`, each with `--json`.
 # Stripped before the diff, and only these: JSON keys that are wall-clock measurements (wall_s,
-# solve_s, control_s, real_time_factor, control_cost_pct and the like, listed in normalise.py
-# below), and text lines naming a wall time. Everything else — every statistic, state, gain and
-# message — must be equal to the byte. Exit status 0 when identical, 1 otherwise.
+# solve_s, control_s, build_s, loop_wall_s, solver_time_s, real_time_factor, control_cost_pct …,
+# listed in normalise.py below), and text lines naming a wall time. Everything else — every
+# statistic, state, gain and message — must be equal to the byte. Exit status 0 when identical,
+# 1 otherwise.
 # COMPARE_REUSE_A=1 reuses the first tree's outputs of an earlier call with the same OUT_DIR.
 set -euo pipefail
 
 if [ $# -lt 2 ]; then
-  sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
 A=$(cd "$1" && pwd)
@@ -46,6 +47,7 @@ import json, re, sys
 TIMING_KEYS = {
     "wall_s", "solve_s", "control_s", "real_time_factor", "control_cost_pct", "rtf",
     "elapsed_s", "wall_time_s", "total_wall_s", "design_s", "step_us", "us_per_step",
+    "build_s", "loop_wall_s", "solver_time_s",
 }
 TIMING_LINE = re.compile(r"wall|elapsed|RTF|real[- ]time|solved in|µs|\bus/step", re.I)
 
@@ -155,6 +157,8 @@ outputs() {
 # comparisons against one base).
 if [ "${COMPARE_REUSE_A:-0}" = 1 ] && [ -f "$OUT/a/.complete" ]; then
   echo "== reusing $OUT/a" >&2
+  # Normalising is idempotent: a key added to the list since is stripped from the kept side too.
+  (shopt -s nullglob && python3 "$NORMALISE" "$OUT/a"/*.out)
 else
   outputs "$A" "$OUT/a"
 fi

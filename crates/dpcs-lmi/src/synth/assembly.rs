@@ -111,6 +111,13 @@ pub(crate) struct Built {
     pub g: Option<Variable>,
 }
 
+impl Built {
+    /// The built problem `problem` with the handles of X, Y and g.
+    pub fn new(problem: Problem, x: Variable, y: Option<Variable>, g: Option<Variable>) -> Self {
+        Self { problem, x, y, g }
+    }
+}
+
 /// What to build: the structure, how γ enters, ε, the force bound and the delay bound.
 pub(crate) struct BuildSpec<'a> {
     pub structure: Structure,
@@ -190,12 +197,12 @@ pub(super) fn positive(
 /// Block indices of a delay LMI's vertex matrix that the descriptor identity and the H∞
 /// performance fill: `x`, `ẋ`, the delayed state `x(t−τ)` the input acts through, `w`, `z`.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct DescriptorBlocks {
-    pub x: usize,
-    pub d: usize,
-    pub t: usize,
-    pub w: usize,
-    pub z: usize,
+struct DescriptorBlocks {
+    x: usize,
+    d: usize,
+    t: usize,
+    w: usize,
+    z: usize,
 }
 
 /// The entries every delayed form (Controllers II and III, Jensen and Wirtinger alike) shares at
@@ -203,49 +210,52 @@ pub(super) struct DescriptorBlocks {
 /// §C.2 after the congruence with `X = P2⁻¹`, and the H∞ performance blocks of w and z. Each
 /// form sets its own entries between these calls, in the order the block matrix is assembled.
 pub(super) struct Descriptor<'a> {
-    pub blocks: DescriptorBlocks,
-    pub x: &'a Expr,
-    pub y: &'a Expr,
-    /// `B2 Y`.
-    pub b2y: &'a Expr,
-    pub eps: f64,
-    pub gam: &'a GammaBlocks,
-    pub plant: &'a PolytopicPlant,
-}
-
-/// The shared vertex entries of `plant`'s delayed LMI in `blocks`, with `X`, the gain `Y` and
-/// `B2 Y`.
-pub(super) fn descriptor<'a>(
     blocks: DescriptorBlocks,
     x: &'a Expr,
-    y: &'a Expr,
-    b2y: &'a Expr,
+    /// `Y`: the gain variable, or `K X` for a fixed gain.
+    pub y: Expr,
+    /// `B2 Y`.
+    pub b2y: Expr,
     eps: f64,
     gam: &'a GammaBlocks,
     plant: &'a PolytopicPlant,
-) -> Descriptor<'a> {
-    Descriptor {
-        blocks,
-        x,
-        y,
-        b2y,
-        eps,
-        gam,
-        plant,
-    }
 }
 
-impl Descriptor<'_> {
-    /// `(x, x) = He(A X) + q [− r]` and `(x, ẋ) = [P] − X + ε X'A'`.
-    pub fn head(
-        &self,
-        s: &mut SymBlocks,
-        a: &DMatrix<f64>,
-        q: &Expr,
-        r: Option<&Expr>,
-        p: Option<&Expr>,
-    ) {
-        let b = self.blocks;
+impl<'a> Descriptor<'a> {
+    /// The shared entries of `plant`'s delayed LMI with `X = x`, laid in the blocks
+    /// `[x, ẋ, x(t−τ), w, z]`; declares `Y` in `p` now ([`gain_expr`]) and returns its variable.
+    pub fn new(
+        p: &mut Problem,
+        spec: &BuildSpec,
+        plant: &'a PolytopicPlant,
+        gam: &'a GammaBlocks,
+        x: &'a Expr,
+        [bx, bd, bt, bw, bz]: [usize; 5],
+    ) -> (Option<Variable>, Self) {
+        let (yv, y) = gain_expr(p, x, spec.gain, plant.n_inputs(), plant.n_states());
+        let b2y = y.left_mul(plant.b2());
+        let blocks = DescriptorBlocks {
+            x: bx,
+            d: bd,
+            t: bt,
+            w: bw,
+            z: bz,
+        };
+        let desc = Self {
+            blocks,
+            x,
+            y,
+            b2y,
+            eps: spec.eps,
+            gam,
+            plant,
+        };
+        (yv, desc)
+    }
+
+    /// At vertex `j`: `(x, x) = He(A X) + q [− r]` and `(x, ẋ) = [P] − X + ε X'A'`.
+    pub fn head(&self, s: &mut SymBlocks, j: usize, q: &Expr, r: Option<&Expr>, p: Option<&Expr>) {
+        let (b, a) = (self.blocks, &self.plant.a()[j]);
         let xx = self.x.left_mul(a).he() + q;
         s.set(b.x, b.x, if let Some(r) = r { xx - r } else { xx });
         let xd = if let Some(p) = p { p - self.x } else { -self.x };
@@ -256,16 +266,10 @@ impl Descriptor<'_> {
         );
     }
 
-    /// `(x, w) = B1`, `(x, z) = X'C1'`, `(ẋ, ẋ) = −ε He(X) + Σ weights`, `(ẋ, t) = ε B2 Y` and
-    /// `(ẋ, w) = ε B1`.
-    pub fn middle(
-        &self,
-        s: &mut SymBlocks,
-        b1: &DMatrix<f64>,
-        c1: &DMatrix<f64>,
-        weights: &[Expr],
-    ) {
-        let b = self.blocks;
+    /// At vertex `j`: `(x, w) = B1`, `(x, z) = X'C1'`, `(ẋ, ẋ) = −ε He(X) + Σ weights`,
+    /// `(ẋ, t) = ε B2 Y` and `(ẋ, w) = ε B1`.
+    pub fn middle(&self, s: &mut SymBlocks, j: usize, weights: &[Expr]) {
+        let (b, b1, c1) = (self.blocks, &self.plant.b1()[j], &self.plant.c1()[j]);
         s.set(b.x, b.w, c(b1));
         s.set(b.x, b.z, self.x.t().right_mul(&c1.transpose()));
         let dd = weights
@@ -288,8 +292,7 @@ impl Descriptor<'_> {
 
     /// `(w, w)`, `(w, z) = D11'` and `(z, z)`: the H∞ performance.
     pub fn performance(&self, s: &mut SymBlocks) {
-        let b = self.blocks;
-        let plant = self.plant;
+        let (b, plant) = (self.blocks, self.plant);
         s.set(b.w, b.w, self.gam.w_block(plant.n_disturbances()));
         s.set(b.w, b.z, c(&plant.d11().transpose()));
         s.set(b.z, b.z, self.gam.z_block(plant.n_outputs()));

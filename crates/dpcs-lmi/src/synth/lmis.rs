@@ -9,8 +9,7 @@
 //! forms, selected by [`super::DelayBound`].
 
 use super::assembly::{
-    c, descriptor, force_constraints, gain_expr, positive, BuildSpec, Built, DescriptorBlocks,
-    GammaBlocks, Structure,
+    c, force_constraints, gain_expr, positive, BuildSpec, Built, Descriptor, GammaBlocks, Structure,
 };
 use super::plant::PolytopicPlant;
 use super::DelayBound;
@@ -26,7 +25,6 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
     let BuildSpec {
         structure,
         gamma,
-        eps,
         bound,
         delta_pos,
         gain,
@@ -65,12 +63,7 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             }
             positive(&mut p, "X > 0", &xv, delta_pos)?;
             force_constraints(&mut p, &gam, bound, &y, &x, n)?;
-            Ok(Built {
-                problem: p,
-                x: xv,
-                y: yv,
-                g,
-            })
+            Ok(Built::new(p, xv, yv, g))
         }
         Structure::Constant { h } => {
             let xv = p.full("X", n, n);
@@ -78,23 +71,13 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             let qv = p.symmetric("Q", n);
             let rv = p.symmetric("R", n);
             let (x, pb, qb, rb) = (xv.expr(), pv.expr(), qv.expr(), rv.expr());
-            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
-            let b2y = y.left_mul(b2);
             // blocks (x, ẋ, x(t−h), w, z)
-            let blocks = DescriptorBlocks {
-                x: 0,
-                d: 1,
-                t: 2,
-                w: 3,
-                z: 4,
-            };
-            let desc = descriptor(blocks, &x, &y, &b2y, eps, &gam, plant);
+            let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gam, &x, [0, 1, 2, 3, 4]);
             for j in 0..plant.n_vertices() {
-                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
                 let mut s = SymBlocks::new(&[n, n, n, nw, nz]);
-                desc.head(&mut s, a, &qb, Some(&rb), Some(&pb));
-                s.set(0, 2, &b2y + &rb);
-                desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
+                desc.head(&mut s, j, &qb, Some(&rb), Some(&pb));
+                s.set(0, 2, &desc.b2y + &rb);
+                desc.middle(&mut s, j, &[rb.scale(h * h)]);
                 s.set(2, 2, -(&qb + &rb));
                 desc.delayed_output(&mut s);
                 desc.performance(&mut s);
@@ -103,13 +86,8 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             positive(&mut p, "P > 0", &pv, delta_pos)?;
             positive(&mut p, "Q > 0", &qv, delta_pos)?;
             positive(&mut p, "R > 0", &rv, delta_pos)?;
-            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
-            Ok(Built {
-                problem: p,
-                x: xv,
-                y: yv,
-                g,
-            })
+            force_constraints(&mut p, &gam, bound, &desc.y, &pb, n)?;
+            Ok(Built::new(p, xv, yv, g))
         }
         Structure::Interval { h1: 0.0, h2 } => {
             // Fridman's [0, h] form (§D.4), blocks (x, ẋ, x(t−h), x(t−τ), w, z).
@@ -120,23 +98,13 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             let rv = p.symmetric("R", n);
             let s12v = p.full("S12", n, n);
             let (x, pb, sb, rb, s12) = (xv.expr(), pv.expr(), sv.expr(), rv.expr(), s12v.expr());
-            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
-            let b2y = y.left_mul(b2);
-            let blocks = DescriptorBlocks {
-                x: 0,
-                d: 1,
-                t: 3,
-                w: 4,
-                z: 5,
-            };
-            let desc = descriptor(blocks, &x, &y, &b2y, eps, &gam, plant);
+            let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gam, &x, [0, 1, 3, 4, 5]);
             for j in 0..plant.n_vertices() {
-                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
                 let mut s = SymBlocks::new(&[n, n, n, n, nw, nz]);
-                desc.head(&mut s, a, &sb, Some(&rb), Some(&pb));
+                desc.head(&mut s, j, &sb, Some(&rb), Some(&pb));
                 s.set(0, 2, s12.clone());
-                s.set(0, 3, &b2y + &rb - &s12);
-                desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
+                s.set(0, 3, &desc.b2y + &rb - &s12);
+                desc.middle(&mut s, j, &[rb.scale(h * h)]);
                 s.set(2, 2, -(&sb + &rb));
                 s.set(2, 3, &rb - &s12.t());
                 s.set(3, 3, rb.scale(-2.0) + s12.he());
@@ -152,13 +120,8 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             positive(&mut p, "P > 0", &pv, delta_pos)?;
             positive(&mut p, "S > 0", &sv, delta_pos)?;
             positive(&mut p, "R > 0", &rv, delta_pos)?;
-            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
-            Ok(Built {
-                problem: p,
-                x: xv,
-                y: yv,
-                g,
-            })
+            force_constraints(&mut p, &gam, bound, &desc.y, &pb, n)?;
+            Ok(Built::new(p, xv, yv, g))
         }
         Structure::Interval { h1, h2 } => {
             // §D.3, blocks (x, ẋ, x(t−h1), x(t−τ), x(t−h2), w, z).
@@ -179,24 +142,14 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
                 r1v.expr(),
                 s12v.expr(),
             );
-            let (yv, y) = gain_expr(&mut p, &x, gain, nu, n);
-            let b2y = y.left_mul(b2);
-            let blocks = DescriptorBlocks {
-                x: 0,
-                d: 1,
-                t: 3,
-                w: 5,
-                z: 6,
-            };
-            let desc = descriptor(blocks, &x, &y, &b2y, eps, &gam, plant);
+            let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gam, &x, [0, 1, 3, 5, 6]);
             for j in 0..plant.n_vertices() {
-                let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
                 let mut s = SymBlocks::new(&[n, n, n, n, n, nw, nz]);
-                desc.head(&mut s, a, &s0, Some(&r0), Some(&pb));
+                desc.head(&mut s, j, &s0, Some(&r0), Some(&pb));
                 s.set(0, 2, r0.clone());
-                s.set(0, 3, b2y.clone());
+                s.set(0, 3, desc.b2y.clone());
                 let weights = [r0.scale(h1 * h1), r1.scale(h12 * h12)];
-                desc.middle(&mut s, b1, c1, &weights);
+                desc.middle(&mut s, j, &weights);
                 s.set(2, 2, &s1 - &s0 - &r0 - &r1);
                 s.set(2, 3, &r1 - &s12);
                 s.set(2, 4, s12.clone());
@@ -221,13 +174,8 @@ pub(crate) fn build(plant: &PolytopicPlant, spec: &BuildSpec) -> Result<Built, L
             ] {
                 positive(&mut p, name, v, delta_pos)?;
             }
-            force_constraints(&mut p, &gam, bound, &y, &pb, n)?;
-            Ok(Built {
-                problem: p,
-                x: xv,
-                y: yv,
-                g,
-            })
+            force_constraints(&mut p, &gam, bound, &desc.y, &pb, n)?;
+            Ok(Built::new(p, xv, yv, g))
         }
     }
 }

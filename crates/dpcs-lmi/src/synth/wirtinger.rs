@@ -49,8 +49,7 @@
 //! Wirtinger γ is never above the Jensen γ (up to the bisection tolerance).
 
 use super::assembly::{
-    descriptor, force_constraints, gain_expr, positive, BuildSpec, Built, DescriptorBlocks,
-    GammaBlocks, Structure,
+    force_constraints, positive, BuildSpec, Built, Descriptor, GammaBlocks, Structure,
 };
 use super::plant::PolytopicPlant;
 use crate::error::LmiError;
@@ -194,27 +193,16 @@ fn start(spec: &BuildSpec) -> (Problem, GammaBlocks) {
 
 /// Controller II, blocks (x, ẋ, x(t−h), ν, w, z).
 fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, LmiError> {
-    let (n, nu, nw, nz) = dims(plant);
-    let b2 = plant.b2();
-    let eps = spec.eps;
+    let (n, _, nw, nz) = dims(plant);
     let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
     let qv = p.symmetric("Q", n);
     let rv = p.symmetric("R", n);
     let (x, pb, qb, rb) = (xv.expr(), pv.expr(), qv.expr(), rv.expr());
-    let (yv, y) = gain_expr(&mut p, &x, spec.gain, nu, n);
-    let b2y = y.left_mul(b2);
 
     let (bx, bd, bh, bn) = (0, 1, 2, 3);
-    let blocks = DescriptorBlocks {
-        x: bx,
-        d: bd,
-        t: bh,
-        w: 4,
-        z: 5,
-    };
-    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
+    let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gblk, &x, [bx, bd, bh, 4, 5]);
     let lay = Layout::new(&[n, n, n, n, nw, nz], n);
     let e1 = stack(&[lay.pick(&[(bx, 1.0)]), lay.pick(&[(bn, h)])]);
     let e2 = stack(&[lay.pick(&[(bd, 1.0)]), lay.pick(&[(bx, 1.0), (bh, -1.0)])]);
@@ -225,11 +213,10 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     let bounds = he_cross(&pb, &e1, &e2) - quad(&wirtinger_weight(&rb, n), &gam);
 
     for j in 0..plant.n_vertices() {
-        let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&[n, n, n, n, nw, nz]);
-        desc.head(&mut s, a, &qb, None, None);
-        s.set(bx, bh, b2y.clone());
-        desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
+        desc.head(&mut s, j, &qb, None, None);
+        s.set(bx, bh, desc.b2y.clone());
+        desc.middle(&mut s, j, &[rb.scale(h * h)]);
         s.set(bh, bh, -&qb);
         desc.delayed_output(&mut s);
         desc.performance(&mut s);
@@ -241,20 +228,13 @@ fn constant(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, L
     positive(&mut p, "Q > 0", &qv, spec.delta_pos)?;
     positive(&mut p, "R > 0", &rv, spec.delta_pos)?;
     let w_extra = lower_diag(n, &[(1.0 / h, &qb)]);
-    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &y)?;
-    Ok(Built {
-        problem: p,
-        x: xv,
-        y: yv,
-        g: gblk.variable(),
-    })
+    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &desc.y)?;
+    Ok(Built::new(p, xv, yv, gblk.variable()))
 }
 
 /// Controller III on [0, h], blocks (x, ẋ, x(t−h), x(t−τ), ν₁, ν₂, w, z).
 fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Result<Built, LmiError> {
-    let (n, nu, nw, nz) = dims(plant);
-    let b2 = plant.b2();
-    let eps = spec.eps;
+    let (n, _, nw, nz) = dims(plant);
     let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
     let pv = p.symmetric("P", 2 * n);
@@ -262,19 +242,10 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     let rv = p.symmetric("R", n);
     let s12v = p.full("S12", 2 * n, 2 * n);
     let (x, pb, sb, rb, s12) = (xv.expr(), pv.expr(), sv.expr(), rv.expr(), s12v.expr());
-    let (yv, y) = gain_expr(&mut p, &x, spec.gain, nu, n);
-    let b2y = y.left_mul(b2);
 
     let (bx, bd, bh, bt, bn1, bn2, bw, bz) = (0, 1, 2, 3, 4, 5, 6, 7);
     let sizes = [n, n, n, n, n, n, nw, nz];
-    let blocks = DescriptorBlocks {
-        x: bx,
-        d: bd,
-        t: bt,
-        w: bw,
-        z: bz,
-    };
-    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
+    let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gblk, &x, [bx, bd, bt, bw, bz]);
     let lay = Layout::new(&sizes, n);
     let e2 = stack(&[lay.pick(&[(bd, 1.0)]), lay.pick(&[(bx, 1.0), (bh, -1.0)])]);
     let gam = stack(&[
@@ -298,11 +269,10 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
         .collect();
 
     for j in 0..plant.n_vertices() {
-        let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&sizes);
-        desc.head(&mut s, a, &sb, None, None);
-        s.set(bx, bt, b2y.clone());
-        desc.middle(&mut s, b1, c1, &[rb.scale(h * h)]);
+        desc.head(&mut s, j, &sb, None, None);
+        s.set(bx, bt, desc.b2y.clone());
+        desc.middle(&mut s, j, &[rb.scale(h * h)]);
         s.set(bh, bh, -&sb);
         desc.delayed_output(&mut s);
         desc.performance(&mut s);
@@ -318,21 +288,14 @@ fn interval_from_zero(plant: &PolytopicPlant, spec: &BuildSpec, h: f64) -> Resul
     positive(&mut p, "S > 0", &sv, spec.delta_pos)?;
     positive(&mut p, "R > 0", &rv, spec.delta_pos)?;
     let w_extra = lower_diag(n, &[(1.0 / h, &sb)]);
-    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &y)?;
-    Ok(Built {
-        problem: p,
-        x: xv,
-        y: yv,
-        g: gblk.variable(),
-    })
+    positivity_and_force(&mut p, &gblk, spec, &pb, w_extra, &[1.0 / h], &desc.y)?;
+    Ok(Built::new(p, xv, yv, gblk.variable()))
 }
 
 /// Controller III on [h1, h2], h1 > 0, blocks
 /// (x, ẋ, x(t−h1), x(t−τ), x(t−h2), ν₀, ν₁, ν₂, w, z).
 fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Result<Built, LmiError> {
-    let (n, nu, nw, nz) = dims(plant);
-    let b2 = plant.b2();
-    let eps = spec.eps;
+    let (n, _, nw, nz) = dims(plant);
     let h12 = h2 - h1;
     let (mut p, gblk) = start(spec);
     let xv = p.full("X", n, n);
@@ -351,19 +314,10 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         r1v.expr(),
         s12v.expr(),
     );
-    let (yv, y) = gain_expr(&mut p, &x, spec.gain, nu, n);
-    let b2y = y.left_mul(b2);
 
     let (bx, bd, b1h, bt, b2h, bn0, bn1, bn2, bw, bz) = (0, 1, 2, 3, 4, 5, 6, 7, 8, 9);
     let sizes = [n, n, n, n, n, n, n, n, nw, nz];
-    let blocks = DescriptorBlocks {
-        x: bx,
-        d: bd,
-        t: bt,
-        w: bw,
-        z: bz,
-    };
-    let desc = descriptor(blocks, &x, &y, &b2y, eps, &gblk, plant);
+    let (yv, desc) = Descriptor::new(&mut p, spec, plant, &gblk, &x, [bx, bd, bt, bw, bz]);
     let lay = Layout::new(&sizes, n);
     let e2 = stack(&[
         lay.pick(&[(bd, 1.0)]),
@@ -395,11 +349,10 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         .collect();
 
     for j in 0..plant.n_vertices() {
-        let (a, b1, c1) = (&plant.a()[j], &plant.b1()[j], &plant.c1()[j]);
         let mut s = SymBlocks::new(&sizes);
-        desc.head(&mut s, a, &s0, None, None);
-        s.set(bx, bt, b2y.clone());
-        desc.middle(&mut s, b1, c1, &[r0.scale(h1 * h1), r1.scale(h12 * h12)]);
+        desc.head(&mut s, j, &s0, None, None);
+        s.set(bx, bt, desc.b2y.clone());
+        desc.middle(&mut s, j, &[r0.scale(h1 * h1), r1.scale(h12 * h12)]);
         s.set(b1h, b1h, &s1 - &s0);
         desc.delayed_output(&mut s);
         s.set(b2h, b2h, -&s1);
@@ -429,14 +382,9 @@ fn interval(plant: &PolytopicPlant, spec: &BuildSpec, h1: f64, h2: f64) -> Resul
         &pb,
         w_extra,
         &[1.0 / h1, 1.0 / h12],
-        &y,
+        &desc.y,
     )?;
-    Ok(Built {
-        problem: p,
-        x: xv,
-        y: yv,
-        g: gblk.variable(),
-    })
+    Ok(Built::new(p, xv, yv, gblk.variable()))
 }
 
 fn dims(plant: &PolytopicPlant) -> (usize, usize, usize, usize) {

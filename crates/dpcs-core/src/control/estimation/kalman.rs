@@ -185,35 +185,12 @@ impl IntermittentKalman {
 }
 
 impl Estimator for IntermittentKalman {
-    fn n_states(&self) -> usize {
-        self.model.n_states()
-    }
-    fn n_outputs(&self) -> usize {
-        self.model.n_outputs()
-    }
-    fn n_inputs(&self) -> usize {
-        self.model.n_inputs()
-    }
+    estimator_state_methods!(plain);
     fn step(&mut self, u: &[f64], y: &[f64], arrival: Arrival<'_>) -> Result<(), EstimationError> {
         check_measurement(y, &arrival, self.model.n_outputs(), self.state.steps)?;
         self.time_update(u)?;
         self.update(y, arrival)?;
         self.state.steps += 1;
         Ok(())
-    }
-    fn estimate(&self) -> &[f64] {
-        &self.state.x
-    }
-    fn covariance(&self) -> &DMatrix<f64> {
-        &self.state.p
-    }
-    fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
-        self.state.reset(x0, p0)
-    }
-    fn memory(&self) -> EstimatorMemory {
-        self.state.memory()
-    }
-    fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
-        self.state.restore(field, false, memory)
     }
 }

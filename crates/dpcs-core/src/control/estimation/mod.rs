@@ -32,6 +32,42 @@
 //! assert!((kf.estimate()[0] - (2.0 * 1.01 / 2.01 + 0.5)).abs() < 1e-12);
 //! ```
 
+/// The [`Estimator`] methods that every estimator here answers from its `model`'s sizes and its
+/// [`EstimatorState`] `state` alone; `plain` adds restart, memory and restore for an estimator
+/// that carries nothing else (the unknown-arrival filter writes those three itself, around the
+/// state's, for its moments).
+macro_rules! estimator_state_methods {
+    () => {
+        fn n_states(&self) -> usize {
+            self.model.n_states()
+        }
+        fn n_outputs(&self) -> usize {
+            self.model.n_outputs()
+        }
+        fn n_inputs(&self) -> usize {
+            self.model.n_inputs()
+        }
+        fn estimate(&self) -> &[f64] {
+            &self.state.x
+        }
+        fn covariance(&self) -> &DMatrix<f64> {
+            &self.state.p
+        }
+    };
+    (plain) => {
+        estimator_state_methods!();
+        fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
+            self.state.reset(x0, p0)
+        }
+        fn memory(&self) -> EstimatorMemory {
+            self.state.memory()
+        }
+        fn restore(&mut self, field: &str, memory: &EstimatorMemory) -> Result<(), ConfigError> {
+            self.state.restore(field, false, memory)
+        }
+    };
+}
+
 pub mod discretize;
 pub mod kalman;
 pub mod model;

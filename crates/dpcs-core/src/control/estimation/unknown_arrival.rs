@@ -87,15 +87,7 @@ impl UnknownArrivalFilter {
 }
 
 impl Estimator for UnknownArrivalFilter {
-    fn n_states(&self) -> usize {
-        self.model.n_states()
-    }
-    fn n_outputs(&self) -> usize {
-        self.model.n_outputs()
-    }
-    fn n_inputs(&self) -> usize {
-        self.model.n_inputs()
-    }
+    estimator_state_methods!();
 
     /// `arrival` is ignored (the filter cannot see it); `y` is always read.
     fn step(&mut self, u: &[f64], y: &[f64], _arrival: Arrival<'_>) -> Result<(), EstimationError> {
@@ -161,12 +153,6 @@ impl Estimator for UnknownArrivalFilter {
         small_matrix::symmetrize(&mut self.state.p);
         self.state.steps += 1;
         Ok(())
-    }
-    fn estimate(&self) -> &[f64] {
-        &self.state.x
-    }
-    fn covariance(&self) -> &DMatrix<f64> {
-        &self.state.p
     }
     fn reset(&mut self, x0: &[f64], p0: &DMatrix<f64>) -> Result<(), ConfigError> {
         self.state.reset(x0, p0)?;

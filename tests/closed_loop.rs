@@ -163,7 +163,7 @@ fn reduction_i_vs(
             run(Some(proposed)),
         )
     });
-    let reduction = |o: &dpcs::cases::PassageOutcome| {
+    let reduction = |o: &dpcs::run::cases::PassageOutcome| {
         [0, 1].map(|p| 100.0 * (1.0 - o.force[p].std / passive.force[p].std))
     };
     (

@@ -6,7 +6,7 @@ positions, low-passed by the same zero-phase Butterworth filter as the statistic
 20 Hz, order 4 — pass ``cutoff_hz``/``order`` if the scenario's ``[postprocess]`` sets another)
 over every sample it covers, and its statistics are taken over the pantograph's passage of the
 analysed section, the loss of contact on the unfiltered resampled samples. The work is the
-Rust ``dpcs::measured_trace::compare`` (the ``dpcs compare`` command's); a bad file raises
+Rust ``dpcs::study::measured_trace::compare`` (the ``dpcs compare`` command's); a bad file raises
 :class:`dpcs.InvalidError` naming the row and the column.
 """
 

@@ -16,19 +16,36 @@ does not carry dropper positions; ``dpcs run --series`` adds them).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Dict, List, Union
+from typing import TYPE_CHECKING, Dict, List, Protocol, Union
 
 import numpy as np
 
+from ._files import _finished_file
 from .errors import invalid
-from .study import _finished_file
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-    from .simulation import SimulationResult
-
 __all__ = ["frames", "write_series"]
+
+
+class Recorded(Protocol):
+    """What :func:`frames` reads of a run's result: the arrays of a
+    :class:`~dpcs.simulation.SimulationResult` (this module needs nothing else of it)."""
+
+    time: np.ndarray
+    x: np.ndarray
+    contact_force: np.ndarray
+    control_force: np.ndarray
+    displacement: np.ndarray
+    velocity: np.ndarray
+    field_time: np.ndarray
+    support_x: np.ndarray
+    uplift: np.ndarray
+    dropper_force: np.ndarray
+
+    @property
+    def n_pantographs(self) -> int: ...
 
 
 def _pandas():  # type: ignore[no-untyped-def]
@@ -39,7 +56,7 @@ def _pandas():  # type: ignore[no-untyped-def]
     return pd
 
 
-def frames(result: "SimulationResult") -> Dict[str, "pd.DataFrame"]:
+def frames(result: Recorded) -> Dict[str, "pd.DataFrame"]:
     """The result's series as DataFrames keyed ``pantographs``, ``supports``, ``droppers``
     (only when recorded) and ``positions``."""
     pd = _pandas()
@@ -69,7 +86,7 @@ def frames(result: "SimulationResult") -> Dict[str, "pd.DataFrame"]:
 
 
 def write_series(
-    result: "SimulationResult", directory: Union[str, Path], format: str = "csv"
+    result: Recorded, directory: Union[str, Path], format: str = "csv"
 ) -> List[Path]:
     """Writes :func:`frames` into ``directory`` (created if absent) as ``NAME.csv`` or
     ``NAME.parquet``; returns the files written."""

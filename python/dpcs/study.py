@@ -30,7 +30,6 @@ from __future__ import annotations
 import csv
 import itertools
 import os
-import tempfile
 import threading
 import time
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
@@ -41,6 +40,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from .config import Scenario
+from ._files import _finished_file
 from .errors import DpcsError, InputError, InvalidError, invalid
 
 __all__ = [
@@ -213,23 +213,6 @@ class StudyTable:
         """Writes Parquet through pandas (needs pandas and pyarrow); finished or absent."""
         frame = self.to_pandas()
         return _finished_file(Path(path), lambda f: frame.to_parquet(f), text=False)
-
-
-def _finished_file(path: Path, write: Callable[[Any], None], *, text: bool) -> Path:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w" if text else "wb", **({"newline": ""} if text else {})) as f:
-            write(f)
-        # mkstemp makes the file private (0600); a table is an ordinary output file.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 class RayExecutor(Executor):

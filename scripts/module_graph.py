@@ -1,10 +1,20 @@
 #!/usr/bin/env python3
-"""Module dependency graph of each crate (top-level modules under src/, from every
-`crate::<module>` path in the code, comments and `#[cfg(test)]` modules excluded: a unit test
-may build its fixture from any module without that module becoming a dependency of the
-library) and its cycles.
+"""Dependency graphs of each crate and of the Python package, and their circles.
 
-Usage: python3 scripts/module_graph.py [--print]; exits 1 if any crate has a cycle.
+- Modules: each crate's top-level modules (a file or folder under src/), with an edge for every
+  `crate::<module>` path in the code.
+- Files: every source file, with an edge to each file a `crate::…`, `super::…` or `self::…` path
+  in it names (the path resolved to the deepest module file it reaches: `crate::step::error::X`
+  is src/step/error.rs, `super::Foo` from src/catenary/geometry.rs is src/catenary/mod.rs); in
+  python/dpcs, every relative import (`from .series import frames`, `from . import study`),
+  wherever it stands (a function-local or TYPE_CHECKING import still ties the two files).
+
+Comments and `#[cfg(test)]` modules are left out: a unit test may build its fixture from any
+module without that module becoming a dependency of the library. A circle is a strongly
+connected component of more than one node (Tarjan), so a file importing a file that imports it
+back is one, and so is a longer loop.
+
+Usage: python3 scripts/module_graph.py [--print]; exits 1 if any module or file circle exists.
 """
 import re
 import sys
@@ -12,8 +22,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 CRATES = [ROOT / "src", *sorted((ROOT / "crates").glob("*/src"))]
+PYTHON = ROOT / "python" / "dpcs"
 PATH = re.compile(r"\bcrate::([a-z_][a-z0-9_]*)")
 GROUP = re.compile(r"\bcrate::\{([^}]*)\}")
+# The start of a path relative to the crate or the module: `crate::`, `super::super::`, `self::`.
+ANCHOR = re.compile(r"(?<![\w:])(crate|self|super)((?:::super)*)::")
+IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def module_of(src: Path, file: Path) -> str:
@@ -44,19 +58,26 @@ def without_test_modules(lines: list) -> list:
     return out
 
 
+def library_files(src: Path) -> list:
+    """The crate's library files (src/bin/ is the binaries'; see `binary_roots`)."""
+    return sorted(f for f in src.rglob("*.rs") if "bin" not in f.relative_to(src).parts)
+
+
+def code_of(file: Path) -> str:
+    return "\n".join(
+        line
+        for line in without_test_modules(file.read_text().splitlines())
+        if not line.lstrip().startswith("//")
+    )
+
+
 def graph(src: Path) -> dict:
     edges: dict = {}
-    for file in src.rglob("*.rs"):
-        if "bin" in file.relative_to(src).parts:
-            continue
+    for file in library_files(src):
         m = module_of(src, file)
         if m in ("lib", "main"):
             continue
-        code = "\n".join(
-            line
-            for line in without_test_modules(file.read_text().splitlines())
-            if not line.lstrip().startswith("//")
-        )
+        code = code_of(file)
         deps = set(PATH.findall(code))
         for group in GROUP.findall(code):
             # Lower-case heads are modules; an item re-exported at the crate root (`Model`) is
@@ -69,10 +90,124 @@ def graph(src: Path) -> dict:
     return edges
 
 
+def module_path(root: Path, file: Path) -> tuple:
+    """The module path of `file` below the crate root `root` (lib.rs and main.rs: ())."""
+    parts = list(file.relative_to(root).with_suffix("").parts)
+    if parts[-1] in ("mod", "lib", "main"):
+        parts.pop()
+    return tuple(parts)
+
+
+def module_file(root: Path, path: tuple):
+    """The file of module `path` below `root`, or None."""
+    if not path:
+        for name in ("lib.rs", "main.rs"):
+            if (root / name).exists():
+                return root / name
+        return None
+    flat = root.joinpath(*path[:-1], path[-1] + ".rs")
+    if flat.exists():
+        return flat
+    nested = root.joinpath(*path, "mod.rs")
+    return nested if nested.exists() else None
+
+
+def use_paths(code: str, start: int) -> list:
+    """The paths (lists of segments) of the use tree at `code[start:]`: `a::b::{c, d::e}`."""
+    out = []
+
+    def tree(i: int, prefix: list) -> int:
+        segs = list(prefix)
+        while True:
+            while i < len(code) and code[i].isspace():
+                i += 1
+            if i < len(code) and code[i] == "{":
+                i += 1
+                while True:
+                    i = tree(i, segs)
+                    while i < len(code) and code[i].isspace():
+                        i += 1
+                    if i < len(code) and code[i] == ",":
+                        i += 1
+                        continue
+                    if i < len(code) and code[i] == "}":
+                        i += 1
+                    return i
+            m = IDENT.match(code, i)
+            if not m:
+                if segs != prefix or code[i : i + 1] == "*":
+                    out.append(segs)
+                return i
+            segs.append(m.group(0))
+            i = m.end()
+            if code.startswith("::", i):
+                i += 2
+                continue
+            out.append(segs)
+            return i
+
+    tree(start, [])
+    return out
+
+
+def file_graph(root: Path, files: list) -> dict:
+    """Edges between the files in `files` (a crate below `root`) from their relative paths."""
+    edges = {f: set() for f in files}
+    for file in files:
+        here = module_path(root, file)
+        # A module's `super` is its parent; mod.rs and its folder are one module.
+        code = code_of(file)
+        for m in ANCHOR.finditer(code):
+            kind, supers = m.group(1), m.group(2).count("super")
+            if kind == "crate":
+                base = ()
+            elif kind == "self":
+                base = here
+            else:
+                ups = 1 + supers
+                base = here[: len(here) - ups] if ups <= len(here) else None
+            if base is None:
+                continue
+            for segs in use_paths(code, m.end()):
+                target = None
+                for k in range(len(segs), -1, -1):
+                    target = module_file(root, base + tuple(segs[:k]))
+                    if target is not None:
+                        break
+                if target is not None and target != file and target in edges:
+                    edges[file].add(target)
+    return edges
+
+
+def python_graph(pkg: Path) -> dict:
+    """Edges between the package's modules from their relative imports."""
+    files = sorted(pkg.glob("*.py"))
+    edges = {f: set() for f in files}
+    rel = re.compile(r"^\s*from\s+\.([A-Za-z_][A-Za-z0-9_]*)?\s+import\s+(.+)$")
+    for file in files:
+        text = file.read_text()
+        # Parenthesised import lists run over several lines: join them first.
+        text = re.sub(r"\(([^()]*)\)", lambda m: m.group(1).replace("\n", " "), text)
+        for line in text.splitlines():
+            m = rel.match(line)
+            if not m:
+                continue
+            if m.group(1):
+                names = [m.group(1)]
+            else:
+                names = [n.strip().split(" as ")[0] for n in m.group(2).split(",")]
+            for n in names:
+                target = pkg / f"{n}.py"
+                if target.exists() and target != file:
+                    edges[file].add(target)
+    return edges
+
+
 def cycles(edges: dict) -> list:
-    """Strongly connected components with more than one module (Tarjan)."""
+    """Strongly connected components with more than one node (Tarjan)."""
     index, low, stack, on, out = {}, {}, [], set(), []
     counter = [0]
+    sys.setrecursionlimit(10_000)
 
     def visit(v):
         index[v] = low[v] = counter[0]
@@ -104,19 +239,61 @@ def cycles(edges: dict) -> list:
     return out
 
 
+def binary_roots(src: Path) -> list:
+    """Each binary under src/bin as (its root folder, its files)."""
+    out = []
+    bins = src / "bin"
+    if bins.is_dir():
+        for entry in sorted(bins.iterdir()):
+            # A one-file binary has no other file to import.
+            if entry.is_dir() and (entry / "main.rs").exists():
+                out.append((entry, sorted(entry.rglob("*.rs"))))
+    return out
+
+
+def rel(p: Path) -> str:
+    return str(p.relative_to(ROOT))
+
+
 def main() -> int:
+    show = "--print" in sys.argv
     bad = 0
     for src in CRATES:
         edges = graph(src)
         name = src.parent.name if src.parent != ROOT else "dpcs"
         found = cycles(edges)
-        if "--print" in sys.argv:
+        if show:
             for m in sorted(edges):
                 print(f"{name}: {m} -> {', '.join(sorted(d for d in edges[m] if d in edges))}")
         for c in found:
             print(f"{name}: module cycle: {' <-> '.join(c)}")
         bad += len(found)
-        print(f"{name}: {len(edges)} modules, {len(found)} cycles")
+        files = file_graph(src, library_files(src))
+        file_cycles = cycles(files)
+        for root, bin_files in binary_roots(src):
+            bin_edges = file_graph(root, bin_files)
+            files.update(bin_edges)
+            file_cycles += cycles(bin_edges)
+        if show:
+            for f in sorted(files):
+                print(f"{name}: file {rel(f)} -> {', '.join(rel(d) for d in sorted(files[f]))}")
+        for c in file_cycles:
+            print(f"{name}: file cycle: {' <-> '.join(rel(f) for f in c)}")
+        bad += len(file_cycles)
+        print(
+            f"{name}: {len(edges)} modules, {len(found)} cycles; "
+            f"{len(files)} files, {len(file_cycles)} file cycles"
+        )
+    if PYTHON.is_dir():
+        edges = python_graph(PYTHON)
+        found = cycles(edges)
+        if show:
+            for f in sorted(edges):
+                print(f"python: file {rel(f)} -> {', '.join(rel(d) for d in sorted(edges[f]))}")
+        for c in found:
+            print(f"python: file cycle: {' <-> '.join(rel(f) for f in c)}")
+        bad += len(found)
+        print(f"python: {len(edges)} files, {len(found)} file cycles")
     return 1 if bad else 0
 
 

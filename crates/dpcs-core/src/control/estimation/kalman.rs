@@ -137,36 +137,13 @@ impl IntermittentKalman {
     /// Time update only (x̂_{k+1|k}, P_{k+1|k}); [`Estimator::step`] = this + [`Self::update`].
     pub fn time_update(&mut self, u: &[f64]) -> Result<(), EstimationError> {
         check_vector("u", u, self.model.n_inputs())?;
-        self.x_prev.copy_from_slice(&self.state.x);
-        small_matrix::gemv(
-            &mut self.state.x,
-            1.0,
-            &self.model.a,
-            Op::N,
-            &self.x_prev,
-            0.0,
-        );
-        small_matrix::gemv(&mut self.state.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        small_matrix::gemm(
+        self.state.predict(
+            &self.model,
+            &self.state_noise,
+            u,
+            &mut self.x_prev,
             &mut self.ap,
-            1.0,
-            &self.model.a,
-            Op::N,
-            &self.state.p,
-            Op::N,
-            0.0,
         );
-        self.state.p.copy_from(&self.state_noise);
-        small_matrix::gemm(
-            &mut self.state.p,
-            1.0,
-            &self.ap,
-            Op::N,
-            &self.model.a,
-            Op::T,
-            1.0,
-        );
-        small_matrix::symmetrize(&mut self.state.p);
         Ok(())
     }
 

@@ -91,6 +91,7 @@ pub use unknown_arrival::UnknownArrivalFilter;
 use nalgebra::DMatrix;
 
 use crate::error::ConfigError;
+use small_matrix::Op;
 
 /// Which channels of the measurement at this step arrived.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -205,6 +206,26 @@ impl EstimatorState {
             p: p0.clone(),
             steps: 0,
         }
+    }
+
+    /// The prediction without a measurement: `x̂ ← A x̂ + Bu u`, `P ← A P Aᵀ + Bw Q Bwᵀ`
+    /// (`state_noise`), symmetrised; `x_prev` (n) and `ap` (n×n) are the caller's workspace.
+    /// The Kalman time update and the robust estimator's step without arrivals.
+    pub fn predict(
+        &mut self,
+        model: &DiscreteModel,
+        state_noise: &DMatrix<f64>,
+        u: &[f64],
+        x_prev: &mut [f64],
+        ap: &mut DMatrix<f64>,
+    ) {
+        x_prev.copy_from_slice(&self.x);
+        small_matrix::gemv(&mut self.x, 1.0, &model.a, Op::N, x_prev, 0.0);
+        small_matrix::gemv(&mut self.x, 1.0, &model.b_u, Op::N, u, 1.0);
+        small_matrix::gemm(ap, 1.0, &model.a, Op::N, &self.p, Op::N, 0.0);
+        self.p.copy_from(state_noise);
+        small_matrix::gemm(&mut self.p, 1.0, ap, Op::N, &model.a, Op::T, 1.0);
+        small_matrix::symmetrize(&mut self.p);
     }
 
     /// [`Estimator::reset`]: checks `x0` and `p0` against the state's size, then restarts from

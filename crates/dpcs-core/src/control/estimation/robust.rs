@@ -174,37 +174,13 @@ impl RobustEstimator {
     }
 
     fn plain_prediction(&mut self, u: &[f64]) {
-        let ws = &mut self.ws;
-        ws.x_prev.copy_from_slice(&self.state.x);
-        small_matrix::gemv(
-            &mut self.state.x,
-            1.0,
-            &self.model.a,
-            Op::N,
-            &ws.x_prev,
-            0.0,
+        self.state.predict(
+            &self.model,
+            &self.state_noise,
+            u,
+            &mut self.ws.x_prev,
+            &mut self.ws.ap,
         );
-        small_matrix::gemv(&mut self.state.x, 1.0, &self.model.b_u, Op::N, u, 1.0);
-        small_matrix::gemm(
-            &mut ws.ap,
-            1.0,
-            &self.model.a,
-            Op::N,
-            &self.state.p,
-            Op::N,
-            0.0,
-        );
-        self.state.p.copy_from(&self.state_noise);
-        small_matrix::gemm(
-            &mut self.state.p,
-            1.0,
-            &ws.ap,
-            Op::N,
-            &self.model.a,
-            Op::T,
-            1.0,
-        );
-        small_matrix::symmetrize(&mut self.state.p);
     }
 
     fn penalised_prediction(

@@ -92,26 +92,24 @@ class Simulation:
     def arrays(self) -> Dict[str, Any]: ...
     def metrics_json(self) -> str: ...
 
+# The estimators' model (a, b_u, b_w, c, q, r).
+ModelArrays = Tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+]
+
 class Estimator:
     @staticmethod
     def kalman(
-        a: npt.NDArray[np.float64],
-        b_u: npt.NDArray[np.float64],
-        b_w: npt.NDArray[np.float64],
-        c: npt.NDArray[np.float64],
-        q: npt.NDArray[np.float64],
-        r: npt.NDArray[np.float64],
-        x0: npt.NDArray[np.float64],
-        p0: npt.NDArray[np.float64],
+        model_arrays: ModelArrays, x0: npt.NDArray[np.float64], p0: npt.NDArray[np.float64]
     ) -> Estimator: ...
     @staticmethod
     def robust(
-        a: npt.NDArray[np.float64],
-        b_u: npt.NDArray[np.float64],
-        b_w: npt.NDArray[np.float64],
-        c: npt.NDArray[np.float64],
-        q: npt.NDArray[np.float64],
-        r: npt.NDArray[np.float64],
+        model_arrays: ModelArrays,
         x0: npt.NDArray[np.float64],
         p0: npt.NDArray[np.float64],
         d_a: List[npt.NDArray[np.float64]],

@@ -31,7 +31,26 @@ def _v(a: ArrayLike) -> Array:
 
 
 class _Estimator:
+    """What both estimators share: their model's conversion and the calls on the Rust handle."""
+
     _est: "_dpcs.Estimator"
+
+    @staticmethod
+    def _model(
+        a: ArrayLike,
+        b_u: ArrayLike,
+        b_w: ArrayLike,
+        c: ArrayLike,
+        q: ArrayLike,
+        r: ArrayLike,
+        x0: Optional[ArrayLike],
+        p0: Optional[ArrayLike],
+    ) -> tuple[tuple[Array, ...], Array, Array]:
+        """The model ``(a, b_u, b_w, c, q, r)`` as float arrays and the start ``x0`` (default 0),
+        ``p0`` (default the identity): the first arguments of both Rust constructors."""
+        a2 = _m(a)
+        x, p = _initial(a2.shape[0], x0, p0)
+        return (a2, _m(b_u), _m(b_w), _m(c), _m(q), _m(r)), x, p
 
     @property
     def n_states(self) -> int:
@@ -110,9 +129,7 @@ class KalmanFilter(_Estimator):
         x0: Optional[ArrayLike] = None,
         p0: Optional[ArrayLike] = None,
     ) -> None:
-        a2 = _m(a)
-        x, p = _initial(a2.shape[0], x0, p0)
-        self._est = _dpcs.Estimator.kalman(a2, _m(b_u), _m(b_w), _m(c), _m(q), _m(r), x, p)
+        self._est = _dpcs.Estimator.kalman(*self._model(a, b_u, b_w, c, q, r, x0, p0))
 
 
 class RobustEstimator(_Estimator):
@@ -137,15 +154,9 @@ class RobustEstimator(_Estimator):
         x0: Optional[ArrayLike] = None,
         p0: Optional[ArrayLike] = None,
     ) -> None:
-        a2 = _m(a)
-        x, p = _initial(a2.shape[0], x0, p0)
+        model, x, p = self._model(a, b_u, b_w, c, q, r, x0, p0)
         self._est = _dpcs.Estimator.robust(
-            a2,
-            _m(b_u),
-            _m(b_w),
-            _m(c),
-            _m(q),
-            _m(r),
+            model,
             x,
             p,
             [_m(d) for d in d_a],

@@ -42,16 +42,19 @@ fn arrival(flags: &[bool]) -> Arrival<'_> {
     }
 }
 
-/// The model matrices shared by both constructors.
-#[allow(clippy::too_many_arguments)]
-fn model(
-    a: PyReadonlyArray2<'_, f64>,
-    b_u: PyReadonlyArray2<'_, f64>,
-    b_w: PyReadonlyArray2<'_, f64>,
-    c: PyReadonlyArray2<'_, f64>,
-    q: PyReadonlyArray2<'_, f64>,
-    r: PyReadonlyArray2<'_, f64>,
-) -> DiscreteModel {
+/// The model both constructors take, as the tuple `(a, b_u, b_w, c, q, r)`:
+/// `x⁺ = A x + Bu u + Bw w`, `y = C x + v`, `w ~ N(0, Q)`, `v ~ N(0, R)`.
+type ModelArrays<'py> = (
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+    PyReadonlyArray2<'py, f64>,
+);
+
+/// The [`DiscreteModel`] of the constructors' model tuple.
+fn model((a, b_u, b_w, c, q, r): ModelArrays<'_>) -> DiscreteModel {
     DiscreteModel {
         a: dmatrix(&a),
         b_u: dmatrix(&b_u),
@@ -72,21 +75,16 @@ fn vector<'a>(
 
 #[pymethods]
 impl Estimator {
-    /// Kalman filter with intermittent observations on `x⁺ = A x + Bu u + Bw w`, `y = C x + v`.
+    /// Kalman filter with intermittent observations on the model `(a, b_u, b_w, c, q, r)`
+    /// (`x⁺ = A x + Bu u + Bw w`, `y = C x + v`), from `x0`, `p0`.
     #[staticmethod]
-    #[allow(clippy::too_many_arguments)]
     fn kalman(
         py: Python<'_>,
-        a: PyReadonlyArray2<'_, f64>,
-        b_u: PyReadonlyArray2<'_, f64>,
-        b_w: PyReadonlyArray2<'_, f64>,
-        c: PyReadonlyArray2<'_, f64>,
-        q: PyReadonlyArray2<'_, f64>,
-        r: PyReadonlyArray2<'_, f64>,
+        model_arrays: ModelArrays<'_>,
         x0: PyReadonlyArray1<'_, f64>,
         p0: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<Self> {
-        let m = model(a, b_u, b_w, c, q, r);
+        let m = model(model_arrays);
         let kf = IntermittentKalman::new(m, vector(py, &x0, "x0")?, &dmatrix(&p0))
             .map_err(|e| config_err(py, e))?;
         Ok(Self {
@@ -100,12 +98,7 @@ impl Estimator {
     #[allow(clippy::too_many_arguments)]
     fn robust(
         py: Python<'_>,
-        a: PyReadonlyArray2<'_, f64>,
-        b_u: PyReadonlyArray2<'_, f64>,
-        b_w: PyReadonlyArray2<'_, f64>,
-        c: PyReadonlyArray2<'_, f64>,
-        q: PyReadonlyArray2<'_, f64>,
-        r: PyReadonlyArray2<'_, f64>,
+        model_arrays: ModelArrays<'_>,
         x0: PyReadonlyArray1<'_, f64>,
         p0: PyReadonlyArray2<'_, f64>,
         d_a: Vec<PyReadonlyArray2<'_, f64>>,
@@ -114,7 +107,7 @@ impl Estimator {
         d_c: Vec<PyReadonlyArray2<'_, f64>>,
         lam: f64,
     ) -> PyResult<Self> {
-        let m = model(a, b_u, b_w, c, q, r);
+        let m = model(model_arrays);
         let s = ModelSensitivity {
             d_a: dmatrices(&d_a),
             d_bw: dmatrices(&d_bw),

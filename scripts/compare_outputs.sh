@@ -18,17 +18,19 @@
 #     `dpcs design examples/scenarios/controlled.toml --json`,
 #     `dpcs report FILE --json` for every scenario, `dpcs validate en50318 --json`;
 #   - the examples `paper` (about 140 s), `double_pantograph`, `en50318`, `design_controllers` and
-#     `estimator`, each with `--json`.
+#     `estimator`, each with `--json`, and `delay_bounds --box nominal --json` (the Wirtinger
+#     LMIs beside the Jensen ones).
 # Stripped before the diff, and only these: JSON keys that are wall-clock measurements (wall_s,
 # solve_s, control_s, build_s, loop_wall_s, solver_time_s, real_time_factor, control_cost_pct …,
 # listed in normalise.py below), and text lines naming a wall time. Everything else — every
 # statistic, state, gain and message — must be equal to the byte. Exit status 0 when identical,
 # 1 otherwise.
-# COMPARE_REUSE_A=1 reuses the first tree's outputs of an earlier call with the same OUT_DIR.
+# COMPARE_REUSE_A=1 reuses the first tree's outputs of an earlier call with the same OUT_DIR;
+# COMPARE_NO_BUILD=1 runs the trees' binaries as they are built.
 set -euo pipefail
 
 if [ $# -lt 2 ]; then
-  sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
 A=$(cd "$1" && pwd)
@@ -124,8 +126,10 @@ outputs() {
   SIDE=$2
   rm -rf "$SIDE" "$OUT/scratch"
   mkdir -p "$SIDE" "$OUT/scratch"
-  echo "== $tree: build" >&2
-  (cd "$tree" && cargo build --release --workspace --all-targets) >"$SIDE/build.log" 2>&1
+  if [ "${COMPARE_NO_BUILD:-0}" != 1 ]; then
+    echo "== $tree: build" >&2
+    (cd "$tree" && cargo build --release --workspace --all-targets) >"$SIDE/build.log" 2>&1
+  fi
   local dpcs="$tree/target/release/dpcs" ex="$tree/target/release/examples"
   for f in $(cd "$tree" && ls examples/scenarios/*); do
     local n
@@ -149,6 +153,9 @@ outputs() {
     echo "== $tree: example $e" >&2
     run "$tree" "example-$e" "$ex/$e" --json
   done
+  # The Wirtinger LMIs (II and III) beside the Jensen ones, on the nominal collector.
+  echo "== $tree: example delay_bounds" >&2
+  run "$tree" example-delay_bounds "$ex/delay_bounds" --box nominal --json
   (shopt -s nullglob && python3 "$NORMALISE" "$SIDE"/*.out "$SIDE"/*.mcap)
   touch "$SIDE/.complete"
 }

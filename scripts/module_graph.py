@@ -255,6 +255,17 @@ def rel(p: Path) -> str:
     return str(p.relative_to(ROOT))
 
 
+def report_files(name: str, edges: dict, show: bool) -> list:
+    """Prints the file graph (with --print) and its circles; returns the circles."""
+    found = cycles(edges)
+    if show:
+        for f in sorted(edges):
+            print(f"{name}: file {rel(f)} -> {', '.join(rel(d) for d in sorted(edges[f]))}")
+    for c in found:
+        print(f"{name}: file cycle: {' <-> '.join(rel(f) for f in c)}")
+    return found
+
+
 def main() -> int:
     show = "--print" in sys.argv
     bad = 0
@@ -268,32 +279,22 @@ def main() -> int:
         for c in found:
             print(f"{name}: module cycle: {' <-> '.join(c)}")
         bad += len(found)
+        # The library, then each binary folder as a crate of its own.
         files = file_graph(src, library_files(src))
-        file_cycles = cycles(files)
+        file_cycles = report_files(name, files, show)
         for root, bin_files in binary_roots(src):
             bin_edges = file_graph(root, bin_files)
+            file_cycles += report_files(name, bin_edges, show)
             files.update(bin_edges)
-            file_cycles += cycles(bin_edges)
-        if show:
-            for f in sorted(files):
-                print(f"{name}: file {rel(f)} -> {', '.join(rel(d) for d in sorted(files[f]))}")
-        for c in file_cycles:
-            print(f"{name}: file cycle: {' <-> '.join(rel(f) for f in c)}")
         bad += len(file_cycles)
         print(
             f"{name}: {len(edges)} modules, {len(found)} cycles; "
             f"{len(files)} files, {len(file_cycles)} file cycles"
         )
     if PYTHON.is_dir():
-        edges = python_graph(PYTHON)
-        found = cycles(edges)
-        if show:
-            for f in sorted(edges):
-                print(f"python: file {rel(f)} -> {', '.join(rel(d) for d in sorted(edges[f]))}")
-        for c in found:
-            print(f"python: file cycle: {' <-> '.join(rel(f) for f in c)}")
+        found = report_files("python", python_graph(PYTHON), show)
         bad += len(found)
-        print(f"python: {len(edges)} files, {len(found)} file cycles")
+        print(f"python: {len(list(PYTHON.glob('*.py')))} files, {len(found)} file cycles")
     return 1 if bad else 0
 
 

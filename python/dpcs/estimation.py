@@ -37,20 +37,13 @@ class _Estimator:
 
     @staticmethod
     def _model(
-        a: ArrayLike,
-        b_u: ArrayLike,
-        b_w: ArrayLike,
-        c: ArrayLike,
-        q: ArrayLike,
-        r: ArrayLike,
-        x0: Optional[ArrayLike],
-        p0: Optional[ArrayLike],
+        matrices: tuple[ArrayLike, ...], x0: Optional[ArrayLike], p0: Optional[ArrayLike]
     ) -> tuple[tuple[Array, ...], Array, Array]:
         """The model ``(a, b_u, b_w, c, q, r)`` as float arrays and the start ``x0`` (default 0),
         ``p0`` (default the identity): the first arguments of both Rust constructors."""
-        a2 = _m(a)
+        a2 = _m(matrices[0])
         x, p = _initial(a2.shape[0], x0, p0)
-        return (a2, _m(b_u), _m(b_w), _m(c), _m(q), _m(r)), x, p
+        return (a2, *(_m(m) for m in matrices[1:])), x, p
 
     @property
     def n_states(self) -> int:
@@ -129,7 +122,7 @@ class KalmanFilter(_Estimator):
         x0: Optional[ArrayLike] = None,
         p0: Optional[ArrayLike] = None,
     ) -> None:
-        self._est = _dpcs.Estimator.kalman(*self._model(a, b_u, b_w, c, q, r, x0, p0))
+        self._est = _dpcs.Estimator.kalman(*self._model((a, b_u, b_w, c, q, r), x0, p0))
 
 
 class RobustEstimator(_Estimator):
@@ -154,7 +147,7 @@ class RobustEstimator(_Estimator):
         x0: Optional[ArrayLike] = None,
         p0: Optional[ArrayLike] = None,
     ) -> None:
-        model, x, p = self._model(a, b_u, b_w, c, q, r, x0, p0)
+        model, x, p = self._model((a, b_u, b_w, c, q, r), x0, p0)
         self._est = _dpcs.Estimator.robust(
             model,
             x,

@@ -15,7 +15,7 @@
 //! the step the changes relative to the configured pantograph are two rank-one terms per
 //! pantograph, `a₀ δm₁ e_h e_hᵀ` and `w (a₁ δc₁ + δk₁) d dᵀ` with `d = e_h − e_{h+1}`, solved
 //! exactly with the contacts and slack droppers in the integrator's low-rank (Woodbury) system
-//! (see [`crate::step`]).
+//! (see [`crate::step`](mod@crate::step)).
 //!
 //! ```
 //! use dpcs_core::model::collector::{CollectorBox, CollectorSchedule};

@@ -5,7 +5,7 @@
 //! displacements from the catenary's static equilibrium. The linear part of the system is
 //! `M q̈ + C q̇ + K q = F`, with `K` = wires + all droppers taut + pantograph springs and `C` =
 //! Rayleigh damping of the catenary (`α M + β K`, droppers taut) + pantograph dampers. Contacts
-//! and slack droppers enter as rank-one terms (see [`crate::step`]).
+//! and slack droppers enter as rank-one terms (see [`crate::step`](mod@crate::step)).
 //!
 //! ```
 //! use dpcs_core::catenary::single_wire::SingleWire;

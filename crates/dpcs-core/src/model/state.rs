@@ -236,7 +236,7 @@ impl State {
     }
 }
 
-/// Preallocated buffers of [`crate::step`]; one per model (and per thread). With
+/// Preallocated buffers of [`crate::step()`]; one per model (and per thread). With
 /// [`crate::SimConfig::step_threads`] = 2 it also owns the step's helper thread, which spins
 /// between steps and parks after about a millisecond without work; dropping the workspace ends it.
 pub struct Workspace {

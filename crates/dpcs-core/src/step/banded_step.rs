@@ -3,7 +3,7 @@
 //! **Folding.** On the catenary, Rayleigh damping `C = α_R M + β_R K` and the effective matrix
 //! `A = c_M M + c_K K` (`c_M = a₀ + w a₁ α_R`, `c_K = w (1 + a₁ β_R)`) give exactly
 //! `K = (A − c_M M)/c_K` and `C = γ_M M + γ_A A` with `γ_A = β_R/c_K`, `γ_M = α_R − γ_A c_M`.
-//! The Newmark/HHT load `M p + C q_c + K r` (see [`crate::step`]) is therefore
+//! The Newmark/HHT load `M p + C q_c + K r` (see [`crate::step`](mod@crate::step)) is therefore
 //! `M s + A y` with `s = p + γ_M q_c − (c_M/c_K) r` and `y = γ_A q_c + r/c_K`, and since the
 //! catenary block of `A` does not couple to the pantographs, `A⁻¹(M s + A y + f) = A⁻¹(M s + f) + y`:
 //! one `M` matvec per step instead of three, and `y` is a per-DOF combination of `(u, v, a)`

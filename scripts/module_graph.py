@@ -255,14 +255,16 @@ def rel(p: Path) -> str:
     return str(p.relative_to(ROOT))
 
 
-def report_files(name: str, edges: dict, show: bool) -> list:
-    """Prints the file graph (with --print) and its circles; returns the circles."""
+def report(name: str, kind: str, edges: dict, show: bool, label=str) -> list:
+    """Prints the graph of `kind` ("module" or "file") with --print, and its circles; returns
+    the circles."""
     found = cycles(edges)
     if show:
-        for f in sorted(edges):
-            print(f"{name}: file {rel(f)} -> {', '.join(rel(d) for d in sorted(edges[f]))}")
+        for v in sorted(edges):
+            deps = ", ".join(label(d) for d in sorted(edges[v]) if d in edges)
+            print(f"{name}: {kind} {label(v)} -> {deps}")
     for c in found:
-        print(f"{name}: file cycle: {' <-> '.join(rel(f) for f in c)}")
+        print(f"{name}: {kind} cycle: {' <-> '.join(label(v) for v in c)}")
     return found
 
 
@@ -272,19 +274,14 @@ def main() -> int:
     for src in CRATES:
         edges = graph(src)
         name = src.parent.name if src.parent != ROOT else "dpcs"
-        found = cycles(edges)
-        if show:
-            for m in sorted(edges):
-                print(f"{name}: {m} -> {', '.join(sorted(d for d in edges[m] if d in edges))}")
-        for c in found:
-            print(f"{name}: module cycle: {' <-> '.join(c)}")
+        found = report(name, "module", edges, show)
         bad += len(found)
         # The library, then each binary folder as a crate of its own.
         files = file_graph(src, library_files(src))
-        file_cycles = report_files(name, files, show)
+        file_cycles = report(name, "file", files, show, rel)
         for root, bin_files in binary_roots(src):
             bin_edges = file_graph(root, bin_files)
-            file_cycles += report_files(name, bin_edges, show)
+            file_cycles += report(name, "file", bin_edges, show, rel)
             files.update(bin_edges)
         bad += len(file_cycles)
         print(
@@ -292,7 +289,7 @@ def main() -> int:
             f"{len(files)} files, {len(file_cycles)} file cycles"
         )
     if PYTHON.is_dir():
-        found = report_files("python", python_graph(PYTHON), show)
+        found = report("python", "file", python_graph(PYTHON), show, rel)
         bad += len(found)
         print(f"python: {len(list(PYTHON.glob('*.py')))} files, {len(found)} file cycles")
     return 1 if bad else 0

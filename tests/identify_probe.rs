@@ -4,7 +4,7 @@
 
 use dpcs::core::catenary::CatenaryParams;
 use dpcs::core::pantograph::PantographParams;
-use dpcs::identify::{identify_contact, ProbeMeasurement, ProbeSettings, ProbeTrain};
+use dpcs::design::identify::{identify_contact, ProbeMeasurement, ProbeSettings, ProbeTrain};
 
 fn mean_coherence(measurement: ProbeMeasurement) -> (f64, f64) {
     let mut params = CatenaryParams::wuhan_guangzhou();

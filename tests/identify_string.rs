@@ -168,8 +168,9 @@ fn synchronous_averaging_removes_the_passive_part_and_keeps_the_response() {
         .iter()
         .map(|(u, y)| (u.as_slice(), y.as_slice()))
         .collect();
-    let frf = dpcs::identify::frf_synchronous(&passes, fs, &settings).unwrap();
-    let raw = dpcs::identify::welch_frf(&records[0].0, &records[0].1, fs, 2000, 1.0, 20.0).unwrap();
+    let frf = dpcs::design::identify::frf_synchronous(&passes, fs, &settings).unwrap();
+    let raw = dpcs::design::identify::welch_frf(&records[0].0, &records[0].1, fs, 2000, 1.0, 20.0)
+        .unwrap();
     let mut worst: f64 = 0.0;
     let mut worst_raw: f64 = 0.0;
     for (i, f) in frf.frequency_hz.iter().enumerate() {

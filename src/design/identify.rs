@@ -37,9 +37,9 @@ use std::f64::consts::PI;
 
 use dpcs_core::analysis::passage::{train_on_catenary, window_indices};
 use dpcs_core::catenary::Catenary;
-use dpcs_core::collector::CollectorSchedule;
 use dpcs_core::control::estimation::{Sensor, SensorConfig, Signal};
 use dpcs_core::error::{require_positive, ConfigError};
+use dpcs_core::model::collector::CollectorSchedule;
 use dpcs_core::pantograph::PantographParams;
 use dpcs_core::{simulate_with, Actuation, Model, Passive, State, StepError};
 use nalgebra::{Complex, DMatrix};
